@@ -1,0 +1,64 @@
+#include "cli_common.hpp"
+
+#include <fstream>
+#include <iostream>
+
+#include "tcal/atomic_file.hpp"
+#include "tcal/error.hpp"
+
+namespace tcal::cli {
+
+std::unique_ptr<std::istream> open_input(const std::string& path) {
+  auto f = std::make_unique<std::ifstream>(path, std::ios::binary);
+  if (!*f) throw InputError(path, 0, 0, "cannot open file");
+  return f;
+}
+
+void filter_csv(const std::string& input, const std::optional<std::string>& output,
+                const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,
+                const std::function<void(const CsvRow&, std::vector<std::string>&)>& compute) {
+  std::unique_ptr<std::istream> in_file;
+  std::istream* in = nullptr;
+  if (input == "-") {
+    in = &std::cin;
+  } else {
+    in_file = open_input(input);
+    in = in_file.get();
+  }
+  CsvReader reader(*in, input == "-" ? "<stdin>" : input);
+  bind(reader);
+  // Columns that the input already has are overwritten in place.
+  std::vector<std::string> header = reader.header();
+  std::vector<std::size_t> slot;
+  for (const auto& name : added) {
+    if (const auto at = reader.find(name)) {
+      slot.push_back(*at);
+    } else {
+      slot.push_back(header.size());
+      header.push_back(name);
+    }
+  }
+  Output out(output);
+  CsvWriter writer(out.stream());
+  writer.write_row(header);
+  CsvRow row;
+  std::vector<std::string> values(added.size()), fields;
+  while (reader.next(row)) {
+    std::fill(values.begin(), values.end(), std::string());
+    compute(row, values);
+    fields = std::move(row.fields);
+    fields.resize(header.size());
+    for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);
+    writer.write_row(fields);
+  }
+  out.commit();
+}
+
+void add_refraction_option(CLI::App& cmd, double& k) {
+  cmd.add_option("--refraction-k", k,
+                 "terrestrial refraction coefficient for targets given by positions "
+                 "(0 = off, ~0.13 by day)")
+      ->check(CLI::Range(-1.0, 1.0));
+}
+
+}  // namespace tcal::cli

@@ -1,0 +1,42 @@
+#pragma once
+// Shared plumbing of the tcal verbs: input files, CSV row filters, exit codes.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tcal/csv.hpp"
+
+namespace tcal::cli {
+
+/// What a verb's callback leaves to run after parsing succeeds; returns the
+/// exit status.
+using Action = std::function<int()>;
+
+/// Each registers a verb: builds its options on `app` and, when the verb is
+/// chosen, sets `action`.
+void register_coarse(CLI::App& app, Action& action);
+void register_fine(CLI::App& app, Action& action);
+void register_guide(CLI::App& app, Action& action);
+void register_display(CLI::App& app, Action& action);
+void register_target(CLI::App& app, Action& action);
+void register_verify(CLI::App& app, Action& action);
+
+/// Opens a file for reading; throws InputError.
+std::unique_ptr<std::istream> open_input(const std::string& path);
+
+/// Streams a CSV from `input` to `output` (or standard output), keeping each
+/// row and its columns and setting the columns named `added` (appended, or
+/// overwritten where the input already has them) to what `compute` returns
+/// for the row. Nothing is left at `output` if anything fails.
+void filter_csv(const std::string& input, const std::optional<std::string>& output,
+                const std::vector<std::string>& added,
+                const std::function<void(CsvReader&)>& bind,
+                const std::function<void(const CsvRow&, std::vector<std::string>&)>& compute);
+
+/// Adds `--refraction-k` to a verb.
+void add_refraction_option(CLI::App& cmd, double& k);
+
+}  // namespace tcal::cli

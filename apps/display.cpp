@@ -1,0 +1,54 @@
+// tcal display: geographic display values from encoder readings (SPEC section 4).
+#include <optional>
+
+#include "cli_common.hpp"
+#include "tcal/calibration_json.hpp"
+#include "tcal/pointing.hpp"
+#include "tcal/sightings.hpp"
+
+namespace tcal::cli {
+
+void register_display(CLI::App& app, Action& action) {
+  struct Opts {
+    std::string calibration, input;
+    std::optional<std::string> output;
+    double refraction_k = 0.0;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand(
+      "display",
+      "target angles in n (display_az_deg, display_el_deg) from encoder readings, and their "
+      "errors where the target is known");
+  cmd->add_option("--calibration,-c", o->calibration, "calibration JSON (coarse or fine)")
+      ->required();
+  cmd->add_option("SIGHTINGS.csv", o->input,
+                  "CSV with INS attitude and encoder readings ('-' for standard input)")
+      ->required();
+  cmd->add_option("-o,--output", o->output, "output CSV (default: standard output)");
+  add_refraction_option(*cmd, o->refraction_k);
+  cmd->callback([o, &action] {
+    action = [o] {
+      const Calibration cal = read_calibration(o->calibration);
+      std::optional<SightingParser> parser;
+      filter_csv(
+          o->input, o->output,
+          {"display_az_deg", "display_el_deg", "error_az_deg", "error_el_deg", "error_deg"},
+          [&](CsvReader& r) { parser.emplace(r, SightingRequirements{true, false, o->refraction_k}); },
+          [&](const CsvRow& row, std::vector<std::string>& out) {
+            const Sighting s = parser->parse(row);
+            const AzElDeg shown = display(cal, s.attitude, *s.encoder);
+            out[0] = format_fixed(shown.az_deg);
+            out[1] = format_fixed(shown.el_deg);
+            if (s.target_n) {
+              const PointingError e = pointing_error(shown, *s.target_n);
+              out[2] = format_fixed(e.az_deg);
+              out[3] = format_fixed(e.el_deg);
+              out[4] = format_fixed(e.total_deg);
+            }
+          });
+      return 0;
+    };
+  });
+}
+
+}  // namespace tcal::cli

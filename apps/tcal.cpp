@@ -1,0 +1,36 @@
+// tcal — calibrate and point the tracking turntable of a vehicle-borne
+// electro-optical tracking system. Each verb lives in apps/<verb>.cpp.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "cli_common.hpp"
+#include "tcal/error.hpp"
+#include "tcal/version.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"tcal: calibrate and point the tracking turntable of a vehicle-borne EO system"};
+  app.set_version_flag("--version", std::string("tcal ") + tcal::kVersion);
+  app.require_subcommand(1);
+  tcal::cli::Action action;
+  for (auto reg : {tcal::cli::register_guide,
+                   tcal::cli::register_display, tcal::cli::register_target})
+    reg(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    return action ? action() : 2;
+  } catch (const tcal::InputError& e) {
+    std::cerr << "tcal: error: " << e.what() << "\n";
+    return 2;
+  } catch (const tcal::ModelError& e) {
+    std::cerr << "tcal: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tcal: failure: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,173 @@
+#include "tcal/calibration_json.hpp"
+
+#include <Eigen/Dense>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "tcal/angle.hpp"
+#include "tcal/atomic_file.hpp"
+#include "tcal/error.hpp"
+
+namespace tcal {
+namespace {
+
+using json = nlohmann::json;
+using ordered_json = nlohmann::ordered_json;
+
+struct Located {
+  std::size_t line = 0, column = 0;
+};
+
+Located locate_offset(const std::string& text, std::size_t offset) {
+  Located l{1, 1};
+  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++l.line;
+      l.column = 1;
+    } else {
+      ++l.column;
+    }
+  }
+  return l;
+}
+
+/// Where `"key"` first appears in the text; nlohmann keeps no positions, and
+/// the keys checked here occur once in a well-formed file.
+Located locate_key(const std::string& text, const std::string& key) {
+  const std::size_t at = text.find("\"" + key + "\"");
+  return at == std::string::npos ? Located{} : locate_offset(text, at);
+}
+
+class Checker {
+ public:
+  Checker(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+  [[noreturn]] void fail(const std::string& key, const std::string& msg) const {
+    const Located l = locate_key(text_, key);
+    throw InputError(source_, l.line, l.column, "'" + key + "': " + msg);
+  }
+  double number(const json& j, const std::string& key) const {
+    if (!j.is_number()) fail(key, "expected a number");
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(key, "not finite");
+    return v;
+  }
+
+ private:
+  const std::string& text_;
+  const std::string& source_;
+};
+
+}  // namespace
+
+Calibration parse_calibration(const std::string& text, const std::string& source) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    const Located l = locate_offset(text, e.byte > 0 ? e.byte - 1 : 0);
+    std::string what = e.what();
+    if (const auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
+    throw InputError(source, l.line, l.column, "malformed JSON: " + what);
+  }
+  const Checker c(text, source);
+  if (!j.is_object()) throw InputError(source, 1, 1, "a calibration must be a JSON object");
+  if (!j.contains("format")) throw InputError(source, 1, 1, "missing key 'format'");
+  if (j["format"] != kCalibrationFormat)
+    c.fail("format", std::string("expected \"") + kCalibrationFormat + "\"");
+  if (!j.contains("version")) throw InputError(source, 1, 1, "missing key 'version'");
+  if (!j["version"].is_number_integer() || j["version"].get<long long>() != kCalibrationVersion)
+    c.fail("version", fmt::format("unsupported version {} (this tcal reads version {})",
+                                  j["version"].dump(), kCalibrationVersion));
+  if (!j.contains("kind")) throw InputError(source, 1, 1, "missing key 'kind'");
+  Calibration cal;
+  if (j["kind"] == "fine") cal.kind = CalibrationKind::fine;
+  else if (j["kind"] == "coarse") cal.kind = CalibrationKind::coarse;
+  else c.fail("kind", "expected \"fine\" or \"coarse\", got " + j["kind"].dump());
+
+  if (!j.contains("T_i_t")) throw InputError(source, 1, 1, "missing key 'T_i_t'");
+  const json& m = j["T_i_t"];
+  if (!m.is_array() || m.size() != 3) c.fail("T_i_t", "expected 3 rows of 3 numbers");
+  for (int r = 0; r < 3; ++r) {
+    if (!m[r].is_array() || m[r].size() != 3) c.fail("T_i_t", "expected 3 rows of 3 numbers");
+    for (int k = 0; k < 3; ++k) cal.T_i_t(r, k) = c.number(m[r][k], "T_i_t");
+  }
+  if (!is_rotation(cal.T_i_t, 1e-9))
+    c.fail("T_i_t", fmt::format("not a rotation (|RᵀR − I| = {:.3g}, det = {:.12g})",
+                                orthogonality_error(cal.T_i_t), cal.T_i_t.determinant()));
+
+  if (cal.kind == CalibrationKind::coarse) {
+    if (!j.contains("coarse") || !j["coarse"].is_object())
+      throw InputError(source, 1, 1, "a coarse calibration needs the object 'coarse'");
+    const json& co = j["coarse"];
+    for (const char* key : {"delta_pitch_deg", "delta_roll_deg"})
+      if (!co.contains(key)) c.fail("coarse", std::string("missing key '") + key + "'");
+    cal.delta_pitch_deg = c.number(co["delta_pitch_deg"], "delta_pitch_deg");
+    cal.delta_roll_deg = c.number(co["delta_roll_deg"], "delta_roll_deg");
+  }
+  if (j.contains("mount")) {
+    const json& mo = j["mount"];
+    if (!mo.is_object()) c.fail("mount", "expected an object of terms in degrees");
+    for (const auto& [key, value] : mo.items()) {
+      bool known = false;
+      for (int t = 0; t < kMountTermCount; ++t) {
+        if (key == std::string(mount_term_name(static_cast<MountTerm>(t))) + "_deg") {
+          cal.mount.term_rad[t] = deg_to_rad(c.number(value, key));
+          known = true;
+        }
+      }
+      if (!known) c.fail(key, "unknown mount term (known: IE_deg, CA_deg, NPAE_deg, TF_deg)");
+    }
+  }
+  for (const auto& [key, value] : j.items())
+    if (key != "format" && key != "version" && key != "kind" && key != "T_i_t" && key != "mount" &&
+        key != "coarse" && key != "angles_deg")
+      cal.extra[key] = value;
+  if (j.contains("coarse")) cal.extra["coarse"] = j["coarse"];
+  return cal;
+}
+
+Calibration read_calibration(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, 0, "cannot open calibration file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_calibration(ss.str(), path);
+}
+
+std::string calibration_to_json(const Calibration& cal) {
+  ordered_json j;
+  j["format"] = kCalibrationFormat;
+  j["version"] = kCalibrationVersion;
+  j["kind"] = to_string(cal.kind);
+  j["T_i_t"] = ordered_json::array();
+  for (int r = 0; r < 3; ++r)
+    j["T_i_t"].push_back({cal.T_i_t(r, 0), cal.T_i_t(r, 1), cal.T_i_t(r, 2)});
+  const EulerRad e = matrix_to_euler(cal.T_i_t);
+  j["angles_deg"] = {{"alpha", rad_to_deg(e.alpha_rad)},
+                     {"beta", rad_to_deg(e.beta_rad)},
+                     {"gamma", rad_to_deg(e.gamma_rad)}};
+  ordered_json mount = ordered_json::object();
+  for (int t = 0; t < kMountTermCount; ++t)
+    mount[std::string(mount_term_name(static_cast<MountTerm>(t))) + "_deg"] =
+        rad_to_deg(cal.mount.term_rad[t]);
+  j["mount"] = mount;
+  ordered_json coarse = cal.extra.contains("coarse") ? ordered_json(cal.extra["coarse"])
+                                                     : ordered_json::object();
+  if (cal.kind == CalibrationKind::coarse) {
+    coarse["delta_pitch_deg"] = cal.delta_pitch_deg;
+    coarse["delta_roll_deg"] = cal.delta_roll_deg;
+  }
+  if (!coarse.empty()) j["coarse"] = coarse;
+  for (const auto& [key, value] : cal.extra.items())
+    if (key != "coarse") j[key] = value;
+  return j.dump(2) + "\n";
+}
+
+void write_calibration(const Calibration& cal, const std::string& path) {
+  write_file_atomically(path, calibration_to_json(cal));
+}
+
+}  // namespace tcal

@@ -1,0 +1,16 @@
+// A program outside the tcal tree, built against the installed package.
+#include <cmath>
+#include <cstdio>
+#include <tcal/pointing.hpp>
+#include <tcal/version.hpp>
+
+int main() {
+  tcal::Calibration cal;
+  cal.T_i_t = tcal::euler_to_matrix({0.01, -0.02, 0.03});
+  const tcal::Attitude att{123.0, 1.5, -2.0};
+  const tcal::AzElDeg target{239.712, -0.118};
+  const tcal::AzElDeg back = tcal::display(cal, att, tcal::guide(cal, att, target));
+  const double err = std::hypot(back.az_deg - target.az_deg, back.el_deg - target.el_deg);
+  std::printf("tcal %s consumer: round-trip error %.3g deg\n", tcal::kVersion, err);
+  return err < 1e-9 ? 0 : 1;
+}
