@@ -82,7 +82,7 @@ void register_target(CLI::App& app, Action& action) {
                                     "target_lat_deg",  "target_lon_deg",  "target_h_m"};
             for (int k = 0; k < 6; ++k) {
               const auto c = r.find(names[k]);
-              if (!c) r.fail_header(0, std::string("missing column '") + names[k] + "'");
+              if (!c) r.fail_header(CsvReader::kNoColumn, std::string("missing column '") + names[k] + "'");
               cols[k] = *c;
             }
             rd = &r;

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tcal ") + tcal::kVersion);
   app.require_subcommand(1);
   tcal::cli::Action action;
-  for (auto reg : {tcal::cli::register_guide,
+  for (auto reg : {tcal::cli::register_coarse, tcal::cli::register_guide,
                    tcal::cli::register_display, tcal::cli::register_target})
     reg(app, action);
   try {

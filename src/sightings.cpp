@@ -22,7 +22,7 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   tgt_el_ = r_.find("target_el_deg");
   for (int k = 0; k < 6; ++k) pos_[k] = r_.find(kPositionColumns[k]);
 
-  auto header_error = [&](const std::string& msg) { r_.fail_header(0, msg); };
+  auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
   for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
                                   std::pair{pitch_, "ins_pitch_deg"},
                                   std::pair{roll_, "ins_roll_deg"}})

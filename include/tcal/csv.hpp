@@ -50,8 +50,10 @@ class CsvReader {
 
   /// Throws an InputError located at a field of a row.
   [[noreturn]] void fail(const CsvRow& row, std::size_t col, const std::string& message) const;
-  /// Throws an InputError located at a header column.
+  /// Throws an InputError located at a header column, or at the header
+  /// line alone when `col` is kNoColumn.
   [[noreturn]] void fail_header(std::size_t col, const std::string& message) const;
+  static constexpr std::size_t kNoColumn = static_cast<std::size_t>(-1);
 
  private:
   bool read_line(std::string& line);

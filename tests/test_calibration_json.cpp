@@ -1,0 +1,82 @@
+#include <gtest/gtest.h>
+
+#include "tcal/angle.hpp"
+#include "tcal/calibration_json.hpp"
+#include "tcal/error.hpp"
+
+using namespace tcal;
+
+namespace {
+std::string error_of(const std::string& text) {
+  try {
+    parse_calibration(text, "c.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(CalibrationJson, FourKeyFileLoads) {
+  const Calibration c = parse_calibration(
+      R"({"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})",
+      "c.json");
+  EXPECT_EQ(c.kind, CalibrationKind::fine);
+  EXPECT_TRUE(c.T_i_t.isIdentity());
+  EXPECT_TRUE(c.mount.is_ideal());
+}
+
+TEST(CalibrationJson, RoundTripIsExact) {
+  Calibration c;
+  c.T_i_t = euler_to_matrix({0.0123, -0.0456, 0.0789});
+  c.mount[MountTerm::CA] = deg_to_rad(0.05);
+  c.extra["fit"] = {{"rms_deg", 0.01}};
+  const Calibration back = parse_calibration(calibration_to_json(c), "r.json");
+  EXPECT_EQ((back.T_i_t - c.T_i_t).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(back.mount[MountTerm::CA], c.mount[MountTerm::CA]);
+  EXPECT_EQ(back.extra["fit"]["rms_deg"], 0.01);
+
+  Calibration co;
+  co.kind = CalibrationKind::coarse;
+  co.delta_pitch_deg = 0.186;
+  co.delta_roll_deg = -0.051;
+  const Calibration cb = parse_calibration(calibration_to_json(co), "co.json");
+  EXPECT_EQ(cb.kind, CalibrationKind::coarse);
+  EXPECT_EQ(cb.delta_pitch_deg, 0.186);
+  EXPECT_EQ(cb.delta_roll_deg, -0.051);
+}
+
+TEST(CalibrationJson, BadFilesAreRefusedWithLocation) {
+  EXPECT_EQ(error_of("{\"format\": \"tcal-calibration\",\n \"version\": }"),
+            "c.json:2:13: malformed JSON: syntax error while parsing value - unexpected '}'; "
+            "expected '[', '{', or a literal");
+  EXPECT_EQ(error_of(R"({"format":"other","version":1,"kind":"fine","T_i_t":[]})"),
+            "c.json:1:2: 'format': expected \"tcal-calibration\"");
+  EXPECT_EQ(
+      error_of(
+          "{\"format\":\"tcal-calibration\",\n\"version\":2,\"kind\":\"fine\",\"T_i_t\":[]}"),
+      "c.json:2:1: 'version': unsupported version 2 (this tcal reads version 1)");
+  EXPECT_EQ(error_of(R"({"format":"tcal-calibration","version":1,"kind":"odd","T_i_t":[]})"),
+            "c.json:1:42: 'kind': expected \"fine\" or \"coarse\", got \"odd\"");
+  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
+                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1.000001]]})")
+                .find("'T_i_t': not a rotation"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
+                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,-1]]})")
+                .find("not a rotation"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
+                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,"x"]]})")
+                .find("expected a number"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"coarse",)"
+                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})")
+                .find("needs the object 'coarse'"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
+                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"XX_deg":1}})")
+                .find("unknown mount term"),
+            std::string::npos);
+  EXPECT_EQ(error_of("[1,2]"), "c.json:1:1: a calibration must be a JSON object");
+}
