@@ -1,0 +1,104 @@
+#pragma once
+/// @file fine.hpp
+/// Field fine calibration of `T_i_t` (paper sections 4 and 6.2) and, beyond
+/// the paper, its optimal and robust estimation with uncertainty.
+///
+/// Conventions: a sighting k gives the target direction in the INS frame,
+/// `i_k = T_n_i(H_k, P_k, R_k) u(A_nk, E_nk)` (eq. 7, 4), and the LOS in the
+/// turntable frame from the encoders, `t_k = v_t(A_tk, E_tk)` (eq. 4 or the
+/// mount model); the calibration is the rotation with `t_k ≈ T_i_t i_k`
+/// (eq. 10). Residuals are the predicted minus the measured LOS, in the
+/// tangent plane at the measured LOS: (azimuth × cos E, elevation), degrees.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tcal/calibration.hpp"
+#include "tcal/noise_model.hpp"
+#include "tcal/sightings.hpp"
+
+namespace tcal {
+
+enum class FineMethod {
+  paper,  ///< eq. 11 on exactly three sightings
+  svd,    ///< weighted SVD solution of Wahba's problem
+  ml      ///< maximum likelihood (Ceres) from the SVD start: the default
+};
+FineMethod parse_fine_method(const std::string& s);
+const char* to_string(FineMethod m);
+
+/// Which mount terms the fit estimates (mount_model.hpp).
+enum class TermSelection { none, all, list, automatic };
+
+struct FineOptions {
+  FineMethod method = FineMethod::ml;
+  NoiseModel noise;
+  /// Robust estimation: consensus start, Cauchy loss, then exclusion of the
+  /// sightings whose normalised residual fails the χ² test.
+  bool robust = true;
+  /// χ²(2 dof) threshold of the residual test; 13.8155 is the 99.9 % point.
+  double outlier_chi2 = 13.815510557964274;
+  TermSelection terms = TermSelection::none;
+  std::array<bool, kMountTermCount> term_list{};  ///< for TermSelection::list
+  /// Values of the terms that are not estimated (and the start of those
+  /// that are), e.g. IE from a coarse calibration.
+  MountModel mount_seed;
+  unsigned seed = 1;  ///< for the consensus sampling of large data sets
+};
+
+struct SightingResidual {
+  std::string id;
+  std::size_t line = 0;
+  double az_deg = 0.0;      ///< azimuth residual × cos E (arc on the sky)
+  double el_deg = 0.0;
+  double total_deg = 0.0;
+  double normalized = 0.0;  ///< Mahalanobis length under the noise model
+  bool outlier = false;
+};
+
+struct FineResult {
+  Calibration calibration;  ///< kind fine, `T_i_t` and the mount terms
+  FineMethod method = FineMethod::ml;
+  /// Covariance of eq. 3's (α, β, γ) of `T_i_t`, rad².
+  Eigen::Matrix3d angles_covariance = Eigen::Matrix3d::Zero();
+  /// Covariance of the small rotation δθ (rad², in t: T = exp([δθ]×) T̂).
+  Eigen::Matrix3d rotation_covariance = Eigen::Matrix3d::Zero();
+  /// Covariance of the mount terms (rad²; zero rows for terms not fitted).
+  Eigen::Matrix4d terms_covariance = Eigen::Matrix4d::Zero();
+  /// Correlation matrix of all estimated parameters (δθ then fitted terms).
+  Eigen::MatrixXd correlation;
+  std::vector<std::string> parameter_names;
+  std::array<bool, kMountTermCount> terms_fitted{};
+  std::vector<SightingResidual> residuals;
+  std::size_t used = 0;
+  std::size_t excluded = 0;
+  double rms_deg = 0.0;       ///< RMS total residual of the used sightings
+  double chi2 = 0.0;          ///< Σ normalised² over the used sightings
+  int dof = 0;
+  bool converged = true;
+  /// RMS over the used sightings of the 1σ pointing error the calibration's
+  /// own uncertainty causes (sensor noise not included).
+  double predicted_pointing_sigma_deg = 0.0;
+  /// Eq. 11 only: ‖RᵀR − I‖ of the raw eq. 11 matrix (written out as its
+  /// nearest rotation).
+  std::optional<double> eq11_orthogonality_error;
+  std::optional<Eigen::Matrix3d> eq11_matrix;
+  std::vector<std::string> warnings;
+  std::vector<std::string> term_selection_log;
+};
+
+/// Fine calibration. Throws tcal::ModelError for data that determine no
+/// rotation (fewer than two sightings, fewer than two distinct directions,
+/// eq. 11 with other than three sightings or a singular matrix); weak data
+/// (near-parallel directions, one vehicle attitude) and a noise model the
+/// residuals contradict give `warnings`.
+FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOptions& options);
+
+/// Eq. 11 itself: `[t1 t2 t3][i1 i2 i3]⁻¹` for three direction pairs (not
+/// orthonormalised). Throws tcal::ModelError when [i1 i2 i3] is singular.
+Eigen::Matrix3d eq11_matrix(const std::array<Eigen::Vector3d, 3>& t,
+                            const std::array<Eigen::Vector3d, 3>& i);
+
+}  // namespace tcal

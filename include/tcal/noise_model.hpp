@@ -1,0 +1,34 @@
+#pragma once
+/// @file noise_model.hpp
+/// Per-sighting measurement errors for the fine calibration (1σ, degrees
+/// and metres), and the sensor-profile JSON that overrides the defaults.
+///
+/// Defaults describe the class of system of the paper (docs/noise-model.md):
+/// a navigation-grade strapdown INS, an IR tracker with a 1°×1° field of
+/// view, 19-bit encoders and GNSS-surveyed positions.
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace tcal {
+
+struct NoiseModel {
+  double heading_deg = 0.02;       ///< INS heading
+  double pitch_deg = 0.005;        ///< INS pitch
+  double roll_deg = 0.005;         ///< INS roll
+  double tracking_deg = 0.003;     ///< LOS centring on the target, each axis
+  double encoder_deg = 0.001;      ///< each encoder (azimuth about its axis)
+  double target_angle_deg = 0.001; ///< target angles given directly, each axis on the sky
+  double position_m = 1.0;         ///< vehicle and target positions, each axis
+};
+
+/// Reads a sensor profile: an object with any of the keys `heading_deg`,
+/// `pitch_deg`, `roll_deg`, `tracking_deg`, `encoder_deg`, `target_angle_deg`,
+/// `position_m` (non-negative numbers) over `base`. Unknown keys throw
+/// tcal::InputError naming `source`.
+NoiseModel noise_model_from_json(const nlohmann::json& j, const std::string& source,
+                                 NoiseModel base = {});
+NoiseModel read_noise_profile(const std::string& path, NoiseModel base = {});
+nlohmann::json to_json(const NoiseModel& n);
+
+}  // namespace tcal

@@ -1,0 +1,203 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "tcal/angle.hpp"
+#include "tcal/error.hpp"
+#include "tcal/fine.hpp"
+#include "tcal/pointing.hpp"
+#include "tcal/simulate.hpp"
+#include "test_support.hpp"
+
+using namespace tcal;
+
+namespace {
+Calibration random_truth(std::mt19937_64& rng) {
+  Calibration c;
+  c.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  return c;
+}
+
+std::vector<Sighting> simulate(const Calibration& truth, const std::vector<TruePose>& poses,
+                               const NoiseModel& nm, std::mt19937_64& rng) {
+  std::vector<Sighting> s;
+  for (std::size_t k = 0; k < poses.size(); ++k)
+    s.push_back(simulate_sighting(truth, poses[k], nm, rng, std::to_string(k + 1)));
+  return s;
+}
+
+NoiseModel zero_noise() {
+  NoiseModel z;
+  z.heading_deg = z.pitch_deg = z.roll_deg = z.tracking_deg = z.encoder_deg = z.target_angle_deg =
+      0.0;
+  return z;
+}
+
+/// Eq. 11 by Cramer's rule, independent of the library's Eigen inverse.
+Eigen::Matrix3d eq11_by_cramer(const std::array<Eigen::Vector3d, 3>& t,
+                               const std::array<Eigen::Vector3d, 3>& i) {
+  Eigen::Matrix3d Mi;
+  for (int k = 0; k < 3; ++k) Mi.col(k) = i[k];
+  const double det = Mi.col(0).dot(Mi.col(1).cross(Mi.col(2)));
+  Eigen::Matrix3d inv;
+  inv.row(0) = Mi.col(1).cross(Mi.col(2)).transpose() / det;
+  inv.row(1) = Mi.col(2).cross(Mi.col(0)).transpose() / det;
+  inv.row(2) = Mi.col(0).cross(Mi.col(1)).transpose() / det;
+  Eigen::Matrix3d Mt;
+  for (int k = 0; k < 3; ++k) Mt.col(k) = t[k];
+  return Mt * inv;
+}
+}  // namespace
+
+TEST(Fine, Eq11MatchesDirectImplementation) {
+  std::mt19937_64 rng(test::kSeed + 10);
+  for (int k = 0; k < 200; ++k) {
+    std::array<Eigen::Vector3d, 3> t, i;
+    for (int j = 0; j < 3; ++j) {
+      t[j] = direction_from_azel({test::uniform(rng, 0, 360), test::uniform(rng, -30, 30)});
+      i[j] = direction_from_azel({test::uniform(rng, 0, 360), test::uniform(rng, -30, 30)});
+    }
+    const Eigen::Matrix3d a = eq11_matrix(t, i), b = eq11_by_cramer(t, i);
+    EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, b.cwiseAbs().maxCoeff()));
+  }
+}
+
+TEST(Fine, NoiseFreeDataGiveTheTruthForEveryMethod) {
+  std::mt19937_64 rng(test::kSeed + 11);
+  const Calibration truth = random_truth(rng);
+  const auto poses = field_poses(rng, 3, 239.712, 3.0, 3, 10.0);
+  const auto s = simulate(truth, poses, zero_noise(), rng);
+  for (FineMethod m : {FineMethod::paper, FineMethod::svd, FineMethod::ml}) {
+    FineOptions o;
+    o.method = m;
+    const FineResult r = fine_calibrate(s, o);
+    EXPECT_LT(rotation_angle_between(r.calibration.T_i_t, truth.T_i_t), 1e-10) << to_string(m);
+  }
+}
+
+TEST(Fine, PaperMethodReportsOrthogonalityAndRefusesOtherCounts) {
+  std::mt19937_64 rng(test::kSeed + 12);
+  const Calibration truth = random_truth(rng);
+  const auto s = simulate(truth, field_poses(rng, 4, 100.0, 3.0, 3, 10.0), NoiseModel{}, rng);
+  FineOptions o;
+  o.method = FineMethod::paper;
+  EXPECT_THROW(fine_calibrate(s, o), ModelError);
+  const std::vector<Sighting> three(s.begin(), s.begin() + 3);
+  const FineResult r = fine_calibrate(three, o);
+  ASSERT_TRUE(r.eq11_orthogonality_error.has_value());
+  EXPECT_GT(*r.eq11_orthogonality_error, 1e-7);  // noisy data: eq. 11 is no rotation
+  EXPECT_TRUE(is_rotation(r.calibration.T_i_t));
+}
+
+TEST(Fine, OneTargetNearTheHorizonStaysAccurate) {
+  // The paper's field geometry: all INS-frame directions near one plane.
+  std::mt19937_64 rng(test::kSeed + 13);
+  double ml_err = 0, paper_err = 0;
+  int trials = 30;
+  for (int k = 0; k < trials; ++k) {
+    const Calibration truth = random_truth(rng);
+    const auto s = simulate(truth, field_poses(rng, 12, 239.712, 2.5), NoiseModel{}, rng);
+    FineOptions o;
+    const FineResult r = fine_calibrate(s, o);
+    ml_err += std::pow(rad_to_deg(rotation_angle_between(r.calibration.T_i_t, truth.T_i_t)), 2);
+    FineOptions p;
+    p.method = FineMethod::paper;
+    const std::vector<Sighting> three{s[0], s[4], s[8]};
+    const FineResult rp = fine_calibrate(three, p);
+    paper_err += std::pow(rad_to_deg(rotation_angle_between(rp.calibration.T_i_t, truth.T_i_t)), 2);
+  }
+  ml_err = std::sqrt(ml_err / trials);
+  paper_err = std::sqrt(paper_err / trials);
+  EXPECT_LT(ml_err, 0.05);
+  EXPECT_GT(paper_err, 2 * ml_err);
+}
+
+TEST(Fine, ReportedSigmaCoversTheError68PercentOfTheTime) {
+  std::mt19937_64 rng(test::kSeed + 14);
+  int inside = 0, total = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Calibration truth = random_truth(rng);
+    const auto s = simulate(truth, field_poses(rng, 15, 40.0, 3.0, 3, 25.0), NoiseModel{}, rng);
+    const FineResult r = fine_calibrate(s, FineOptions{});
+    const EulerRad e = matrix_to_euler(r.calibration.T_i_t), t = matrix_to_euler(truth.T_i_t);
+    const double err[3] = {e.alpha_rad - t.alpha_rad, e.beta_rad - t.beta_rad,
+                           e.gamma_rad - t.gamma_rad};
+    for (int a = 0; a < 3; ++a) {
+      inside += std::abs(err[a]) < std::sqrt(r.angles_covariance(a, a));
+      ++total;
+    }
+  }
+  const double frac = double(inside) / total;
+  EXPECT_GT(frac, 0.60);
+  EXPECT_LT(frac, 0.76);
+}
+
+TEST(Fine, PlantedFalseTargetIsExcluded) {
+  std::mt19937_64 rng(test::kSeed + 15);
+  const Calibration truth = random_truth(rng);
+  auto s = simulate(truth, field_poses(rng, 12, 239.712, 2.5, 2, 5.0), NoiseModel{}, rng);
+  s[5].target_n->az_deg += 0.8;  // a pseudo-target, or a mistyped angle
+  const FineResult r = fine_calibrate(s, FineOptions{});
+  EXPECT_TRUE(r.residuals[5].outlier);
+  EXPECT_EQ(r.excluded, 1u);
+  const double err = rotation_angle_between(r.calibration.T_i_t, truth.T_i_t);
+  EXPECT_LT(rad_to_deg(err), 0.05);
+  FineOptions plain;
+  plain.robust = false;
+  const FineResult bad = fine_calibrate(s, plain);
+  EXPECT_EQ(bad.excluded, 0u);
+  EXPECT_GT(rotation_angle_between(bad.calibration.T_i_t, truth.T_i_t), err);
+}
+
+TEST(Fine, DegenerateDataAreRefusedOrWarned) {
+  std::mt19937_64 rng(test::kSeed + 16);
+  const Calibration truth = random_truth(rng);
+  const TruePose pose{{10, 1, 1}, {239.712, -0.118}};
+  std::vector<Sighting> same;
+  for (int k = 0; k < 5; ++k) same.push_back(simulate_sighting(truth, pose, NoiseModel{}, rng, "s"));
+  EXPECT_THROW(fine_calibrate(same, FineOptions{}), ModelError);
+  EXPECT_THROW(fine_calibrate({same[0]}, FineOptions{}), ModelError);
+  // Two headings 3° apart: accepted, with a weak-geometry warning.
+  std::vector<Sighting> near = same;
+  near.push_back(simulate_sighting(truth, {{13, 1, 1}, {239.712, -0.118}}, NoiseModel{}, rng, "n"));
+  const FineResult r = fine_calibrate(near, FineOptions{});
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("weak geometry"), std::string::npos);
+}
+
+TEST(Fine, MountTermsAreRecoveredWithin3Sigma) {
+  std::mt19937_64 rng(test::kSeed + 17);
+  Calibration truth = random_truth(rng);
+  const double arcmin = deg_to_rad(1.0 / 60);
+  truth.mount[MountTerm::IE] = 4 * arcmin;
+  truth.mount[MountTerm::CA] = -3 * arcmin;
+  truth.mount[MountTerm::NPAE] = 5 * arcmin;
+  truth.mount[MountTerm::TF] = 2 * arcmin;
+  std::vector<TruePose> poses;
+  // CA, NPAE and the heading part of T_i_t move the LOS on the sky by 1,
+  // sin E and cos E: they separate only over a wide spread of elevations.
+  for (int k = 0; k < 150; ++k)
+    poses.push_back({{test::uniform(rng, 0, 360), test::uniform(rng, -3, 3), test::uniform(rng, -3, 3)},
+                     {test::uniform(rng, 0, 360), test::uniform(rng, -10, 80)}});
+  const auto s = simulate(truth, poses, NoiseModel{}, rng);
+  FineOptions o;
+  o.terms = TermSelection::all;
+  const FineResult r = fine_calibrate(s, o);
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const double sigma = std::sqrt(r.terms_covariance(t, t));
+    EXPECT_GT(sigma, 0.0);
+    EXPECT_LT(std::abs(r.calibration.mount.term_rad[t] - truth.mount.term_rad[t]), 3 * sigma)
+        << mount_term_name(static_cast<MountTerm>(t));
+  }
+  FineOptions a;
+  a.terms = TermSelection::automatic;
+  const FineResult ra = fine_calibrate(s, a);
+  for (int t = 0; t < kMountTermCount; ++t) EXPECT_TRUE(ra.terms_fitted[t]) << t;
+
+  Calibration ideal = truth;
+  ideal.mount = MountModel{};
+  const auto s0 = simulate(ideal, poses, NoiseModel{}, rng);
+  const FineResult r0 = fine_calibrate(s0, a);
+  for (int t = 0; t < kMountTermCount; ++t) EXPECT_FALSE(r0.terms_fitted[t]) << t;
+}
