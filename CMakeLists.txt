@@ -47,7 +47,8 @@ set_target_properties(tcal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 file(GLOB TCAL_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)
 add_executable(tcal_cli ${TCAL_APP_SOURCES})
 set_target_properties(tcal_cli PROPERTIES OUTPUT_NAME tcal)
-target_link_libraries(tcal_cli PRIVATE tcal CLI11::CLI11 fmt::fmt Threads::Threads tcal_warnings)
+target_link_libraries(tcal_cli PRIVATE tcal CLI11::CLI11 fmt::fmt GeographicLib::GeographicLib
+                      Threads::Threads tcal_warnings)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
