@@ -1,1 +1,151 @@
-case_dummy() { :; }
+#!/usr/bin/env bash
+# Command-line tests. Usage: cli_tests.sh CASE TCAL TESTS_DIR CARTCONVERT
+# Each case_NAME function is one CTest test (tests/CMakeLists.txt finds them).
+set -euo pipefail
+case_name=$1 TCAL=$2 TESTS=$3 CARTCONVERT=$4
+EXAMPLES="$TESTS/../examples/campaign"
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+cd "$WORK"
+
+fail() { echo "FAIL: $*" >&2; exit 1; }
+# expect_exit CODE CMD...: runs CMD, stores stdout/stderr in out/err.
+expect_exit() {
+  local want=$1; shift
+  set +e; "$@" >out 2>err; local got=$?; set -e
+  [ "$got" -eq "$want" ] || { cat err >&2; fail "exit $got, expected $want: $*"; }
+}
+expect_err() { grep -qF -- "$1" err || { cat err >&2; fail "stderr lacks: $1"; }; }
+# Absolute difference check: near A B TOL
+near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }' || fail "$1 vs $2 (tol $3)"; }
+col() { # col FILE NAME ROW -> value of column NAME in data row ROW (1-based)
+  awk -F, -v name="$2" -v row="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next }
+    NR == row + 1 { print $c }' "$1"
+}
+ident_cal() {
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]]}' > "$1"
+}
+
+case_help_and_version() {
+  expect_exit 0 "$TCAL" --help
+  grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
+  expect_exit 0 "$TCAL" --version
+  grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
+  for v in coarse fine guide display target verify simulate; do expect_exit 0 "$TCAL" "$v" --help; done
+  expect_exit 2 "$TCAL" nosuchverb
+  expect_exit 2 "$TCAL"
+}
+
+case_target_matches_cartconvert() {
+  expect_exit 0 "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200
+  head -1 out | grep -qx "target_az_deg,target_el_deg,range_m" || fail "header"
+  read -r x y z < <(echo "43.83 125.25 200" | "$CARTCONVERT" -p 9 -l 43.88 125.35 220)
+  local az el rg
+  az=$(awk -v x="$x" -v y="$y" 'BEGIN { a = atan2(x, y) * 45 / atan2(1, 1); if (a < 0) a += 360; printf "%.9f", a }')
+  el=$(awk -v x="$x" -v y="$y" -v z="$z" 'BEGIN { printf "%.9f", atan2(z, sqrt(x*x + y*y)) * 45 / atan2(1, 1) }')
+  rg=$(awk -v x="$x" -v y="$y" -v z="$z" 'BEGIN { printf "%.6f", sqrt(x*x + y*y + z*z) }')
+  near "$(col out target_az_deg 1)" "$az" 1e-7
+  near "$(col out target_el_deg 1)" "$el" 1e-7
+  near "$(col out range_m 1)" "$rg" 1e-3
+}
+
+case_target_filter_keeps_rows() {
+  printf 'name,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\r\nA,43.88,125.35,220,43.83,125.25,200\r\n# c\r\nB,0,0,0,0,0.0898315,0\r\n' > pos.csv
+  expect_exit 0 "$TCAL" target pos.csv -o res.csv
+  [ "$(wc -l < res.csv)" -eq 3 ] || fail "row count"
+  [ "$(col res.csv name 2)" = B ] || fail "pass-through column"
+  "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 > one.csv
+  [ "$(col res.csv target_az_deg 1)" = "$(col one.csv target_az_deg 1)" ] || fail "filter vs single"
+  near "$(col res.csv target_az_deg 2)" 90 1e-6
+  near "$(col res.csv range_m 2)" 10000 1
+}
+
+case_guide_display_round_trip() {
+  cat > cal.json <<'J'
+{"format":"tcal-calibration","version":1,"kind":"fine",
+ "T_i_t":[[0.99980379,0.01900001,-0.00563539],[-0.01898740,0.99980934,0.00227101],[0.00567753,-0.00216355,0.99998154]]}
+J
+  # The matrix above is rounded to 8 digits: make it a rotation to 1e-9 first.
+  /usr/bin/python3 - <<'P'
+import json, numpy as np
+c = json.load(open("cal.json")); m = np.array(c["T_i_t"]); u, s, vt = np.linalg.svd(m)
+c["T_i_t"] = (u @ vt).tolist(); json.dump(c, open("cal.json", "w"))
+P
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,89.55,0.10,-0.10,1.01,0.50\n2,181.05,2.53,0.88,177.40,1.28\n3,10,1,1,359.9999,89.99\n' > t.csv
+  expect_exit 0 "$TCAL" guide -c cal.json t.csv -o cmd.csv
+  awk -F, 'NR == 1 { print "id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg,encoder_az_deg,encoder_el_deg"; next } { print }' cmd.csv > enc.csv
+  expect_exit 0 "$TCAL" display -c cal.json enc.csv -o disp.csv
+  for r in 1 2 3; do near "$(col disp.csv error_deg "$r")" 0 1e-8; done
+  near "$(col disp.csv display_az_deg 1)" 1.01 1e-8
+}
+
+case_coarse_writes_file_and_refuses_out_of_range() {
+  expect_exit 0 "$TCAL" coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2 -o c.json
+  grep -q '"kind": "coarse"' c.json || fail "kind"
+  grep -q "heading offset" out || fail "report mentions the heading offset"
+  # α0 = (α + α')/2 = 35 digits, P_t = 85 digits, R_t = −25 digits (1 digit = 1e-5 rad)
+  local d=0.000572957795
+  /usr/bin/python3 -c "
+import json; c = json.load(open('c.json'))['coarse']
+assert abs(c['alpha0_deg'] - 35 * $d) < 1e-6, c
+assert abs(c['delta_pitch_deg'] - (85 * $d - 0.1)) < 1e-6, c
+assert abs(c['delta_roll_deg'] - (-25 * $d + 0.2)) < 1e-6, c" || fail "coarse values"
+  echo keep > c2.json
+  expect_exit 2 "$TCAL" coarse --level-az0 2500 --level-az180 0 --level-az90 0 --level-unit digits --ins-pitch 0 --ins-roll 0 -o c2.json
+  expect_err "outside the level's range"
+  [ "$(cat c2.json)" = keep ] || fail "existing output changed"
+  expect_exit 0 "$TCAL" coarse --level-az0 0.01 --level-az180 0.01 --level-az90 0 --ins-pitch 0 --ins-roll 0
+  grep -q '"format": "tcal-calibration"' out || fail "JSON on stdout without -o"
+}
+
+case_bad_csv_names_line_and_column() {
+  ident_cal cal.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n10,0,0,5,1\n10,0,0,abc,1\n' > bad.csv
+  expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
+  expect_err "bad.csv:3:8: column 'encoder_az_deg': 'abc' is not a number"
+  [ ! -e res.csv ] || fail "partial output left behind"
+  ls | grep -q tmp && fail "temporary file left behind"
+  echo precious > res.csv
+  expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
+  [ "$(cat res.csv)" = precious ] || fail "existing output lost"
+  expect_exit 2 "$TCAL" display -c cal.json missing.csv
+  expect_err "missing.csv: cannot open file"
+}
+
+case_bad_calibration_is_refused() {
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n10,0,0,5,1\n' > s.csv
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1.001]]}' > nr.json
+  expect_exit 2 "$TCAL" display -c nr.json s.csv
+  expect_err "not a rotation"
+  printf '{"format":"tcal-calibration",\n  "version": 1,,}' > mal.json
+  expect_exit 2 "$TCAL" display -c mal.json s.csv
+  expect_err "mal.json:2:16: malformed JSON"
+}
+
+case_fine_and_verify_on_example() {
+  expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" -o fine.json
+  grep -q '"input_sha256"' fine.json || fail "provenance"
+  expect_exit 0 "$TCAL" verify -c fine.json "$EXAMPLES/verify.csv" --csv table.csv
+  grep -q "result: PASS" out || fail "verification passes"
+  [ "$(wc -l < table.csv)" -eq 21 ] || fail "verify CSV rows"
+  # The fine calibration is within 0.05° of the truth the campaign came from.
+  /usr/bin/python3 -c "
+import json, numpy as np
+a = np.array(json.load(open('fine.json'))['T_i_t']); b = np.array(json.load(open('$EXAMPLES/truth.json'))['T_i_t'])
+ang = np.degrees(np.arccos(min(1.0, (np.trace(a @ b.T) - 1) / 2)))
+assert ang < 0.05, ang" || fail "fine far from truth"
+  expect_exit 1 "$TCAL" verify -c fine.json "$EXAMPLES/verify.csv" --threshold 0.001
+  grep -q "result: FAIL" out || fail "tight threshold fails"
+}
+
+case_fine_paper_method_needs_three() {
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --method paper -o p.json
+  expect_err "exactly three sightings"
+  [ ! -e p.json ] || fail "output left behind"
+  head -4 "$EXAMPLES/sightings.csv" > three.csv
+  expect_exit 0 "$TCAL" fine three.csv --method paper -o p.json
+  grep -q '"eq11_orthogonality_error"' p.json || fail "eq. 11 departure reported"
+}
+
+"case_$case_name"
+echo "ok: $case_name"
