@@ -1,0 +1,58 @@
+// Speed of guidance, display and the fine calibration (Google Benchmark).
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "tcal/angle.hpp"
+#include "tcal/fine.hpp"
+#include "tcal/pointing.hpp"
+#include "tcal/simulate.hpp"
+
+using namespace tcal;
+
+namespace {
+Calibration calibration(bool terms) {
+  Calibration c;
+  c.T_i_t = euler_to_matrix({0.02, -0.003, 0.001});
+  if (terms)
+    for (auto& t : c.mount.term_rad) t = deg_to_rad(0.03);
+  return c;
+}
+
+void BM_Guide(benchmark::State& st) {
+  const Calibration c = calibration(st.range(0) != 0);
+  const Attitude att{123.4, 1.2, -0.7};
+  double az = 0;
+  for (auto _ : st) {
+    az += 0.001;
+    benchmark::DoNotOptimize(guide(c, att, {az, 1.5}));
+  }
+}
+BENCHMARK(BM_Guide)->Arg(0)->Arg(1)->ArgName("terms");
+
+void BM_Display(benchmark::State& st) {
+  const Calibration c = calibration(st.range(0) != 0);
+  const Attitude att{123.4, 1.2, -0.7};
+  double az = 0;
+  for (auto _ : st) {
+    az += 0.001;
+    benchmark::DoNotOptimize(display(c, att, {az, 1.5}));
+  }
+}
+BENCHMARK(BM_Display)->Arg(0)->Arg(1)->ArgName("terms");
+
+void BM_Fine(benchmark::State& st) {
+  std::mt19937_64 rng(7);
+  const Calibration truth = calibration(false);
+  std::vector<Sighting> s;
+  for (const auto& p : field_poses(rng, static_cast<int>(st.range(0)), 40.0, 2.5, 3, 20.0))
+    s.push_back(simulate_sighting(truth, p, NoiseModel{}, rng, "s"));
+  FineOptions o;
+  o.terms = TermSelection::none;
+  for (auto _ : st) benchmark::DoNotOptimize(fine_calibrate(s, o));
+  st.SetComplexityN(st.range(0));
+}
+BENCHMARK(BM_Fine)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond)->Complexity();
+}  // namespace
+
+BENCHMARK_MAIN();
