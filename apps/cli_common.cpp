@@ -61,4 +61,13 @@ void add_refraction_option(CLI::App& cmd, double& k) {
       ->check(CLI::Range(-1.0, 1.0));
 }
 
+void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,
+                                   const std::string& input_name, const std::string& input_help) {
+  cmd.add_option("--calibration,-c", o.calibration, "calibration JSON (coarse or fine)")
+      ->required();
+  cmd.add_option(input_name, o.input, input_help + " ('-' for standard input)")->required();
+  cmd.add_option("-o,--output", o.output, "output CSV (default: standard output)");
+  add_refraction_option(cmd, o.refraction_k);
+}
+
 }  // namespace tcal::cli

@@ -33,11 +33,20 @@ std::unique_ptr<std::istream> open_input(const std::string& path);
 /// overwritten where the input already has them) to what `compute` returns
 /// for the row. Nothing is left at `output` if anything fails.
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
-                const std::vector<std::string>& added,
-                const std::function<void(CsvReader&)>& bind,
+                const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,
                 const std::function<void(const CsvRow&, std::vector<std::string>&)>& compute);
 
 /// Adds `--refraction-k` to a verb.
 void add_refraction_option(CLI::App& cmd, double& k);
+
+/// The options of the verbs that run a calibration over a CSV (guide,
+/// display): `--calibration`, the input CSV, `-o`, `--refraction-k`.
+struct CalibratedFilterOptions {
+  std::string calibration, input;
+  std::optional<std::string> output;
+  double refraction_k = 0.0;
+};
+void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,
+                                   const std::string& input_name, const std::string& input_help);
 
 }  // namespace tcal::cli

@@ -9,23 +9,13 @@
 namespace tcal::cli {
 
 void register_display(CLI::App& app, Action& action) {
-  struct Opts {
-    std::string calibration, input;
-    std::optional<std::string> output;
-    double refraction_k = 0.0;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CalibratedFilterOptions>();
   auto* cmd = app.add_subcommand(
       "display",
       "target angles in n (display_az_deg, display_el_deg) from encoder readings, and their "
       "errors where the target is known");
-  cmd->add_option("--calibration,-c", o->calibration, "calibration JSON (coarse or fine)")
-      ->required();
-  cmd->add_option("SIGHTINGS.csv", o->input,
-                  "CSV with INS attitude and encoder readings ('-' for standard input)")
-      ->required();
-  cmd->add_option("-o,--output", o->output, "output CSV (default: standard output)");
-  add_refraction_option(*cmd, o->refraction_k);
+  add_calibrated_filter_options(*cmd, *o, "SIGHTINGS.csv",
+                                "CSV with INS attitude and encoder readings");
   cmd->callback([o, &action] {
     action = [o] {
       const Calibration cal = read_calibration(o->calibration);
@@ -33,7 +23,9 @@ void register_display(CLI::App& app, Action& action) {
       filter_csv(
           o->input, o->output,
           {"display_az_deg", "display_el_deg", "error_az_deg", "error_el_deg", "error_deg"},
-          [&](CsvReader& r) { parser.emplace(r, SightingRequirements{true, false, o->refraction_k}); },
+          [&](CsvReader& r) {
+            parser.emplace(r, SightingRequirements{true, false, o->refraction_k});
+          },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
             const AzElDeg shown = display(cal, s.attitude, *s.encoder);

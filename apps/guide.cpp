@@ -9,28 +9,20 @@
 namespace tcal::cli {
 
 void register_guide(CLI::App& app, Action& action) {
-  struct Opts {
-    std::string calibration, input;
-    std::optional<std::string> output;
-    double refraction_k = 0.0;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<CalibratedFilterOptions>();
   auto* cmd = app.add_subcommand(
       "guide", "encoder commands (command_az_deg, command_el_deg) for the targets of a CSV");
-  cmd->add_option("--calibration,-c", o->calibration, "calibration JSON (coarse or fine)")
-      ->required();
-  cmd->add_option("TARGETS.csv", o->input, "CSV with INS attitude and target angles or positions "
-                                           "('-' for standard input)")
-      ->required();
-  cmd->add_option("-o,--output", o->output, "output CSV (default: standard output)");
-  add_refraction_option(*cmd, o->refraction_k);
+  add_calibrated_filter_options(*cmd, *o, "TARGETS.csv",
+                                "CSV with INS attitude and target angles or positions");
   cmd->callback([o, &action] {
     action = [o] {
       const Calibration cal = read_calibration(o->calibration);
       std::optional<SightingParser> parser;
       filter_csv(
           o->input, o->output, {"command_az_deg", "command_el_deg"},
-          [&](CsvReader& r) { parser.emplace(r, SightingRequirements{false, true, o->refraction_k}); },
+          [&](CsvReader& r) {
+            parser.emplace(r, SightingRequirements{false, true, o->refraction_k});
+          },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
             const AzElDeg cmd = guide(cal, s.attitude, *s.target_n);
