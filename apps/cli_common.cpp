@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "tcal/atomic_file.hpp"
+#include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
 
 namespace tcal::cli {
@@ -59,6 +60,20 @@ void add_refraction_option(CLI::App& cmd, double& k) {
                  "terrestrial refraction coefficient for targets given by positions "
                  "(0 = off, ~0.13 by day)")
       ->check(CLI::Range(-1.0, 1.0));
+}
+
+std::ostream& report_stream(const std::optional<std::string>& output) {
+  return output ? std::cout : std::cerr;
+}
+
+void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
+                      std::ostream& report) {
+  if (output) {
+    write_calibration(cal, *output);
+    report << "wrote " << *output << "\n";
+  } else {
+    std::cout << calibration_to_json(cal);
+  }
 }
 
 void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tcal/calibration.hpp"
 #include "tcal/csv.hpp"
 
 namespace tcal::cli {
@@ -35,6 +36,15 @@ std::unique_ptr<std::istream> open_input(const std::string& path);
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
                 const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,
                 const std::function<void(const CsvRow&, std::vector<std::string>&)>& compute);
+
+/// Where a calibrating verb (coarse, fine) prints its report: standard
+/// output when the calibration goes to a file, else standard error, since
+/// standard output then carries the JSON.
+std::ostream& report_stream(const std::optional<std::string>& output);
+/// Writes `cal` atomically to `output` (and says so on `report`), or as JSON
+/// to standard output when no file is given.
+void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
+                      std::ostream& report);
 
 /// Adds `--refraction-k` to a verb.
 void add_refraction_option(CLI::App& cmd, double& k);

@@ -100,7 +100,7 @@ void register_coarse(CLI::App& app, Action& action) {
       cal.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
                                  {"command", "coarse"}};
 
-      std::ostream& report = o->output ? std::cout : std::cerr;
+      std::ostream& report = report_stream(o->output);
       report << fmt::format(
           "coarse calibration (level readings, SPEC section 2)\n"
           "  LOS elevation at encoder {:.6f}°: alpha0 = {:+.6f}°  (small-angle {:+.6f}°)\n"
@@ -115,12 +115,7 @@ void register_coarse(CLI::App& app, Action& action) {
           o->encoder_el, r.alpha0_deg, r.alpha0_small_deg, r.elevation_index_deg, r.pitch_t_deg,
           r.pitch_t_small_deg, r.roll_t_deg, r.roll_t_small_deg, r.delta_pitch_deg,
           r.delta_roll_deg, az_band, o->heading_tol, o->fov, q * 3600, el_sigma * 3600, q * 3600);
-      if (o->output) {
-        write_calibration(cal, *o->output);
-        report << "wrote " << *o->output << "\n";
-      } else {
-        std::cout << calibration_to_json(cal);
-      }
+      emit_calibration(cal, o->output, report);
       return 0;
     };
   });

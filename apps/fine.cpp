@@ -183,7 +183,7 @@ void register_fine(CLI::App& app, Action& action) {
           {"input_sha256", o->input == "-" ? std::string() : sha256_file_hex(o->input)},
           {"time_utc", utc_now()}};
 
-      std::ostream& rep = o->output ? std::cout : std::cerr;
+      std::ostream& rep = report_stream(o->output);
       rep << fmt::format("fine calibration ({}), {} sightings, {} used\n", to_string(r.method),
                          s.size(), r.used);
       rep << fmt::format("  T_i_t angles (eq. 3): alpha {:+.6f}° ± {:.6f}°, beta {:+.6f}° ± {:.6f}°, "
@@ -220,12 +220,7 @@ void register_fine(CLI::App& app, Action& action) {
       if (r.residuals.size() > shown)
         rep << fmt::format("  ... {} more rows in the calibration file\n", r.residuals.size() - shown);
       for (const auto& w : r.warnings) rep << "warning: " << w << "\n";
-      if (o->output) {
-        write_calibration(cal, *o->output);
-        rep << "wrote " << *o->output << "\n";
-      } else {
-        std::cout << calibration_to_json(cal);
-      }
+      emit_calibration(cal, o->output, rep);
       return 0;
     };
   });

@@ -19,27 +19,25 @@ Calibration calibration(bool terms) {
   return c;
 }
 
-void BM_Guide(benchmark::State& st) {
+/// One pointing call per iteration, sweeping the azimuth; `op` is guide or display.
+template <typename Op>
+void BM_Pointing(benchmark::State& st, Op op) {
   const Calibration c = calibration(st.range(0) != 0);
   const Attitude att{123.4, 1.2, -0.7};
   double az = 0;
   for (auto _ : st) {
     az += 0.001;
-    benchmark::DoNotOptimize(guide(c, att, {az, 1.5}));
+    benchmark::DoNotOptimize(op(c, att, AzElDeg{az, 1.5}));
   }
 }
-BENCHMARK(BM_Guide)->Arg(0)->Arg(1)->ArgName("terms");
-
-void BM_Display(benchmark::State& st) {
-  const Calibration c = calibration(st.range(0) != 0);
-  const Attitude att{123.4, 1.2, -0.7};
-  double az = 0;
-  for (auto _ : st) {
-    az += 0.001;
-    benchmark::DoNotOptimize(display(c, att, {az, 1.5}));
-  }
-}
-BENCHMARK(BM_Display)->Arg(0)->Arg(1)->ArgName("terms");
+const auto kGuide = [](const Calibration& c, const Attitude& a, const AzElDeg& x) {
+  return guide(c, a, x);
+};
+const auto kDisplay = [](const Calibration& c, const Attitude& a, const AzElDeg& x) {
+  return display(c, a, x);
+};
+BENCHMARK_CAPTURE(BM_Pointing, guide, kGuide)->Arg(0)->Arg(1)->ArgName("terms");
+BENCHMARK_CAPTURE(BM_Pointing, display, kDisplay)->Arg(0)->Arg(1)->ArgName("terms");
 
 void BM_Fine(benchmark::State& st) {
   std::mt19937_64 rng(7);

@@ -348,9 +348,7 @@ Geometry geometry_of(const std::vector<Obs>& obs) {
     return std::pair{best, arg};
   };
   const auto [d1, far1] = farthest(obs.front().T_n_i * obs.front().u_n);
-  const auto [d2, far2] = farthest(far1);
-  (void)far2;
-  g.max_separation_deg = std::max(d1, d2);
+  g.max_separation_deg = std::max(d1, farthest(far1).first);
   const Attitude& a0 = obs.front().s->attitude;
   for (const auto& o : obs) {
     const Attitude& a = o.s->attitude;

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include "tcal/angle.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
@@ -58,25 +60,18 @@ TEST(CalibrationJson, BadFilesAreRefusedWithLocation) {
       "c.json:2:1: 'version': unsupported version 2 (this tcal reads version 1)");
   EXPECT_EQ(error_of(R"({"format":"tcal-calibration","version":1,"kind":"odd","T_i_t":[]})"),
             "c.json:1:42: 'kind': expected \"fine\" or \"coarse\", got \"odd\"");
-  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
-                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1.000001]]})")
-                .find("'T_i_t': not a rotation"),
-            std::string::npos);
-  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
-                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,-1]]})")
-                .find("not a rotation"),
-            std::string::npos);
-  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
-                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,"x"]]})")
-                .find("expected a number"),
-            std::string::npos);
-  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"coarse",)"
-                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})")
-                .find("needs the object 'coarse'"),
-            std::string::npos);
-  EXPECT_NE(error_of(R"({"format":"tcal-calibration","version":1,"kind":"fine",)"
-                     R"("T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"XX_deg":1}})")
-                .find("unknown mount term"),
-            std::string::npos);
+  // Files whose message is checked by a fragment: (body after "kind", fragment).
+  const std::pair<const char*, const char*> cases[] = {
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1.000001]]})", "'T_i_t': not a rotation"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,-1]]})", "not a rotation"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,"x"]]})", "expected a number"},
+      {R"("coarse","T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})", "needs the object 'coarse'"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"XX_deg":1}})", "unknown mount term"},
+  };
+  for (const auto& [body, fragment] : cases)
+    EXPECT_NE(error_of(std::string(R"({"format":"tcal-calibration","version":1,"kind":)") + body)
+                  .find(fragment),
+              std::string::npos)
+        << body;
   EXPECT_EQ(error_of("[1,2]"), "c.json:1:1: a calibration must be a JSON object");
 }
