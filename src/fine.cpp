@@ -53,16 +53,56 @@ namespace {
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
+using Terms = std::array<double, kMountTermCount>;
+
 /// One sighting prepared for the fit.
 struct Obs {
   const Sighting* s = nullptr;
   Mat3 T_n_i;
-  Vec3 u_n, east_n, up_n;   // target direction and its sky basis in n
+  Vec3 u_n;                 // target direction in n
+  Vec3 u_i;                 // target direction in i: T_n_i u_n
+  /// ∂u_i per radian of INS heading, pitch, roll, and of the target moved
+  /// east and up on the sky: fixed by the data, so computed once.
+  Eigen::Matrix<double, 3, 5> G;
   double az = 0, el = 0;    // encoder readings, rad
-  Vec3 e_az, e_el;          // tangent basis at the measured LOS (ideal mount)
+  Eigen::Matrix<double, 2, 3> E;  // rows: tangent basis (az, el) at the measured LOS
   double sigma_target = 0;  // rad, each axis on the sky
   Eigen::Matrix2d W = Eigen::Matrix2d::Identity();  // whitening: W Σ Wᵀ = I
+
+  /// The measured LOS under `terms` and its derivatives in encoder az, el,
+  /// cached for the last terms asked for: the fit evaluates them for fixed
+  /// terms far more often than the terms change, and each costs trig.
+  struct Measured {
+    Vec3 w = Vec3::Zero();
+    Eigen::Matrix<double, 3, 2> dw = Eigen::Matrix<double, 3, 2>::Zero();
+  };
+  const Measured& measured(const Terms& terms) const;
+
+ private:
+  mutable Terms cached_terms_{NAN, NAN, NAN, NAN};
+  mutable Measured cached_;
 };
+
+const Obs::Measured& Obs::measured(const Terms& terms) const {
+  if (terms == cached_terms_) return cached_;
+  cached_terms_ = terms;
+  mount_los(terms.data(), az, el, cached_.w.data());
+  if (std::all_of(terms.begin(), terms.end(), [](double t) { return t == 0.0; })) {
+    // Ideal turntable: ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
+    cached_.dw.col(0) = std::cos(el) * E.row(0).transpose();
+    cached_.dw.col(1) = E.row(1).transpose();
+  } else {
+    constexpr double h = 1e-6;  // central differences, error ~1e-12 relative
+    Vec3 p, m;
+    mount_los(terms.data(), az + h, el, p.data());
+    mount_los(terms.data(), az - h, el, m.data());
+    cached_.dw.col(0) = (p - m) / (2 * h);
+    mount_los(terms.data(), az, el + h, p.data());
+    mount_los(terms.data(), az, el - h, m.data());
+    cached_.dw.col(1) = (p - m) / (2 * h);
+  }
+  return cached_;
+}
 
 /// Parameters: T_i_t as an Eigen quaternion (x, y, z, w) and the mount terms.
 struct Params {
@@ -76,75 +116,71 @@ struct Params {
   }
 };
 
-/// Residual (tangent plane at the measured LOS), unwhitened, radians.
+/// Residual (tangent plane at the measured LOS), unwhitened, radians; the
+/// generic form for Ceres' automatic differentiation.
 template <typename T>
-void residual(const Obs& o, const T* q, const T* terms, const Vec3& u_i, T* r) {
+void residual(const Obs& o, const T* q, const T* terms, T* r) {
   const Eigen::Quaternion<T> Q(q[3], q[0], q[1], q[2]);
-  const Eigen::Matrix<T, 3, 1> v = Q * u_i.cast<T>();
+  const Eigen::Matrix<T, 3, 1> v = Q * o.u_i.cast<T>();
   T w[3];
   mount_los(terms, T(o.az), T(o.el), w);
   const Eigen::Matrix<T, 3, 1> d(v[0] - w[0], v[1] - w[1], v[2] - w[2]);
-  r[0] = o.e_az.cast<T>().dot(d);
-  r[1] = o.e_el.cast<T>().dot(d);
+  r[0] = o.E.row(0).cast<T>().dot(d);
+  r[1] = o.E.row(1).cast<T>().dot(d);
 }
 
 struct SightingCost {
   const Obs* o;
-  Vec3 u_i;
   template <typename T>
   bool operator()(const T* q, const T* terms, T* out) const {
     T r[2];
-    residual(*o, q, terms, u_i, r);
+    residual(*o, q, terms, r);
     out[0] = o->W(0, 0) * r[0] + o->W(0, 1) * r[1];
     out[1] = o->W(1, 0) * r[0] + o->W(1, 1) * r[1];
     return true;
   }
 };
 
-Eigen::Vector2d residual_at(const Obs& o, const Params& p, const Mat3& T_n_i, const Vec3& u_n,
-                            double daz = 0, double del = 0) {
-  Obs oo = o;
-  oo.az += daz;
-  oo.el += del;
-  Eigen::Vector2d r;
-  residual(oo, p.q.data(), p.terms.data(), T_n_i * u_n, r.data());
-  return r;
+/// The cost when no mount term is fitted: the measured LOS is a constant
+/// (cached per sighting), so only the rotation is differentiated.
+struct RotationCost {
+  const Obs* o;
+  Vec3 w;
+  template <typename T>
+  bool operator()(const T* q, T* out) const {
+    const Eigen::Quaternion<T> Q(q[3], q[0], q[1], q[2]);
+    const Eigen::Matrix<T, 3, 1> d = Q * o->u_i.cast<T>() - w.cast<T>();
+    const T r0 = o->E.row(0).cast<T>().dot(d), r1 = o->E.row(1).cast<T>().dot(d);
+    out[0] = o->W(0, 0) * r0 + o->W(0, 1) * r1;
+    out[1] = o->W(1, 0) * r0 + o->W(1, 1) * r1;
+    return true;
+  }
+};
+
+/// Residual of `o` for the rotation `R` = T_i_t and the mount terms.
+Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms) {
+  return o.E * (R * o.u_i - o.measured(terms).w);
 }
 
-/// Σ of the residual under the noise model, by central differences of the
-/// residual in each error source (the model is smooth; h = 1e-6 rad keeps
-/// the truncation error at ~1e-12 relative).
-Eigen::Matrix2d residual_covariance(const Obs& o, const Params& p, const NoiseModel& nm) {
-  constexpr double h = 1e-6;
+/// Σ of the residual under the noise model: each error source moves the
+/// predicted LOS by R·∂u_i (INS attitude, target) or the measured one by
+/// ∂w (encoders), projected on the tangent basis; the tracker adds σ²·I.
+Eigen::Matrix2d residual_covariance(const Obs& o, const Mat3& R, const Terms& terms,
+                                    const NoiseModel& nm) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
-  auto add = [&](const Eigen::Vector2d& plus, const Eigen::Vector2d& minus, double sigma) {
-    const Eigen::Vector2d g = (plus - minus) / (2 * h) * sigma;
-    S += g * g.transpose();
-  };
-  const Attitude& a = o.s->attitude;
-  const double hd = rad_to_deg(h);
-  auto att_res = [&](double dH, double dP, double dR) {
-    return residual_at(o, p, T_n_i_from_attitude({a.heading_deg + dH, a.pitch_deg + dP,
-                                                  a.roll_deg + dR}),
-                       o.u_n);
-  };
-  add(att_res(hd, 0, 0), att_res(-hd, 0, 0), deg_to_rad(nm.heading_deg));
-  add(att_res(0, hd, 0), att_res(0, -hd, 0), deg_to_rad(nm.pitch_deg));
-  add(att_res(0, 0, hd), att_res(0, 0, -hd), deg_to_rad(nm.roll_deg));
-  auto tgt_res = [&](const Vec3& du) {
-    return residual_at(o, p, o.T_n_i, (o.u_n + du).normalized());
-  };
-  add(tgt_res(h * o.east_n), tgt_res(-h * o.east_n), o.sigma_target);
-  add(tgt_res(h * o.up_n), tgt_res(-h * o.up_n), o.sigma_target);
-  const double se = deg_to_rad(nm.encoder_deg);
-  add(residual_at(o, p, o.T_n_i, o.u_n, h, 0), residual_at(o, p, o.T_n_i, o.u_n, -h, 0), se);
-  add(residual_at(o, p, o.T_n_i, o.u_n, 0, h), residual_at(o, p, o.T_n_i, o.u_n, 0, -h), se);
+  const Eigen::Matrix<double, 2, 5> J = o.E * R * o.G;
+  const double sigma[5] = {deg_to_rad(nm.heading_deg), deg_to_rad(nm.pitch_deg),
+                           deg_to_rad(nm.roll_deg), o.sigma_target, o.sigma_target};
+  for (int j = 0; j < 5; ++j) S += (J.col(j) * J.col(j).transpose()) * (sigma[j] * sigma[j]);
+  const Eigen::Matrix2d Jw = o.E * o.measured(terms).dw;
+  S += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
   return S;
 }
 
 void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm) {
+  const Mat3 R = p.R();
   for (auto& o : obs) {
-    const Eigen::Matrix2d S = residual_covariance(o, p, nm);
+    const Eigen::Matrix2d S = residual_covariance(o, R, p.terms, nm);
     const Eigen::LLT<Eigen::Matrix2d> llt(S);
     if (llt.info() != Eigen::Success || !(S.determinant() > 0))
       throw ModelError("the noise model gives a zero variance; make some noise figure positive");
@@ -152,9 +188,8 @@ void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& 
   }
 }
 
-double normalized2(const Obs& o, const Params& p) {
-  const Eigen::Vector2d r = o.W * residual_at(o, p, o.T_n_i, o.u_n);
-  return r.squaredNorm();
+double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
+  return (o.W * residual_of(o, R, terms)).squaredNorm();
 }
 
 std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm) {
@@ -169,14 +204,25 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
     o.T_n_i = T_n_i_from_attitude(s.attitude);
     const double A = deg_to_rad(s.target_n->az_deg), E = deg_to_rad(s.target_n->el_deg);
     o.u_n = direction_from_azel_rad(A, E);
-    o.east_n = Vec3(std::cos(A), -std::sin(A), 0);
-    o.up_n = o.u_n.cross(o.east_n).normalized() * -1.0;
-    if (o.up_n.z() < 0) o.up_n = -o.up_n;
+    o.u_i = o.T_n_i * o.u_n;
+    const Vec3 east_n(std::cos(A), -std::sin(A), 0);
+    const Vec3 up_n = east_n.cross(o.u_n);  // unit, towards the zenith
+    // Attitude sensitivities by central differences (the attitude enters
+    // through eq. 7's trig; h = 1e-6 rad keeps the error at ~1e-12 relative).
+    constexpr double h = 1e-6;
+    const double hd = rad_to_deg(h);
+    const Attitude& a = s.attitude;
+    auto d_att = [&](double dH, double dP, double dR) -> Vec3 {
+      const Mat3 plus = T_n_i_from_attitude({a.heading_deg + dH, a.pitch_deg + dP, a.roll_deg + dR});
+      const Mat3 minus = T_n_i_from_attitude({a.heading_deg - dH, a.pitch_deg - dP, a.roll_deg - dR});
+      const Vec3 up = plus * o.u_n, down = minus * o.u_n;
+      return (up - down) / (2 * h);
+    };
+    o.G << d_att(hd, 0, 0), d_att(0, hd, 0), d_att(0, 0, hd), o.T_n_i * east_n, o.T_n_i * up_n;
     o.az = deg_to_rad(s.encoder->az_deg);
     o.el = deg_to_rad(s.encoder->el_deg);
-    o.e_az = Vec3(std::cos(o.az), -std::sin(o.az), 0);
-    o.e_el = Vec3(-std::sin(o.el) * std::sin(o.az), -std::sin(o.el) * std::cos(o.az),
-                  std::cos(o.el));
+    o.E << std::cos(o.az), -std::sin(o.az), 0,  //
+        -std::sin(o.el) * std::sin(o.az), -std::sin(o.el) * std::cos(o.az), std::cos(o.el);
     o.sigma_target = s.range_m ? std::sqrt(2.0) * nm.position_m / *s.range_m
                                : deg_to_rad(nm.target_angle_deg);
     obs.push_back(o);
@@ -184,20 +230,13 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
   return obs;
 }
 
-/// Measured LOS in t under the mount terms.
-Vec3 measured_los(const Obs& o, const std::array<double, kMountTermCount>& terms) {
-  Vec3 w;
-  mount_los(terms.data(), o.az, o.el, w.data());
-  return w;
-}
-
 WahbaSolution weighted_svd(const std::vector<Obs>& obs, const std::vector<std::size_t>& idx,
                            const std::array<double, kMountTermCount>& terms) {
   std::vector<Vec3> a, b;
   std::vector<double> w;
   for (std::size_t k : idx) {
-    a.push_back(obs[k].T_n_i * obs[k].u_n);
-    b.push_back(measured_los(obs[k], terms));
+    a.push_back(obs[k].u_i);
+    b.push_back(obs[k].measured(terms).w);
     // Weight ∝ 1/σ² of the sighting: trace of the whitening gives Σ⁻¹'s trace.
     w.push_back((obs[k].W.transpose() * obs[k].W).trace() / 2);
   }
@@ -229,24 +268,29 @@ bool solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
            Eigen::MatrixXd* cov, bool optimize = true) {
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::TAKE_OWNERSHIP;
-  po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss serves every block
   ceres::Problem problem(po);
-  std::vector<Vec3> u_i(obs.size());
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!mask[k]) continue;
-    u_i[k] = obs[k].T_n_i * obs[k].u_n;
-    auto* cost = new ceres::AutoDiffCostFunction<SightingCost, 2, 4, kMountTermCount>(
-        new SightingCost{&obs[k], u_i[k]});
-    problem.AddResidualBlock(cost, robust_loss ? new ceres::CauchyLoss(3.0) : nullptr, p.q.data(),
-                             p.terms.data());
-  }
-  problem.SetManifold(p.q.data(), new ceres::EigenQuaternionManifold);
+  ceres::CauchyLoss cauchy(3.0);
+  ceres::LossFunction* loss = robust_loss ? &cauchy : nullptr;
   std::vector<int> fixed;
   for (int t = 0; t < kMountTermCount; ++t)
     if (!fit_terms[t]) fixed.push_back(t);
   const int nterms = kMountTermCount - static_cast<int>(fixed.size());
-  if (nterms == 0) problem.SetParameterBlockConstant(p.terms.data());
-  else if (!fixed.empty())
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!mask[k]) continue;
+    if (nterms == 0) {
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationCost, 2, 4>(
+                                   new RotationCost{&obs[k], obs[k].measured(p.terms).w}),
+                               loss, p.q.data());
+    } else {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<SightingCost, 2, 4, kMountTermCount>(
+              new SightingCost{&obs[k]}),
+          loss, p.q.data(), p.terms.data());
+    }
+  }
+  problem.SetManifold(p.q.data(), new ceres::EigenQuaternionManifold);
+  if (nterms > 0 && !fixed.empty())
     problem.SetManifold(p.terms.data(), new ceres::SubsetManifold(kMountTermCount, fixed));
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -286,7 +330,8 @@ bool solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
 
 /// Start of the robust fit: the pair of sightings whose two-direction SVD
 /// rotation explains the most sightings (all pairs up to 60 sightings, else
-/// 400 seeded random pairs).
+/// 400 seeded random pairs; each candidate scored on at most 2000 sightings
+/// spread evenly over the data, which keeps the start O(N)).
 Params consensus_start(const std::vector<Obs>& obs, const Params& seed, double chi2_cut,
                        unsigned rng_seed) {
   const std::size_t n = obs.size();
@@ -302,20 +347,21 @@ Params consensus_start(const std::vector<Obs>& obs, const Params& seed, double c
       if (a != b) pairs.emplace_back(a, b);
     }
   }
+  constexpr std::size_t kScored = 2000;
+  const std::size_t stride = std::max<std::size_t>(1, n / kScored);
   Params best = seed;
   std::size_t best_count = 0;
   double best_cost = INFINITY;
   for (const auto& [a, b] : pairs) {
-    const Vec3 ia = obs[a].T_n_i * obs[a].u_n, ib = obs[b].T_n_i * obs[b].u_n;
-    if (ia.cross(ib).norm() < deg_to_rad(1.0)) continue;  // too parallel to fix a rotation
+    if (obs[a].u_i.cross(obs[b].u_i).norm() < deg_to_rad(1.0)) continue;  // too parallel
     const WahbaSolution w = weighted_svd(obs, {a, b}, seed.terms);
     if (!w.ok) continue;
     Params p = seed;
     p.set_R(w.R);
     std::size_t count = 0;
     double cost = 0;
-    for (const auto& o : obs) {
-      const double d2 = normalized2(o, p);
+    for (std::size_t k = 0; k < n; k += stride) {
+      const double d2 = normalized2(obs[k], w.R, seed.terms);
       if (d2 < chi2_cut) ++count;
       cost += std::min(d2, chi2_cut);
     }
@@ -341,13 +387,12 @@ Geometry geometry_of(const std::vector<Obs>& obs) {
     double best = -1;
     Vec3 arg = from;
     for (const auto& o : obs) {
-      const Vec3 d = o.T_n_i * o.u_n;
-      const double a = angle_between_deg(from, d);
-      if (a > best) best = a, arg = d;
+      const double a = angle_between_deg(from, o.u_i);
+      if (a > best) best = a, arg = o.u_i;
     }
     return std::pair{best, arg};
   };
-  const auto [d1, far1] = farthest(obs.front().T_n_i * obs.front().u_n);
+  const auto [d1, far1] = farthest(obs.front().u_i);
   g.max_separation_deg = std::max(d1, farthest(far1).first);
   const Attitude& a0 = obs.front().s->attitude;
   for (const auto& o : obs) {
@@ -390,15 +435,16 @@ void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f) 
   double sum2 = 0;
   out.chi2 = 0;
   out.used = 0;
+  const Mat3 R = f.p.R();
   for (std::size_t k = 0; k < obs.size(); ++k) {
-    const Eigen::Vector2d r = residual_at(obs[k], f.p, obs[k].T_n_i, obs[k].u_n);
+    const Eigen::Vector2d r = residual_of(obs[k], R, f.p.terms);
     SightingResidual sr;
     sr.id = obs[k].s->id;
     sr.line = obs[k].s->line;
     sr.az_deg = rad_to_deg(r[0]);
     sr.el_deg = rad_to_deg(r[1]);
     sr.total_deg = rad_to_deg(r.norm());
-    sr.normalized = std::sqrt(normalized2(obs[k], f.p));
+    sr.normalized = (obs[k].W * r).norm();
     sr.outlier = !f.inlier[k];
     if (f.inlier[k]) {
       sum2 += r.squaredNorm();
@@ -411,26 +457,42 @@ void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f) 
   out.rms_deg = out.used ? rad_to_deg(std::sqrt(sum2 / out.used)) : 0.0;
 }
 
-/// Robust or plain fit with a given set of fitted terms.
+/// Number of sightings that pass the residual test under `p`.
+std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double cut) {
+  const Mat3 R = p.R();
+  std::size_t c = 0;
+  for (const auto& o : obs) c += normalized2(o, R, p.terms) < cut;
+  return c;
+}
+
+/// Robust or plain fit with a given set of fitted terms. Without `warm`, it
+/// starts from the weighted SVD (or the consensus start when robust); with
+/// `warm`, from that fit's parameters (term selection, where each candidate
+/// differs from the current fit by one term).
 Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt,
-            const std::array<bool, kMountTermCount>& fit_terms, bool ml) {
+            const std::array<bool, kMountTermCount>& fit_terms, bool ml,
+            const Fit* warm = nullptr) {
   const std::size_t n = obs.size();
   Fit f;
-  f.p.terms = opt.mount_seed.term_rad;
-  f.inlier.assign(n, true);
-  update_whitening(obs, f.p, opt.noise);
-  std::vector<std::size_t> all(n);
-  std::iota(all.begin(), all.end(), 0);
-  f.p.set_R(weighted_svd(obs, all, f.p.terms).R);
-  update_whitening(obs, f.p, opt.noise);
-  if (opt.robust) {
-    const Params cons = consensus_start(obs, f.p, opt.outlier_chi2, opt.seed);
-    auto inliers = [&](const Params& p) {
-      std::size_t c = 0;
-      for (const auto& o : obs) c += normalized2(o, p) < opt.outlier_chi2;
-      return c;
-    };
-    if (inliers(cons) > inliers(f.p)) f.p = cons;
+  if (warm) {
+    // Parameters only: the warm fit's inlier set was judged without the
+    // candidate term, which makes good sightings look like outliers; the
+    // Cauchy loss of the first round re-judges every sighting.
+    f.p = warm->p;
+    f.inlier.assign(n, true);
+  } else {
+    f.p.terms = opt.mount_seed.term_rad;
+    f.inlier.assign(n, true);
+    update_whitening(obs, f.p, opt.noise);
+    std::vector<std::size_t> all(n);
+    std::iota(all.begin(), all.end(), 0);
+    f.p.set_R(weighted_svd(obs, all, f.p.terms).R);
+    update_whitening(obs, f.p, opt.noise);
+    if (opt.robust) {
+      const Params cons = consensus_start(obs, f.p, opt.outlier_chi2, opt.seed);
+      if (count_inliers(obs, cons, opt.outlier_chi2) > count_inliers(obs, f.p, opt.outlier_chi2))
+        f.p = cons;
+    }
   }
   for (int round = 0; round < 8; ++round) {
     update_whitening(obs, f.p, opt.noise);
@@ -442,7 +504,9 @@ Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt,
     if (!opt.robust) break;
     std::vector<bool> next(n);
     std::size_t kept = 0;
-    for (std::size_t k = 0; k < n; ++k) kept += next[k] = normalized2(obs[k], f.p) < opt.outlier_chi2;
+    const Mat3 R = f.p.R();
+    for (std::size_t k = 0; k < n; ++k)
+      kept += next[k] = normalized2(obs[k], R, f.p.terms) < opt.outlier_chi2;
     if (kept < 2) break;  // the noise model is far too tight: keep everyone
     if (next == f.inlier && round > 0) break;
     f.inlier = next;
@@ -454,8 +518,9 @@ Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt,
   f.cov = cov;
   f.cov_ok = cov.size() > 0;
   f.chi2 = f.capped_chi2 = 0;
+  const Mat3 R = f.p.R();
   for (std::size_t k = 0; k < n; ++k) {
-    const double d2 = normalized2(obs[k], f.p);
+    const double d2 = normalized2(obs[k], R, f.p.terms);
     if (f.inlier[k]) f.chi2 += d2;
     f.capped_chi2 += opt.robust ? std::min(d2, opt.outlier_chi2) : d2;
   }
@@ -497,8 +562,8 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
                                    sightings.size()));
     std::array<Vec3, 3> t, i;
     for (int k = 0; k < 3; ++k) {
-      t[k] = measured_los(obs[k], opt.mount_seed.term_rad);
-      i[k] = obs[k].T_n_i * obs[k].u_n;
+      t[k] = obs[k].measured(opt.mount_seed.term_rad).w;
+      i[k] = obs[k].u_i;
     }
     const Mat3 M = eq11_matrix(t, i);
     out.eq11_matrix = M;
@@ -543,7 +608,7 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
         if (fit_terms[t]) continue;
         auto trial = fit_terms;
         trial[t] = true;
-        Fit x = run_fit(obs, opt, trial, true);
+        Fit x = run_fit(obs, opt, trial, true, &f);
         const int k = count_fitted(trial);
         const double b = bic(x, k);
         // Position of term t among the fitted ones in the covariance.
@@ -626,8 +691,7 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
           pp.terms[t] += h;
           pm.terms[t] -= h;
         }
-        J.col(c) = (residual_at(obs[k], pp, obs[k].T_n_i, obs[k].u_n) -
-                    residual_at(obs[k], pm, obs[k].T_n_i, obs[k].u_n)) /
+        J.col(c) = (residual_of(obs[k], pp.R(), pp.terms) - residual_of(obs[k], pm.R(), pm.terms)) /
                    (2 * h);
       }
       acc += (J * f.cov * J.transpose()).trace();
