@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   tcal::cli::Action action;
   for (auto reg : {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
                    tcal::cli::register_display, tcal::cli::register_target,
-                   tcal::cli::register_verify, tcal::cli::register_simulate})
+                   tcal::cli::register_verify, tcal::cli::register_simulate,
+                   tcal::cli::register_study})
     reg(app, action);
   try {
     app.parse(argc, argv);

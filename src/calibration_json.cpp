@@ -4,12 +4,11 @@
 #include <fmt/format.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "tcal/angle.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 
 namespace tcal {
 namespace {
@@ -17,35 +16,11 @@ namespace {
 using json = nlohmann::json;
 using ordered_json = nlohmann::ordered_json;
 
-struct Located {
-  std::size_t line = 0, column = 0;
-};
-
-Located locate_offset(const std::string& text, std::size_t offset) {
-  Located l{1, 1};
-  for (std::size_t i = 0; i < offset && i < text.size(); ++i) {
-    if (text[i] == '\n') {
-      ++l.line;
-      l.column = 1;
-    } else {
-      ++l.column;
-    }
-  }
-  return l;
-}
-
-/// Where `"key"` first appears in the text; nlohmann keeps no positions, and
-/// the keys checked here occur once in a well-formed file.
-Located locate_key(const std::string& text, const std::string& key) {
-  const std::size_t at = text.find("\"" + key + "\"");
-  return at == std::string::npos ? Located{} : locate_offset(text, at);
-}
-
 class Checker {
  public:
   Checker(const std::string& text, const std::string& source) : text_(text), source_(source) {}
   [[noreturn]] void fail(const std::string& key, const std::string& msg) const {
-    const Located l = locate_key(text_, key);
+    const TextPosition l = key_position(text_, key);
     throw InputError(source_, l.line, l.column, "'" + key + "': " + msg);
   }
   double number(const json& j, const std::string& key) const {
@@ -63,15 +38,7 @@ class Checker {
 }  // namespace
 
 Calibration parse_calibration(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    const Located l = locate_offset(text, e.byte > 0 ? e.byte - 1 : 0);
-    std::string what = e.what();
-    if (const auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
-    throw InputError(source, l.line, l.column, "malformed JSON: " + what);
-  }
+  const json j = parse_json(text, source);
   const Checker c(text, source);
   if (!j.is_object()) throw InputError(source, 1, 1, "a calibration must be a JSON object");
   if (!j.contains("format")) throw InputError(source, 1, 1, "missing key 'format'");
@@ -130,11 +97,7 @@ Calibration parse_calibration(const std::string& text, const std::string& source
 }
 
 Calibration read_calibration(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open calibration file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_calibration(ss.str(), path);
+  return parse_calibration(read_text_file(path), path);
 }
 
 std::string calibration_to_json(const Calibration& cal) {

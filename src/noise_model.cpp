@@ -1,10 +1,10 @@
 #include "tcal/noise_model.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <utility>
 
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 
 namespace tcal {
 namespace {
@@ -34,15 +34,7 @@ NoiseModel noise_model_from_json(const nlohmann::json& j, const std::string& sou
 }
 
 NoiseModel read_noise_profile(const std::string& path, NoiseModel base) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open sensor profile");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(path, 0, 0, std::string("malformed JSON: ") + e.what());
-  }
-  return noise_model_from_json(j, path, base);
+  return noise_model_from_json(read_json_file(path), path, base);
 }
 
 nlohmann::json to_json(const NoiseModel& n) {

@@ -2,10 +2,8 @@
 
 #include <array>
 #include <cstdint>
-#include <fstream>
-#include <sstream>
 
-#include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 
 namespace tcal {
 namespace {
@@ -73,12 +71,6 @@ std::string sha256_hex(std::string_view data) {
   return out;
 }
 
-std::string sha256_file_hex(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return sha256_hex(ss.str());
-}
+std::string sha256_file_hex(const std::string& path) { return sha256_hex(read_text_file(path)); }
 
 }  // namespace tcal

@@ -31,7 +31,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -145,6 +145,35 @@ case_fine_paper_method_needs_three() {
   head -4 "$EXAMPLES/sightings.csv" > three.csv
   expect_exit 0 "$TCAL" fine three.csv --method paper -o p.json
   grep -q '"eq11_orthogonality_error"' p.json || fail "eq. 11 departure reported"
+}
+
+case_simulate_is_reproducible() {
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o a
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o b
+  for f in level.args sightings.csv verify.csv; do
+    cmp -s "a/$f" "b/$f" || fail "$f differs between two runs"
+    # The bundled campaign is exactly what the simulator makes of its config.
+    cmp -s "a/$f" "$EXAMPLES/$f" || fail "examples/campaign/$f is not the simulator's output"
+  done
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" --seed 99 -o c
+  cmp -s a/sightings.csv c/sightings.csv && fail "another seed gives the same campaign"
+  echo '{"sightings": "x"}' > bad.json
+  expect_exit 2 "$TCAL" simulate --config bad.json -o d
+  expect_err "'sightings' must be a number"
+}
+
+case_study_compares_methods() {
+  expect_exit 0 "$TCAL" study --config "$EXAMPLES/config.json" -n 8 -j 2 -o study.csv
+  [ "$(wc -l < study.csv)" -eq $((1 + 8 * 6)) ] || fail "one row per campaign and method"
+  for m in truth coarse paper svd ml-none ml-auto; do grep -q "^$m " out || fail "summary row $m"; done
+  # The truth's ratio is 1; the default method stays near it, eq. 11 does not.
+  awk -F, '$3 == "truth" && $7 != "1.000000" { exit 1 }' study.csv || fail "truth ratio"
+  awk '$1 == "ml-auto" { exit !($4 < 1.5) }' out || fail "ml-auto median ratio"
+  awk '$1 == "paper" { exit !($4 > 3) }' out || fail "eq. 11 median ratio"
+  # A progress bar on a terminal only.
+  grep -q "campaigns\]" err && fail "progress bar without a terminal"
+  script -qec "$TCAL study -n 4 -j 2" /dev/null > tty.txt
+  grep -q "4/4 campaigns" tty.txt || fail "progress bar on a terminal"
 }
 
 "case_$case_name"

@@ -1,0 +1,72 @@
+#pragma once
+/// @file campaign.hpp
+/// A whole simulated calibration campaign — indoor level session, field
+/// calibration drive and verification drive — from a described truth
+/// (docs/simulate.md). Used by `tcal simulate` (to files) and `tcal study`
+/// (in memory, many campaigns).
+///
+/// Conventions as in simulate.hpp; positions WGS84, angles degrees. The
+/// sightings hold *measured* values: noisy INS attitude, encoders and
+/// positions, with `target_n` computed from the measured positions.
+
+#include <array>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tcal/calibration.hpp"
+#include "tcal/coarse.hpp"
+#include "tcal/geodesy.hpp"
+#include "tcal/noise_model.hpp"
+#include "tcal/sightings.hpp"
+
+namespace tcal {
+
+struct CampaignTarget {
+  double az_deg = 239.712;   ///< from the site
+  double range_m = 10000.0;  ///< along the ellipsoid
+  double dh_m = -20.0;       ///< height above the site
+};
+
+struct CampaignConfig {
+  unsigned seed = 1;
+  Calibration truth;  ///< T_i_t and mount terms
+  NoiseModel noise;
+  GeodeticPosition site{43.88, 125.35, 220.0};
+  std::vector<CampaignTarget> targets{CampaignTarget{}};
+  int sightings = 12;
+  int verification = 20;
+  double tilt_deg = 2.5;
+  double vehicle_move_m = 300.0;
+  Attitude level_attitude{15.0, 0.12, -0.21};  ///< INS attitude indoors
+  double level_encoder_el_deg = 0.0;
+  ElectronicLevel level;
+};
+
+/// Reads a campaign description (every key optional, defaults above; the
+/// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°).
+/// Throws tcal::InputError naming `source` for keys of the wrong type.
+CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::string& source);
+
+/// One drive: measured sightings and the true target angles of each.
+struct SimulatedDrive {
+  std::vector<Sighting> sightings;
+  std::vector<AzElDeg> true_targets;
+};
+
+struct Campaign {
+  /// Level readings at azimuth 0, 180, 90 in whole digits, and the INS
+  /// pitch/roll read indoors.
+  std::array<double, 3> level_digits{};
+  double ins_pitch_deg = 0.0, ins_roll_deg = 0.0;
+  SimulatedDrive calibration, verification;
+};
+
+/// Simulates the campaign with `seed` (the same seed gives the same
+/// campaign, bit for bit).
+Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed);
+
+/// The campaign's level session as the input of coarse_calibrate().
+CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c);
+
+}  // namespace tcal
