@@ -171,7 +171,7 @@ case_study_compares_methods() {
   awk '$1 == "ml-auto" { exit !($4 < 1.5) }' out || fail "ml-auto median ratio"
   awk '$1 == "paper" { exit !($4 > 3) }' out || fail "eq. 11 median ratio"
   # A progress bar on a terminal only.
-  grep -q "campaigns\]" err && fail "progress bar without a terminal"
+  grep -q "/8 campaigns" err && fail "progress bar without a terminal"
   script -qec "$TCAL study -n 4 -j 2" /dev/null > tty.txt
   grep -q "4/4 campaigns" tty.txt || fail "progress bar on a terminal"
 }
