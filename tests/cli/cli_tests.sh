@@ -176,5 +176,15 @@ case_study_compares_methods() {
   grep -q "4/4 campaigns" tty.txt || fail "progress bar on a terminal"
 }
 
+case_plot_verify_writes_png() {
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" --csv table.csv
+  expect_exit 0 "$TESTS/../scripts/plot-verify" table.csv v.png --fov 1
+  [ "$(head -c 8 v.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "not a PNG"
+  echo "x,y" > junk.csv
+  expect_exit 2 "$TESTS/../scripts/plot-verify" junk.csv j.png
+  expect_err "junk.csv: not a \`tcal verify --csv\` table"
+  [ ! -e j.png ] || fail "output left behind"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
