@@ -52,6 +52,8 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
     for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);
     writer.write_row(fields);
   }
+  if (reader.rows_read() == 0)
+    throw InputError(reader.source(), 0, 0, "no data rows after the header");
   out.commit();
 }
 

@@ -27,3 +27,12 @@ add_test(NAME consumer.find_package
                  -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer-work
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+
+# The bad-input corpus: each line of bad_inputs/MANIFEST is one test.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/MANIFEST TCAL_BAD_LINES REGEX "^[a-z0-9_]+\t")
+foreach(line ${TCAL_BAD_LINES})
+  string(REGEX REPLACE "\t.*" "" case ${line})
+  add_test(NAME bad_input.${case}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_case.sh ${case}
+                   $<TARGET_FILE:tcal_cli> ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs)
+endforeach()

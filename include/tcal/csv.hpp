@@ -35,6 +35,8 @@ class CsvReader {
 
   const std::vector<std::string>& header() const { return header_; }
   const std::string& source() const { return source_; }
+  /// Data rows returned by next() so far.
+  std::size_t rows_read() const { return rows_; }
   /// Index of a column by exact name.
   std::optional<std::size_t> find(std::string_view name) const;
 
