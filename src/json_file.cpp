@@ -33,6 +33,18 @@ nlohmann::json parse_json(const std::string& text, const std::string& source) {
     std::string what = e.what();
     if (const auto at = what.find("syntax error"); at != std::string::npos) what = what.substr(at);
     throw InputError(source, p.line, p.column, "malformed JSON: " + what);
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond double range ("number overflow parsing '1e999'"): the
+    // exception has no position, so find the quoted token in the text.
+    const std::string what = e.what();
+    TextPosition p{};
+    if (const auto a = what.find("parsing '"); a != std::string::npos) {
+      const auto b = what.find('\'', a + 9);
+      const std::string token = what.substr(a + 9, b == std::string::npos ? b : b - a - 9);
+      if (const auto at = text.find(token); !token.empty() && at != std::string::npos)
+        p = text_position(text, at);
+    }
+    throw InputError(source, p.line, p.column, "malformed JSON: number out of range");
   }
 }
 

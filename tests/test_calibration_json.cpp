@@ -75,3 +75,9 @@ TEST(CalibrationJson, BadFilesAreRefusedWithLocation) {
         << body;
   EXPECT_EQ(error_of("[1,2]"), "c.json:1:1: a calibration must be a JSON object");
 }
+
+TEST(CalibrationJson, NumberBeyondDoubleRangeIsInputError) {
+  // Found by fuzz_calibration_json: nlohmann throws out_of_range, not parse_error.
+  EXPECT_EQ(error_of("{\"format\":\"tcal-calibration\",\n\"version\": 1e999}"),
+            "c.json:2:12: malformed JSON: number out of range");
+}

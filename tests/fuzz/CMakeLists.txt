@@ -1,0 +1,6 @@
+# libFuzzer targets (clang only: `cmake --preset fuzz`); scripts/fuzz runs them.
+foreach(name fuzz_sightings_csv fuzz_calibration_json)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE tcal)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
