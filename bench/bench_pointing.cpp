@@ -50,7 +50,7 @@ void BM_Fine(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(fine_calibrate(s, o));
   st.SetComplexityN(st.range(0));
 }
-BENCHMARK(BM_Fine)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond)->Complexity();
+BENCHMARK(BM_Fine)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond)->Complexity();
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -295,9 +295,12 @@ bool solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = 100;
-  so.function_tolerance = 1e-14;
-  so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-14;
+  // 1e-12 rad ≈ 2e-7″ is far below any sensor; tighter tolerances only make
+  // Ceres chase rounding noise in sums of many residuals (more iterations
+  // the more sightings).
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
