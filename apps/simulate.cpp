@@ -9,7 +9,6 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
-#include "tcal/json_file.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
@@ -50,9 +49,7 @@ void register_simulate(CLI::App& app, Action& action) {
   cmd->add_option("--seed", o->seed, "random seed (overrides the config's)");
   cmd->callback([o, &action] {
     action = [o] {
-      const CampaignConfig cfg = campaign_config_from_json(
-          o->config ? read_json_file(*o->config) : nlohmann::json::object(),
-          o->config.value_or("defaults"));
+      const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
       const Campaign c = simulate_campaign(cfg, seed);
       std::filesystem::create_directories(o->out_dir);

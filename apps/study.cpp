@@ -17,7 +17,6 @@
 #include "tcal/coarse.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
-#include "tcal/json_file.hpp"
 #include "tcal/pointing.hpp"
 
 namespace tcal::cli {
@@ -114,9 +113,7 @@ void register_study(CLI::App& app, Action& action) {
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on a terminal");
   cmd->callback([o, &action] {
     action = [o] {
-      const CampaignConfig cfg = campaign_config_from_json(
-          o->config ? read_json_file(*o->config) : nlohmann::json::object(),
-          o->config.value_or("defaults"));
+      const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed0 = o->seed.value_or(cfg.seed);
       const auto n = static_cast<std::size_t>(o->campaigns);
       std::vector<std::array<Outcome, kMethodCount>> results(n);

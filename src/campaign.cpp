@@ -7,6 +7,7 @@
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/simulate.hpp"
 
 namespace tcal {
@@ -108,6 +109,11 @@ CampaignConfig campaign_config_from_json(const json& j, const std::string& sourc
                       num(lv, "ins_roll_deg", c.level_attitude.roll_deg, source)};
   c.level_encoder_el_deg = num(lv, "encoder_el_deg", 0.0, source);
   return c;
+}
+
+CampaignConfig read_campaign_config(const std::optional<std::string>& path) {
+  return path ? campaign_config_from_json(read_json_file(*path), *path)
+              : campaign_config_from_json(json::object(), "defaults");
 }
 
 Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed) {

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,8 @@ struct CampaignConfig {
 /// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°).
 /// Throws tcal::InputError naming `source` for keys of the wrong type.
 CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::string& source);
+/// The description in a JSON file, or every default when `path` is empty.
+CampaignConfig read_campaign_config(const std::optional<std::string>& path);
 
 /// One drive: measured sightings and the true target angles of each.
 struct SimulatedDrive {
