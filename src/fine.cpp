@@ -58,8 +58,6 @@ using Terms = std::array<double, kMountTermCount>;
 /// One sighting prepared for the fit.
 struct Obs {
   const Sighting* s = nullptr;
-  Mat3 T_n_i;
-  Vec3 u_n;                 // target direction in n
   Vec3 u_i;                 // target direction in i: T_n_i u_n
   /// ∂u_i per radian of INS heading, pitch, roll, and of the target moved
   /// east and up on the sky: fixed by the data, so computed once.
@@ -201,12 +199,12 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
                        ") lacks an encoder reading or a target");
     Obs o;
     o.s = &s;
-    o.T_n_i = T_n_i_from_attitude(s.attitude);
+    const Mat3 T_n_i = T_n_i_from_attitude(s.attitude);
     const double A = deg_to_rad(s.target_n->az_deg), E = deg_to_rad(s.target_n->el_deg);
-    o.u_n = direction_from_azel_rad(A, E);
-    o.u_i = o.T_n_i * o.u_n;
+    const Vec3 u_n = direction_from_azel_rad(A, E);
+    o.u_i = T_n_i * u_n;
     const Vec3 east_n(std::cos(A), -std::sin(A), 0);
-    const Vec3 up_n = east_n.cross(o.u_n);  // unit, towards the zenith
+    const Vec3 up_n = east_n.cross(u_n);  // unit, towards the zenith
     // Attitude sensitivities by central differences (the attitude enters
     // through eq. 7's trig; h = 1e-6 rad keeps the error at ~1e-12 relative).
     constexpr double h = 1e-6;
@@ -215,10 +213,10 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
     auto d_att = [&](double dH, double dP, double dR) -> Vec3 {
       const Mat3 plus = T_n_i_from_attitude({a.heading_deg + dH, a.pitch_deg + dP, a.roll_deg + dR});
       const Mat3 minus = T_n_i_from_attitude({a.heading_deg - dH, a.pitch_deg - dP, a.roll_deg - dR});
-      const Vec3 up = plus * o.u_n, down = minus * o.u_n;
+      const Vec3 up = plus * u_n, down = minus * u_n;
       return (up - down) / (2 * h);
     };
-    o.G << d_att(hd, 0, 0), d_att(0, hd, 0), d_att(0, 0, hd), o.T_n_i * east_n, o.T_n_i * up_n;
+    o.G << d_att(hd, 0, 0), d_att(0, hd, 0), d_att(0, 0, hd), T_n_i * east_n, T_n_i * up_n;
     o.az = deg_to_rad(s.encoder->az_deg);
     o.el = deg_to_rad(s.encoder->el_deg);
     o.E << std::cos(o.az), -std::sin(o.az), 0,  //
