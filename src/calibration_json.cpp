@@ -88,9 +88,36 @@ Calibration parse_calibration(const std::string& text, const std::string& source
       if (!known) c.fail(key, "unknown mount term (known: IE_deg, CA_deg, NPAE_deg, TF_deg)");
     }
   }
+  auto vector3 = [&](const char* key) {
+    const json& v = j[key];
+    if (!v.is_array() || v.size() != 3) c.fail(key, "expected 3 numbers");
+    return Eigen::Vector3d(c.number(v[0], key), c.number(v[1], key), c.number(v[2], key));
+  };
+  if (j.contains("lever_arm_i_m")) {
+    cal.lever_arm_i_m = vector3("lever_arm_i_m");
+    if (cal.lever_arm_i_m.norm() > 1000.0)
+      c.fail("lever_arm_i_m", "a lever arm over 1 km is not a turntable on a vehicle");
+  }
+  if (j.contains("lever_arm_sigma_m")) cal.lever_arm_sigma_m = vector3("lever_arm_sigma_m");
+  if (j.contains("time")) {
+    const json& t = j["time"];
+    if (!t.is_object()) c.fail("time", "expected an object with 'latency_s'");
+    for (const auto& [key, value] : t.items()) {
+      if (key == "latency_s") {
+        cal.latency_s = c.number(value, key);
+        if (std::abs(cal.latency_s) > 10.0) c.fail(key, "a latency over 10 s is not a clock offset tcal can model");
+      } else if (key == "latency_sigma_s") {
+        cal.latency_sigma_s = c.number(value, key);
+        if (*cal.latency_sigma_s < 0) c.fail(key, "a standard deviation cannot be negative");
+      } else {
+        c.fail(key, "unknown key in 'time' (known: latency_s, latency_sigma_s)");
+      }
+    }
+  }
   for (const auto& [key, value] : j.items())
     if (key != "format" && key != "version" && key != "kind" && key != "T_i_t" && key != "mount" &&
-        key != "coarse" && key != "angles_deg")
+        key != "coarse" && key != "angles_deg" && key != "time" && key != "lever_arm_i_m" &&
+        key != "lever_arm_sigma_m")
       cal.extra[key] = value;
   if (j.contains("coarse")) cal.extra["coarse"] = j["coarse"];
   return cal;
@@ -124,6 +151,16 @@ std::string calibration_to_json(const Calibration& cal) {
     coarse["delta_roll_deg"] = cal.delta_roll_deg;
   }
   if (!coarse.empty()) j["coarse"] = coarse;
+  if (cal.latency_s != 0.0 || cal.latency_sigma_s) {
+    ordered_json t = {{"latency_s", cal.latency_s}};
+    if (cal.latency_sigma_s) t["latency_sigma_s"] = *cal.latency_sigma_s;
+    j["time"] = t;
+  }
+  if (!cal.lever_arm_i_m.isZero() || cal.lever_arm_sigma_m)
+    j["lever_arm_i_m"] = {cal.lever_arm_i_m.x(), cal.lever_arm_i_m.y(), cal.lever_arm_i_m.z()};
+  if (cal.lever_arm_sigma_m)
+    j["lever_arm_sigma_m"] = {cal.lever_arm_sigma_m->x(), cal.lever_arm_sigma_m->y(),
+                              cal.lever_arm_sigma_m->z()};
   for (const auto& [key, value] : cal.extra.items())
     if (key != "coarse") j[key] = value;
   return j.dump(2) + "\n";

@@ -38,6 +38,18 @@ TEST(CalibrationJson, RoundTripIsExact) {
   EXPECT_EQ(back.mount[MountTerm::CA], c.mount[MountTerm::CA]);
   EXPECT_EQ(back.extra["fit"]["rms_deg"], 0.01);
 
+  c.latency_s = 0.0123;
+  c.latency_sigma_s = 0.0004;
+  c.lever_arm_i_m = Eigen::Vector3d(0.5, -1.25, 2.0);
+  c.lever_arm_sigma_m = Eigen::Vector3d(0.01, 0.02, 0.03);
+  const Calibration lt = parse_calibration(calibration_to_json(c), "lt.json");
+  EXPECT_EQ(lt.latency_s, 0.0123);
+  EXPECT_EQ(lt.latency_sigma_s, 0.0004);
+  EXPECT_EQ(lt.lever_arm_i_m, c.lever_arm_i_m);
+  EXPECT_EQ(*lt.lever_arm_sigma_m, *c.lever_arm_sigma_m);
+  EXPECT_FALSE(back.latency_sigma_s.has_value());
+  EXPECT_TRUE(back.lever_arm_i_m.isZero());
+
   Calibration co;
   co.kind = CalibrationKind::coarse;
   co.delta_pitch_deg = 0.186;
@@ -67,6 +79,9 @@ TEST(CalibrationJson, BadFilesAreRefusedWithLocation) {
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,"x"]]})", "expected a number"},
       {R"("coarse","T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})", "needs the object 'coarse'"},
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"XX_deg":1}})", "unknown mount term"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency":1}})", "unknown key in 'time'"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency_s":60}})", "over 10 s"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"lever_arm_i_m":[1,2]})", "expected 3 numbers"},
   };
   for (const auto& [body, fragment] : cases)
     EXPECT_NE(error_of(std::string(R"({"format":"tcal-calibration","version":1,"kind":)") + body)

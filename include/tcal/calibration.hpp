@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "tcal/mount_model.hpp"
@@ -30,6 +31,15 @@ struct Calibration {
   double delta_pitch_deg = 0.0;
   double delta_roll_deg = 0.0;
   MountModel mount;
+  /// INS time minus turntable time of the same instant (SPEC 5.1), seconds:
+  /// the attitude at turntable time t is the INS attitude at t + latency.
+  /// Applied to rows that carry the INS rate columns.
+  double latency_s = 0.0;
+  std::optional<double> latency_sigma_s;
+  /// The turntable's rotation centre relative to the point that the
+  /// `vehicle_*` position columns give, in frame i, metres (SPEC 5.2).
+  Eigen::Vector3d lever_arm_i_m = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Vector3d> lever_arm_sigma_m;
   /// Everything else a calibration file carries (uncertainties, fit summary,
   /// provenance), kept as read so that tools can pass it on.
   nlohmann::json extra = nlohmann::json::object();
