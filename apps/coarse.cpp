@@ -66,39 +66,11 @@ void register_coarse(CLI::App& app, Action& action) {
       in.ins_roll_deg = o->ins_roll;
       in.encoder_el_deg = o->encoder_el;
       const CoarseResult r = coarse_calibrate(in);
-      Calibration cal = coarse_calibration(r);
-
-      // Quantisation of a reading is uniform over one digit: σ = q/√12. The
-      // elevation of a horizontal LOS at turntable azimuth A moves by
-      // δα₀ + δP cos A − δR sin A; with δα₀, δP ~ σ/√2 and δR ~ σ the worst
-      // azimuth gives σ·√1.5, and the bound q/2 + q/2 = q.
+      const Calibration cal =
+          coarse_calibration_file(r, in, {o->level, o->unit, o->heading_tol, o->fov}, {"coarse", "", "", ""});
+      const CoarseAccuracy acc = coarse_accuracy(o->level, o->heading_tol, o->fov);
       const double q = o->level.resolution_deg();
-      const double el_sigma = q / std::sqrt(12.0) * std::sqrt(1.5);
-      const double az_band = o->heading_tol + o->fov / 2;
-      nlohmann::json co = {
-          {"alpha0_deg", r.alpha0_deg},
-          {"pitch_t_deg", r.pitch_t_deg},
-          {"roll_t_deg", r.roll_t_deg},
-          {"elevation_index_deg", r.elevation_index_deg},
-          {"encoder_el_deg", o->encoder_el},
-          {"ins_pitch_deg", o->ins_pitch},
-          {"ins_roll_deg", o->ins_roll},
-          {"level_readings_deg", {in.readings.az0_deg, in.readings.az180_deg,
-                                  in.readings.az90_deg}},
-          {"level_unit", o->unit},
-          {"level_digit_mm_per_m", o->level.digit_mm_per_m},
-          {"level_resolution_deg", q},
-          {"small_angle",
-           {{"alpha0_deg", r.alpha0_small_deg},
-            {"pitch_t_deg", r.pitch_t_small_deg},
-            {"roll_t_deg", r.roll_t_small_deg}}},
-          {"heading_calibrated", false},
-          {"azimuth_search_band_deg", az_band},
-          {"elevation_sigma_deg", el_sigma},
-          {"elevation_max_error_deg", q}};
-      cal.extra["coarse"] = co;
-      cal.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
-                                 {"command", "coarse"}};
+      const double el_sigma = acc.elevation_sigma_deg, az_band = acc.azimuth_search_band_deg;
 
       std::ostream& report = report_stream(o->output);
       report << fmt::format(

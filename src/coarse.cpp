@@ -60,7 +60,9 @@ CoarseResult coarse_calibrate(const CoarseInput& in) {
     if (std::abs(x) > 1.0) throw InputError("level readings are inconsistent (no attitude fits)");
     return std::asin(x);
   };
-  for (out.iterations = 1; out.iterations <= 50; ++out.iterations) {
+  out.status = {false, 0, "fixed-point iteration did not settle to 1e-15 rad in 50 steps"};
+  for (int it = 1; it <= 50; ++it) {
+    out.status.iterations = it;
     const double P1 = checked_asin(d / std::cos(e));
     const double e1 = checked_asin(s / (std::cos(P1) * std::cos(R)));
     const double R1 = (e1 - alpha0_used) - checked_asin(std::sin(r) / std::cos(P1));
@@ -68,7 +70,11 @@ CoarseResult coarse_calibrate(const CoarseInput& in) {
     P = P1;
     e = e1;
     R = R1;
-    if (change < 1e-15) break;
+    if (change < 1e-15) {
+      out.status.converged = true;
+      out.status.message = "fixed-point iteration settled to 1e-15 rad";
+      break;
+    }
   }
   out.alpha0_deg = rad_to_deg(e);
   out.pitch_t_deg = rad_to_deg(P);
@@ -90,6 +96,12 @@ LevelReadings simulate_level_readings(const Eigen::Matrix3d& T_n_t, const MountM
   r.az180_deg = tilt(180.0, encoder_el_deg);
   r.az90_deg = tilt(90.0, encoder_el_deg - (r.az0_deg + r.az180_deg) / 2);
   return r;
+}
+
+CoarseAccuracy coarse_accuracy(const ElectronicLevel& level, double heading_tolerance_deg,
+                               double fov_deg) {
+  const double q = level.resolution_deg();
+  return {q / std::sqrt(12.0) * std::sqrt(1.5), q, heading_tolerance_deg + fov_deg / 2};
 }
 
 Calibration coarse_calibration(const CoarseResult& r) {

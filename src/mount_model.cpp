@@ -1,21 +1,49 @@
 #include "tcal/mount_model.hpp"
 
+#include <ceres/jet.h>
+
 #include <Eigen/Dense>
 #include <cmath>
 
 #include "tcal/angle.hpp"
+#include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 
 namespace tcal {
 
-const char* mount_term_name(MountTerm t) {
-  switch (t) {
-    case MountTerm::IE: return "IE";
-    case MountTerm::CA: return "CA";
-    case MountTerm::NPAE: return "NPAE";
-    case MountTerm::TF: return "TF";
-  }
-  return "?";
+// clang-format off
+const std::array<MountTermDef, kMountTermCount> kMountTermTable = {{
+  {MountTerm::IE,    "IE",    TermRole::el_index,    TermBasis::none,   0, +1, "elevation index"},
+  {MountTerm::CA,    "CA",    TermRole::collimation, TermBasis::none,   0, +1, "collimation"},
+  {MountTerm::NPAE,  "NPAE",  TermRole::npae,        TermBasis::none,   0, +1, "axes non-perpendicular"},
+  {MountTerm::TF,    "TF",    TermRole::el_shift,    TermBasis::cos_kE, 1, -1, "tube flexure, cos E"},
+  {MountTerm::TX,    "TX",    TermRole::el_shift,    TermBasis::cot_E,  1, -1, "tube flexure, cot E"},
+  {MountTerm::HASA,  "HASA",  TermRole::az_shift,    TermBasis::sin_kA, 1, +1, "azimuth ∝ sin A"},
+  {MountTerm::HACA,  "HACA",  TermRole::az_shift,    TermBasis::cos_kA, 1, +1, "azimuth ∝ cos A"},
+  {MountTerm::HASA2, "HASA2", TermRole::az_shift,    TermBasis::sin_kA, 2, +1, "azimuth ∝ sin 2A"},
+  {MountTerm::HACA2, "HACA2", TermRole::az_shift,    TermBasis::cos_kA, 2, +1, "azimuth ∝ cos 2A"},
+  {MountTerm::HZSA,  "HZSA",  TermRole::el_shift,    TermBasis::sin_kA, 1, -1, "zenith distance ∝ sin A"},
+  {MountTerm::HZCA,  "HZCA",  TermRole::el_shift,    TermBasis::cos_kA, 1, -1, "zenith distance ∝ cos A"},
+  {MountTerm::HZSA2, "HZSA2", TermRole::el_shift,    TermBasis::sin_kA, 2, -1, "zenith distance ∝ sin 2A"},
+  {MountTerm::HZCA2, "HZCA2", TermRole::el_shift,    TermBasis::cos_kA, 2, -1, "zenith distance ∝ cos 2A"},
+  {MountTerm::HESE,  "HESE",  TermRole::el_shift,    TermBasis::sin_kE, 1, +1, "elevation ∝ sin E"},
+  {MountTerm::HESE2, "HESE2", TermRole::el_shift,    TermBasis::sin_kE, 2, +1, "elevation ∝ sin 2E"},
+  {MountTerm::HECE2, "HECE2", TermRole::el_shift,    TermBasis::cos_kE, 2, +1, "elevation ∝ cos 2E"},
+}};
+// clang-format on
+
+const char* mount_term_name(MountTerm t) { return kMountTermTable[static_cast<int>(t)].name; }
+
+std::optional<MountTerm> mount_term_from_name(std::string_view name) {
+  for (const auto& d : kMountTermTable)
+    if (name == d.name) return d.id;
+  return std::nullopt;
+}
+
+std::string mount_term_names() {
+  std::string s;
+  for (const auto& d : kMountTermTable) s += (s.empty() ? "" : ", ") + std::string(d.name);
+  return s;
 }
 
 bool MountModel::is_ideal() const {
@@ -35,28 +63,31 @@ AzElDeg MountModel::encoder_from_los(const Eigen::Vector3d& v_t, double az_hint_
   if (is_ideal()) return target;
   // Newton on (az, el) with the error measured in the tangent plane of the
   // target direction, which stays well-conditioned as el → ±90°.
+  using Jet = ceres::Jet<double, 2>;
   const Eigen::Vector3d u = direction_from_azel(target);
   const Eigen::Vector3d east = direction_from_azel_rad(deg_to_rad(target.az_deg) + kPi / 2, 0.0);
   const Eigen::Vector3d north = u.cross(east);  // completes (east, north, u)
-  auto tangent = [&](const AzElDeg& e) {
-    const Eigen::Vector3d w = los_from_encoder(e);
-    return Eigen::Vector2d(w.dot(east) / w.dot(u), w.dot(north) / w.dot(u));
-  };
-  AzElDeg x{target.az_deg, target.el_deg - rad_to_deg((*this)[MountTerm::IE])};
-  constexpr double kTolDeg = 1e-11;
+  std::array<Jet, kMountTermCount> terms;
+  for (int k = 0; k < kMountTermCount; ++k) terms[k] = Jet(term_rad[k]);
+  double az = deg_to_rad(target.az_deg), el = deg_to_rad(target.el_deg) - (*this)[MountTerm::IE];
+  const double tol = deg_to_rad(1e-11);
   for (int iter = 0; iter < 50; ++iter) {
-    const Eigen::Vector2d r = tangent(x);
-    constexpr double h = 1e-6;  // degrees; central differences, error ~h² ≈ 1e-12 rel.
+    Jet w[3];
+    mount_los(terms.data(), Jet(az, 0), Jet(el, 1), w);
+    const Jet wu = w[0] * u[0] + w[1] * u[1] + w[2] * u[2];
+    const Jet te = (w[0] * east[0] + w[1] * east[1] + w[2] * east[2]) / wu;
+    const Jet tn = (w[0] * north[0] + w[1] * north[1] + w[2] * north[2]) / wu;
     Eigen::Matrix2d J;
-    J.col(0) = (tangent({x.az_deg + h, x.el_deg}) - tangent({x.az_deg - h, x.el_deg})) / (2 * h);
-    J.col(1) = (tangent({x.az_deg, x.el_deg + h}) - tangent({x.az_deg, x.el_deg - h})) / (2 * h);
-    const Eigen::Vector2d step = J.fullPivLu().solve(-r);
+    J << te.v[0], te.v[1], tn.v[0], tn.v[1];
+    const Eigen::Vector2d step = J.fullPivLu().solve(-Eigen::Vector2d(te.a, tn.a));
     if (!step.allFinite()) break;
-    x.az_deg += step.x();
-    x.el_deg += step.y();
-    if (std::abs(step.x()) * std::cos(deg_to_rad(x.el_deg)) < kTolDeg &&
-        std::abs(step.y()) < kTolDeg) {
-      x.az_deg = wrap_0_360_deg(x.az_deg);
+    az += step.x();
+    el += step.y();
+    if (std::abs(step.x()) * std::cos(el) < tol && std::abs(step.y()) < tol) {
+      const AzElDeg x{wrap_0_360_deg(rad_to_deg(az)), rad_to_deg(el)};
+      if (!(std::abs(x.el_deg) <= 90.0))
+        throw ModelError(format_fixed(x.el_deg, 6) +
+                         "° encoder elevation needed: the direction is out of the mount's reach");
       return x;
     }
   }

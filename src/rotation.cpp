@@ -30,14 +30,7 @@ Eigen::Matrix3d frame_rot_y(double g) {
 }
 
 Eigen::Matrix3d euler_to_matrix(const EulerRad& e) {
-  const double ca = std::cos(e.alpha_rad), sa = std::sin(e.alpha_rad);
-  const double cb = std::cos(e.beta_rad), sb = std::sin(e.beta_rad);
-  const double cg = std::cos(e.gamma_rad), sg = std::sin(e.gamma_rad);
-  Eigen::Matrix3d m;
-  m << ca * cg - sa * sb * sg, cg * sa + ca * sb * sg, -cb * sg,  //
-      -cb * sa, ca * cb, sb,                                       //
-      ca * sg + cg * sa * sb, sa * sg - ca * cg * sb, cb * cg;
-  return m;
+  return euler_to_matrix_t(e.alpha_rad, e.beta_rad, e.gamma_rad);
 }
 
 EulerRad matrix_to_euler(const Eigen::Matrix3d& T) {

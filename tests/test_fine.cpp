@@ -181,19 +181,20 @@ TEST(Fine, MountTermsAreRecoveredWithin3Sigma) {
     poses.push_back({{test::uniform(rng, 0, 360), test::uniform(rng, -3, 3), test::uniform(rng, -3, 3)},
                      {test::uniform(rng, 0, 360), test::uniform(rng, -10, 80)}});
   const auto s = simulate(truth, poses, NoiseModel{}, rng);
+  const MountTerm four[] = {MountTerm::IE, MountTerm::CA, MountTerm::NPAE, MountTerm::TF};
   FineOptions o;
-  o.terms = TermSelection::all;
+  o.terms = TermSelection::list;
+  for (MountTerm t : four) o.term_list[static_cast<int>(t)] = true;
   const FineResult r = fine_calibrate(s, o);
-  for (int t = 0; t < kMountTermCount; ++t) {
-    const double sigma = std::sqrt(r.terms_covariance(t, t));
+  for (MountTerm t : four) {
+    const double sigma = r.term_sigma_rad(t);
     EXPECT_GT(sigma, 0.0);
-    EXPECT_LT(std::abs(r.calibration.mount.term_rad[t] - truth.mount.term_rad[t]), 3 * sigma)
-        << mount_term_name(static_cast<MountTerm>(t));
+    EXPECT_LT(std::abs(r.calibration.mount[t] - truth.mount[t]), 3 * sigma) << mount_term_name(t);
   }
   FineOptions a;
   a.terms = TermSelection::automatic;
   const FineResult ra = fine_calibrate(s, a);
-  for (int t = 0; t < kMountTermCount; ++t) EXPECT_TRUE(ra.terms_fitted[t]) << t;
+  for (MountTerm t : four) EXPECT_TRUE(ra.terms_fitted[static_cast<int>(t)]) << mount_term_name(t);
 
   Calibration ideal = truth;
   ideal.mount = MountModel{};

@@ -44,9 +44,9 @@ TEST(MountModel, SmallAngleEffectsOfEachTerm) {
 TEST(MountModel, InverseIsExactWithAllTerms) {
   std::mt19937_64 rng(test::kSeed + 4);
   for (int k = 0; k < 2000; ++k) {
-    MountModel m;
-    for (auto& v : m.term_rad) v = deg_to_rad(test::uniform(rng, -0.1, 0.1));
+    // TX (∝ cot E) only away from the horizon, where it is defined.
     const AzElDeg enc{test::uniform(rng, 0, 360), test::uniform(rng, -80, 85)};
+    const MountModel m = test::random_mount(rng, 0.1, std::abs(enc.el_deg) > 10.0);
     const AzElDeg back = m.encoder_from_los(m.los_from_encoder(enc));
     EXPECT_NEAR(azimuth_difference_deg(back.az_deg, enc.az_deg) * std::cos(deg_to_rad(enc.el_deg)),
                 0.0, 1e-9);

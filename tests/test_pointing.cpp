@@ -37,7 +37,7 @@ TEST(Pointing, DisplayOfGuideIsIdentityWithMountTerms) {
   for (int k = 0; k < 3000; ++k) {
     Calibration cal;
     cal.T_i_t = euler_to_matrix(test::random_euler(rng, 5.0));
-    for (auto& v : cal.mount.term_rad) v = deg_to_rad(test::uniform(rng, -0.1, 0.1));
+    cal.mount = test::random_mount(rng, 0.1);
     const Attitude att = test::random_attitude(rng, 10.0);
     const AzElDeg target{test::uniform(rng, 0, 360), test::uniform(rng, -60, 70)};
     expect_same_direction(display(cal, att, guide(cal, att, target)), target, 1e-9);

@@ -24,6 +24,7 @@
 
 #include "tcal/calibration.hpp"
 #include "tcal/mount_model.hpp"
+#include "tcal/solver_status.hpp"
 
 namespace tcal {
 
@@ -73,8 +74,23 @@ struct CoarseResult {
   double elevation_index_deg = 0.0;
   /// The paper's small-angle values, for comparison.
   double alpha0_small_deg = 0.0, pitch_t_small_deg = 0.0, roll_t_small_deg = 0.0;
-  int iterations = 0;
+  SolverStatus status;  ///< the fixed-point iteration's
 };
+
+/// What a coarse calibration leaves unknown or uncertain.
+struct CoarseAccuracy {
+  /// 1σ of the elevation of a horizontal LOS: a reading's quantisation is
+  /// uniform over one digit (σ = q/√12); the elevation at turntable azimuth
+  /// A moves by δα₀ + δP cos A − δR sin A, with δα₀, δP ~ σ/√2 and δR ~ σ,
+  /// so the worst azimuth gives σ·√1.5.
+  double elevation_sigma_deg = 0.0;
+  double elevation_max_error_deg = 0.0;  ///< q/2 + q/2 = q
+  /// The heading is not calibrated: search within the mounting tolerance
+  /// plus half the field of view.
+  double azimuth_search_band_deg = 0.0;
+};
+CoarseAccuracy coarse_accuracy(const ElectronicLevel& level, double heading_tolerance_deg,
+                               double fov_deg);
 
 /// Solves the exact relations above by fixed-point iteration from the
 /// small-angle values (contraction ~ tilt², so ≤ 10 iterations reach 1e-15

@@ -17,7 +17,9 @@
 
 #include "tcal/calibration.hpp"
 #include "tcal/noise_model.hpp"
+#include "tcal/parameter_block.hpp"
 #include "tcal/sightings.hpp"
+#include "tcal/solver_status.hpp"
 
 namespace tcal {
 
@@ -29,8 +31,13 @@ enum class FineMethod {
 FineMethod parse_fine_method(const std::string& s);
 const char* to_string(FineMethod m);
 
-/// Which mount terms the fit estimates (mount_model.hpp).
+/// Which mount terms the fit estimates (mount_model.hpp): none, every term
+/// of the table, a given list, or automatic forward selection over the table.
 enum class TermSelection { none, all, list, automatic };
+/// Parses `auto`, `none`, `all` or a comma-separated list of term names;
+/// throws tcal::InputError naming `flag` otherwise.
+void parse_term_selection(const std::string& text, TermSelection& sel,
+                          std::array<bool, kMountTermCount>& list, const std::string& flag);
 
 struct FineOptions {
   FineMethod method = FineMethod::ml;
@@ -61,15 +68,11 @@ struct SightingResidual {
 struct FineResult {
   Calibration calibration;  ///< kind fine, `T_i_t` and the mount terms
   FineMethod method = FineMethod::ml;
+  /// Every parameter by block and name, with the covariance of the fitted
+  /// ones (degrees: rot_x, rot_y, rot_z of T_i_t, then the fitted terms).
+  ParameterSet parameters;
   /// Covariance of eq. 3's (α, β, γ) of `T_i_t`, rad².
   Eigen::Matrix3d angles_covariance = Eigen::Matrix3d::Zero();
-  /// Covariance of the small rotation δθ (rad², in t: T = exp([δθ]×) T̂).
-  Eigen::Matrix3d rotation_covariance = Eigen::Matrix3d::Zero();
-  /// Covariance of the mount terms (rad²; zero rows for terms not fitted).
-  Eigen::Matrix4d terms_covariance = Eigen::Matrix4d::Zero();
-  /// Correlation matrix of all estimated parameters (δθ then fitted terms).
-  Eigen::MatrixXd correlation;
-  std::vector<std::string> parameter_names;
   std::array<bool, kMountTermCount> terms_fitted{};
   std::vector<SightingResidual> residuals;
   std::size_t used = 0;
@@ -77,7 +80,7 @@ struct FineResult {
   double rms_deg = 0.0;       ///< RMS total residual of the used sightings
   double chi2 = 0.0;          ///< Σ normalised² over the used sightings
   int dof = 0;
-  bool converged = true;
+  SolverStatus status;
   /// RMS over the used sightings of the 1σ pointing error the calibration's
   /// own uncertainty causes (sensor noise not included).
   double predicted_pointing_sigma_deg = 0.0;
@@ -87,6 +90,15 @@ struct FineResult {
   std::optional<Eigen::Matrix3d> eq11_matrix;
   std::vector<std::string> warnings;
   std::vector<std::string> term_selection_log;
+  bool robust = true;  ///< whether the robust steps ran
+  /// Every INS attitude 0 (a fixed mount, e.g. a telescope): T_i_t is then
+  /// T_n_t and its TPOINT equivalents IA, AN, AW mean something.
+  bool fixed_mount = false;
+
+  /// Covariance of the small rotation δθ of T_i_t (rad², frame t).
+  Eigen::Matrix3d rotation_covariance() const;
+  /// 1σ of a mount term in radians (0 when not fitted).
+  double term_sigma_rad(MountTerm t) const;
 };
 
 /// Fine calibration. Throws tcal::ModelError for data that determine no

@@ -1,26 +1,66 @@
 #pragma once
-// Template body of tcal::mount_los, kept out of mount_model.hpp for reading.
+// Template bodies of mount_model.hpp, kept out of it for reading.
 #include <cmath>
 
 namespace tcal {
+namespace detail {
+// A zero term contributes nothing, so plain doubles skip its trig; a Jet
+// must not, since its derivative with respect to the term is the basis.
+template <typename T>
+bool is_plain_zero(const T&) {
+  return false;
+}
+inline bool is_plain_zero(const double& c) { return c == 0.0; }
+}  // namespace detail
+
+template <typename T>
+T mount_term_basis(const MountTermDef& d, const T& az, const T& e0) {
+  using std::cos;
+  using std::sin;
+  const double k = d.k;
+  switch (d.basis) {
+    case TermBasis::sin_kA: return sin(k * az);
+    case TermBasis::cos_kA: return cos(k * az);
+    case TermBasis::sin_kE: return sin(k * e0);
+    case TermBasis::cos_kE: return cos(k * e0);
+    case TermBasis::cot_E: return cos(e0) / sin(e0);
+    case TermBasis::none: break;
+  }
+  return T(0.0);
+}
 
 template <typename T>
 void mount_los(const T* terms, const T& az, const T& el, T* v) {
   using std::cos;
   using std::sin;
-  const T e0 = el + terms[0];
-  const T e = e0 - terms[3] * cos(e0);
-  // c = (sin CA, cos CA, 0) rotated by Rx(e), Ry(−NPAE), Rz(−A).
-  const T sc = sin(terms[1]), cc = cos(terms[1]);
+  T ca = T(0.0), npae = T(0.0);
+  const T e0 = el + terms[static_cast<int>(MountTerm::IE)];
+  T a = az, e = e0;
+  for (const MountTermDef& d : kMountTermTable) {
+    const T& c = terms[static_cast<int>(d.id)];
+    switch (d.role) {
+      case TermRole::collimation: ca = c; break;
+      case TermRole::npae: npae = c; break;
+      case TermRole::az_shift:
+        if (!detail::is_plain_zero(c)) a += d.sign * c * mount_term_basis(d, az, e0);
+        break;
+      case TermRole::el_shift:
+        if (!detail::is_plain_zero(c)) e += d.sign * c * mount_term_basis(d, az, e0);
+        break;
+      case TermRole::el_index: break;  // in e0
+    }
+  }
+  // c = (sin CA, cos CA, 0) rotated by Rx(e), Ry(−NPAE), Rz(−A′).
+  const T sc = sin(ca), cc = cos(ca);
   const T se = sin(e), ce = cos(e);
   const T x1 = sc, y1 = cc * ce, z1 = cc * se;  // after Rx(e)
-  const T sn = sin(terms[2]), cn = cos(terms[2]);
+  const T sn = sin(npae), cn = cos(npae);
   // Active Ry(−n): x' = x cos n − z sin n, z' = x sin n + z cos n.
   const T x2 = x1 * cn - z1 * sn, y2 = y1, z2 = x1 * sn + z1 * cn;
-  const T sa = sin(az), ca = cos(az);
-  // Active Rz(−A) (clockwise by A): x' = x cos A + y sin A, y' = −x sin A + y cos A.
-  v[0] = x2 * ca + y2 * sa;
-  v[1] = -x2 * sa + y2 * ca;
+  const T sa = sin(a), cs = cos(a);
+  // Active Rz(−A′) (clockwise by A′): x' = x cos A + y sin A, y' = −x sin A + y cos A.
+  v[0] = x2 * cs + y2 * sa;
+  v[1] = -x2 * sa + y2 * cs;
   v[2] = z2;
 }
 

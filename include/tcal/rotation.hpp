@@ -59,4 +59,16 @@ double orthogonality_error(const Eigen::Matrix3d& R);
 /// Angle of the rotation `A Bᵀ` (the smallest angle turning B into A), rad.
 double rotation_angle_between(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B);
 
+/// Eq. 1 for any scalar (Ceres Jets): the same element formulas as
+/// euler_to_matrix.
+template <typename T>
+Eigen::Matrix<T, 3, 3> euler_to_matrix_t(const T& alpha, const T& beta, const T& gamma);
+
+/// Eq. 3 for any scalar, away from the singularity |β| = 90° (used for
+/// derivatives of the angles; matrix_to_euler handles the singular case).
+template <typename T>
+Eigen::Matrix<T, 3, 1> matrix_to_euler_t(const Eigen::Matrix<T, 3, 3>& m);
+
 }  // namespace tcal
+
+#include "tcal/rotation_impl.hpp"

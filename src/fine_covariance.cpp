@@ -1,0 +1,71 @@
+// Uncertainty of the fine calibration: the parameter blocks' covariance,
+// eq. 3's angles, and the pointing error the calibration's own uncertainty
+// causes (fine_problem.hpp). Derivatives by automatic differentiation.
+#include <ceres/jet.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "fine_problem.hpp"
+#include "tcal/angle.hpp"
+#include "tcal/rotation.hpp"
+
+namespace tcal::fine_detail {
+namespace {
+
+/// ∂(α, β, γ)/∂δ of eq. 3's angles of T_i_t with respect to the manifold
+/// tangent δ of the quaternion (q' = [cos|δ|, sin|δ| δ/|δ|] ⊗ q, whose first
+/// order is [1, δ] ⊗ q).
+Eigen::Matrix3d euler_jacobian(const Params& p) {
+  using Jet = ceres::Jet<double, 3>;
+  const Eigen::Quaternion<Jet> d(Jet(1.0), Jet(0.0, 0), Jet(0.0, 1), Jet(0.0, 2));
+  const Eigen::Quaternion<Jet> q(Jet(p.q[3]), Jet(p.q[0]), Jet(p.q[1]), Jet(p.q[2]));
+  const Eigen::Matrix<Jet, 3, 3> R = (d * q).toRotationMatrix();
+  const Eigen::Matrix<Jet, 3, 1> e = matrix_to_euler_t(R);
+  Eigen::Matrix3d J;
+  for (int r = 0; r < 3; ++r) J.row(r) = e[r].v.transpose();
+  return J;
+}
+
+/// RMS over the used sightings of the 1σ pointing error that the fitted
+/// parameters' covariance causes (trace of J C Jᵀ in the tangent plane).
+double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
+  double acc = 0;
+  std::size_t cnt = 0;
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!f.inlier[k]) continue;
+    const Eigen::MatrixXd J = residual_jacobian(obs[k], f.p, f.fitted);
+    acc += (J * f.cov * J.transpose()).trace();
+    ++cnt;
+  }
+  return cnt ? std::sqrt(acc / cnt) : 0.0;
+}
+
+}  // namespace
+
+void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f) {
+  out.parameters = parameter_set(f.p, f.fitted, f.cov_ok ? f.cov : Eigen::MatrixXd());
+  if (!f.cov_ok) {
+    out.warnings.push_back("covariance could not be computed (rank-deficient geometry)");
+    return;
+  }
+  const Eigen::Matrix3d Je = euler_jacobian(f.p);
+  out.angles_covariance = Je * f.cov.topLeftCorner(3, 3) * Je.transpose();
+  out.predicted_pointing_sigma_deg = rad_to_deg(predicted_pointing_sigma_rad(obs, f));
+}
+
+}  // namespace tcal::fine_detail
+
+namespace tcal {
+
+Eigen::Matrix3d FineResult::rotation_covariance() const {
+  return deg_to_rad(1.0) * deg_to_rad(1.0) *
+         parameters.covariance_of({"rot_x", "rot_y", "rot_z"});
+}
+
+double FineResult::term_sigma_rad(MountTerm t) const {
+  const Parameter* p = parameters.find(mount_term_name(t));
+  return p && p->fitted ? deg_to_rad(p->sigma) : 0.0;
+}
+
+}  // namespace tcal

@@ -1,0 +1,101 @@
+// Diagnostics of the fine calibration: refusals and warnings on the
+// geometry before the fit, and on correlations and χ² after it.
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include "fine_problem.hpp"
+#include "tcal/angle.hpp"
+#include "tcal/error.hpp"
+
+namespace tcal::fine_detail {
+namespace {
+
+struct Geometry {
+  double max_separation_deg = 0;  // largest angle between INS-frame directions
+  double attitude_spread_deg = 0;
+};
+
+Geometry geometry_of(const std::vector<Obs>& obs) {
+  Geometry g;
+  // The farthest direction from the first, then the farthest from that one:
+  // a 2-approximation of the diameter in O(N).
+  auto farthest = [&](const Vec3& from) {
+    double best = -1;
+    Vec3 arg = from;
+    for (const auto& o : obs) {
+      const double a = angle_between_deg(from, o.u_i);
+      if (a > best) best = a, arg = o.u_i;
+    }
+    return std::pair{best, arg};
+  };
+  const auto [d1, far1] = farthest(obs.front().u_i);
+  g.max_separation_deg = std::max(d1, farthest(far1).first);
+  const Attitude& a0 = obs.front().s->attitude;
+  for (const auto& o : obs) {
+    const Attitude& a = o.s->attitude;
+    g.attitude_spread_deg = std::max(
+        {g.attitude_spread_deg, std::abs(azimuth_difference_deg(a.heading_deg, a0.heading_deg)),
+         std::abs(a.pitch_deg - a0.pitch_deg), std::abs(a.roll_deg - a0.roll_deg)});
+  }
+  return g;
+}
+
+}  // namespace
+
+void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warnings) {
+  const Geometry g = geometry_of(obs);
+  if (g.max_separation_deg < 0.1)
+    throw ModelError(fmt::format(
+        "fewer than two distinct directions: all sightings lie within {:.4f}° of each other in "
+        "the INS frame, so the rotation about that direction is not determined; change the "
+        "vehicle heading or the target between sightings",
+        g.max_separation_deg));
+  if (g.max_separation_deg < 5.0)
+    warnings.push_back(fmt::format(
+        "weak geometry: the sightings span only {:.2f}° in the INS frame (near-parallel "
+        "directions); the rotation about their mean direction is poorly determined",
+        g.max_separation_deg));
+  if (g.attitude_spread_deg < 0.01)
+    warnings.push_back(
+        "all sightings at one vehicle attitude: INS attitude errors are not averaged out");
+}
+
+void fit_warnings(FineResult& out) {
+  const ParameterSet& ps = out.parameters;
+  const Eigen::MatrixXd corr = ps.correlation();
+  const std::vector<std::string> names = ps.fitted_names();
+  for (int a = 3; a < corr.rows(); ++a)
+    for (int b = 0; b < a; ++b)
+      if (std::abs(corr(a, b)) > 0.95)
+        out.warnings.push_back(fmt::format(
+            "{} and {} cannot be separated by these sightings (correlation {:+.3f}); spread "
+            "the targets in elevation",
+            names[a], names[b], corr(a, b)));
+  if (ps.covariance.rows() >= 3) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(out.rotation_covariance());
+    const double worst = rad_to_deg(std::sqrt(std::max(es.eigenvalues().maxCoeff(), 0.0)));
+    if (worst > 0.05)
+      out.warnings.push_back(fmt::format(
+          "weak geometry: the rotation is determined only to {:.3f}° (1σ) about its weakest axis",
+          worst));
+  }
+  if (out.dof > 0) {
+    const double red = out.chi2 / out.dof;
+    if (red > 3.0)
+      out.warnings.push_back(fmt::format(
+          "residuals are {:.1f}× larger than the noise model predicts (reduced chi2 {:.2f}); the "
+          "reported uncertainties are too small unless the noise figures are raised",
+          std::sqrt(red), red));
+    else if (red < 0.2 && out.used > 10)
+      out.warnings.push_back(fmt::format(
+          "residuals are much smaller than the noise model predicts (reduced chi2 {:.2f}); the "
+          "reported uncertainties are pessimistic",
+          red));
+  }
+  if (!out.status.converged) out.warnings.push_back("the solver did not report convergence");
+}
+
+}  // namespace tcal::fine_detail
