@@ -272,14 +272,17 @@ ordered_json uncertainty_json(const FineResult& r) {
 }  // namespace
 
 TpointAxis tpoint_equivalent(const Eigen::Matrix3d& T_i_t) {
-  // The azimuth axis (t's Z) in n is the third row of T_n_t; its tilt
-  // towards north and towards east; the index is eq. 3's α (the encoder
-  // azimuth of a level mount reads A_n + α).
+  // The azimuth axis (t's Z) in n is the third row of T_n_t; eq. 3's α is
+  // the encoder azimuth minus the true one for a level mount. In the
+  // azimuth of TPOINT data files (south = 0, east = 90, read by
+  // tpoint.hpp) the index and the north-south tilt change sign, the
+  // east-west tilt does not (docs/mount-model.md; checked against TPOINT's
+  // own fit of the MMT run to 0.01″).
   const Eigen::Vector3d z_n = T_i_t.row(2).transpose();
   const EulerRad e = matrix_to_euler(T_i_t);
   TpointAxis t;
-  t.IA_deg = rad_to_deg(e.alpha_rad);
-  t.AN_deg = rad_to_deg(std::asin(std::clamp(z_n.y(), -1.0, 1.0)));
+  t.IA_deg = -rad_to_deg(e.alpha_rad);
+  t.AN_deg = -rad_to_deg(std::asin(std::clamp(z_n.y(), -1.0, 1.0)));
   t.AW_deg = -rad_to_deg(std::asin(std::clamp(z_n.x(), -1.0, 1.0)));
   return t;
 }

@@ -69,10 +69,11 @@ Calibration coarse_calibration_file(const CoarseResult& r, const CoarseInput& in
 void write_residuals_csv(const FineResult& r, std::ostream& out);
 
 /// TPOINT's azimuth index and azimuth-axis tilts equivalent to `T_i_t` for a
-/// fixed mount (INS attitude 0, so T_i_t = T_n_t), degrees, in TPOINT's
-/// senses (docs/mount-model.md): IA (azimuth index), AN (axis tilted
-/// towards north), AW (axis tilted towards west). Exact for the tilts,
-/// first order in the coupling of IA with them.
+/// fixed mount (INS attitude 0, so T_i_t = T_n_t), degrees, as TPOINT
+/// reports them for data files in the azimuth convention that
+/// read_tpoint() reads (docs/mount-model.md): IA, AN, AW. Exact for the
+/// tilts, first order in the coupling of IA with them; on the MMT run they
+/// agree with TPOINT's fit to 0.01″.
 struct TpointAxis {
   double IA_deg = 0, AN_deg = 0, AW_deg = 0;
 };
