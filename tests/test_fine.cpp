@@ -202,3 +202,82 @@ TEST(Fine, MountTermsAreRecoveredWithin3Sigma) {
   const FineResult r0 = fine_calibrate(s0, a);
   for (int t = 0; t < kMountTermCount; ++t) EXPECT_FALSE(r0.terms_fitted[t]) << t;
 }
+
+namespace {
+/// Sightings of a mount whose only error is `term` = `value_rad`, over full
+/// azimuth and the elevation band [el_lo, el_hi].
+std::vector<Sighting> one_term_campaign(MountTerm term, double value_rad, double el_lo,
+                                        double el_hi, std::mt19937_64& rng, Calibration& truth) {
+  truth = random_truth(rng);
+  truth.mount[term] = value_rad;
+  std::vector<TruePose> poses;
+  for (int k = 0; k < 120; ++k)
+    poses.push_back({{test::uniform(rng, 0, 360), test::uniform(rng, -3, 3), test::uniform(rng, -3, 3)},
+                     {test::uniform(rng, 0, 360), test::uniform(rng, el_lo, el_hi)}});
+  return simulate(truth, poses, NoiseModel{}, rng);
+}
+}  // namespace
+
+TEST(Fine, AutomaticSelectionFindsTxAndHarmonicsWhenPresent) {
+  const double arcmin = deg_to_rad(1.0 / 60);
+  struct Case {
+    MountTerm term;
+    double el_lo, el_hi;
+  };
+  // Encoder eccentricity (k = 1 azimuth harmonic) with targets near the
+  // horizon, as on a vehicle; TX and an elevation harmonic on a spread of
+  // elevations, as on a telescope.
+  for (const Case c : {Case{MountTerm::HASA, -2, 10}, Case{MountTerm::HACA2, -2, 10},
+                       Case{MountTerm::TX, 15, 80}, Case{MountTerm::HZCA, 10, 80}}) {
+    std::mt19937_64 rng(test::kSeed + 30 + static_cast<int>(c.term));
+    Calibration truth;
+    const auto s = one_term_campaign(c.term, 3 * arcmin, c.el_lo, c.el_hi, rng, truth);
+    FineOptions a;
+    a.terms = TermSelection::automatic;
+    const FineResult r = fine_calibrate(s, a);
+    EXPECT_TRUE(r.terms_fitted[static_cast<int>(c.term)]) << mount_term_name(c.term);
+    const double sigma = r.term_sigma_rad(c.term);
+    EXPECT_LT(std::abs(r.calibration.mount[c.term] - truth.mount[c.term]), 3 * sigma + 1e-12)
+        << mount_term_name(c.term);
+    const Parameter* p = r.parameters.find(mount_term_name(c.term));
+    ASSERT_NE(p, nullptr);
+    EXPECT_EQ(p->block, "mount");
+    EXPECT_NEAR(p->value, rad_to_deg(r.calibration.mount[c.term]), 1e-15);
+  }
+}
+
+TEST(Fine, TxCannotBeFittedAtTheHorizon) {
+  std::mt19937_64 rng(test::kSeed + 40);
+  Calibration truth;
+  const auto s = one_term_campaign(MountTerm::TF, deg_to_rad(0.05), -2, 5, rng, truth);
+  FineOptions o;
+  o.terms = TermSelection::list;
+  o.term_list[static_cast<int>(MountTerm::TX)] = true;
+  EXPECT_THROW(fine_calibrate(s, o), ModelError);
+  FineOptions a;
+  a.terms = TermSelection::automatic;
+  EXPECT_FALSE(fine_calibrate(s, a).terms_fitted[static_cast<int>(MountTerm::TX)]);
+}
+
+TEST(Fine, ParametersAreKeyedByBlockAndName) {
+  std::mt19937_64 rng(test::kSeed + 41);
+  Calibration truth;
+  const auto s = one_term_campaign(MountTerm::IE, deg_to_rad(0.1), 0, 40, rng, truth);
+  FineOptions o;
+  o.terms = TermSelection::list;
+  o.term_list[static_cast<int>(MountTerm::IE)] = true;
+  const FineResult r = fine_calibrate(s, o);
+  EXPECT_EQ(r.parameters.fitted_names(), (std::vector<std::string>{"rot_x", "rot_y", "rot_z", "IE"}));
+  // The rotation block's covariance is the covariance of the rotation error:
+  // the angle to the truth, squared, averages to its trace (χ² with 3 dof
+  // over campaigns; here one campaign within a generous bound).
+  const Eigen::Matrix3d C = r.rotation_covariance();
+  const double err = rotation_angle_between(r.calibration.T_i_t, truth.T_i_t);
+  EXPECT_LT(err * err, 16 * C.trace());
+  EXPECT_NEAR(r.parameters.find("IE")->sigma, rad_to_deg(r.term_sigma_rad(MountTerm::IE)), 1e-15);
+  EXPECT_EQ(r.parameters.index("IE"), 3);
+  EXPECT_FALSE(r.parameters.index("CA").has_value());
+  EXPECT_FALSE(r.parameters.find("CA")->fitted);
+  EXPECT_TRUE(r.status.converged);
+  EXPECT_GT(r.status.iterations, 0);
+}

@@ -59,3 +59,48 @@ TEST(MountModel, TermNames) {
   EXPECT_TRUE(MountModel{}.is_ideal());
   EXPECT_FALSE(one_term(MountTerm::TF, 0.01).is_ideal());
 }
+
+TEST(MountModel, SmallAngleEffectsOfTxAndHarmonics) {
+  // Closed forms written out here, independently of the term table: the
+  // true LOS minus the encoder reading, for a term of one arcminute.
+  const double t = 1.0 / 60.0;
+  struct Effect {
+    MountTerm term;
+    double (*d_az)(double A, double E);  // ΔA on the sky is ΔA · cos E
+    double (*d_el)(double A, double E);
+  };
+  auto zero = [](double, double) { return 0.0; };
+  const Effect effects[] = {
+      {MountTerm::TX, zero, [](double, double E) { return -std::cos(E) / std::sin(E); }},
+      {MountTerm::HASA, [](double A, double) { return std::sin(A); }, zero},
+      {MountTerm::HACA, [](double A, double) { return std::cos(A); }, zero},
+      {MountTerm::HASA2, [](double A, double) { return std::sin(2 * A); }, zero},
+      {MountTerm::HACA2, [](double A, double) { return std::cos(2 * A); }, zero},
+      {MountTerm::HZSA, zero, [](double A, double) { return -std::sin(A); }},
+      {MountTerm::HZCA, zero, [](double A, double) { return -std::cos(A); }},
+      {MountTerm::HZSA2, zero, [](double A, double) { return -std::sin(2 * A); }},
+      {MountTerm::HZCA2, zero, [](double A, double) { return -std::cos(2 * A); }},
+      {MountTerm::HESE, zero, [](double, double E) { return std::sin(E); }},
+      {MountTerm::HESE2, zero, [](double, double E) { return std::sin(2 * E); }},
+      {MountTerm::HECE2, zero, [](double, double E) { return std::cos(2 * E); }},
+  };
+  for (const Effect& f : effects)
+    for (double az : {10.0, 100.0, 200.0, 300.0})
+      for (double el : {15.0, 40.0, 70.0}) {
+        const double A = deg_to_rad(az), E = deg_to_rad(el);
+        const AzElDeg los = los_azel(one_term(f.term, t), az, el);
+        EXPECT_NEAR(azimuth_difference_deg(los.az_deg, az), t * f.d_az(A, E), 1e-6 * t)
+            << mount_term_name(f.term) << " az " << az << " el " << el;
+        EXPECT_NEAR(los.el_deg - el, t * f.d_el(A, E), 1e-6 * t)
+            << mount_term_name(f.term) << " az " << az << " el " << el;
+      }
+}
+
+TEST(MountModel, NamesRoundTripAndTheTableIsInEnumOrder) {
+  for (int k = 0; k < kMountTermCount; ++k) {
+    EXPECT_EQ(static_cast<int>(kMountTermTable[k].id), k);
+    EXPECT_EQ(mount_term_from_name(kMountTermTable[k].name), kMountTermTable[k].id);
+  }
+  EXPECT_FALSE(mount_term_from_name("HECE").has_value());  // TPOINT's HECE is −TF
+  EXPECT_FALSE(mount_term_from_name("ie").has_value());
+}

@@ -138,6 +138,47 @@ assert ang < 0.05, ang" || fail "fine far from truth"
   grep -q "result: FAIL" out || fail "tight threshold fails"
 }
 
+case_fine_file_is_small_residuals_go_to_csv() {
+  # 3000 sightings: the calibration file stays a few KB, the residuals CSV
+  # has one row per sighting with the columns of docs/calibration-format.md.
+  echo '{"seed": 7, "sightings": 3000, "verification": 5}' > big.json
+  expect_exit 0 "$TCAL" simulate --config big.json -o camp
+  expect_exit 0 "$TCAL" fine camp/sightings.csv -o fine.json --residuals res.csv --terms none
+  [ "$(wc -c < fine.json)" -lt 16000 ] || fail "calibration file grows with N: $(wc -c < fine.json) bytes"
+  [ "$(wc -l < res.csv)" -eq 3001 ] || fail "residual rows"
+  head -1 res.csv | grep -qx 'id,line,residual_az_deg,residual_el_deg,residual_deg,normalized,outlier' \
+    || fail "residual header"
+  /usr/bin/python3 - <<'PY' || fail "residuals CSV disagrees with the file's summary"
+import csv, json, math
+j = json.load(open('fine.json'))
+rows = list(csv.DictReader(open('res.csv')))
+used = [r for r in rows if r['outlier'] == '0']
+assert len(used) == j['fit']['used'], (len(used), j['fit']['used'])
+rms = math.sqrt(sum(float(r['residual_deg'])**2 for r in used) / len(used))
+assert abs(rms - j['fit']['rms_residual_deg']) < 1e-8, (rms, j['fit']['rms_residual_deg'])
+assert j['covariance']['parameters'] == ['rot_x', 'rot_y', 'rot_z'], j['covariance']['parameters']
+assert j['fit']['status']['converged'] is True
+PY
+}
+
+case_fine_reads_tpoint_data() {
+  local mmt="$TESTS/../../shared/external/mmt-2020-07-08/bino_20200708.dat"
+  [ -f "$mmt" ] || { echo "skipped: $mmt absent (../shared/external)"; return 0; }
+  expect_exit 0 "$TCAL" fine --format tpoint "$mmt" --terms IE,CA,NPAE,TF --no-robust -o mmt.json
+  /usr/bin/python3 - <<'PY' || fail "TPOINT's IE and TF not reproduced"
+import json
+j = json.load(open('mmt.json'))
+m = j['parameters']['mount']
+assert abs(m['IE']['value'] * 3600 + 51.8567) < 0.05, m['IE']
+assert abs(m['TF']['value'] * 3600 + 46.4529) < 0.05, m['TF']
+assert abs(j['tpoint_equivalent']['AN_deg'] * 3600 - 3.3511) < 0.05, j['tpoint_equivalent']
+PY
+  printf 'caption\nparams\n1 2 3\n' > bad.dat
+  expect_exit 2 "$TCAL" fine --format tpoint bad.dat -o x.json
+  expect_err "bad.dat:3:1:"
+  [ ! -e x.json ] || fail "output left behind"
+}
+
 case_fine_paper_method_needs_three() {
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --method paper -o p.json
   expect_err "exactly three sightings"
