@@ -22,6 +22,8 @@ const std::array<MountTermDef, kMountTermCount> kMountTermTable = {{
   {MountTerm::HACA,  "HACA",  TermRole::az_shift,    TermBasis::cos_kA, 1, +1, "azimuth ∝ cos A"},
   {MountTerm::HASA2, "HASA2", TermRole::az_shift,    TermBasis::sin_kA, 2, +1, "azimuth ∝ sin 2A"},
   {MountTerm::HACA2, "HACA2", TermRole::az_shift,    TermBasis::cos_kA, 2, +1, "azimuth ∝ cos 2A"},
+  {MountTerm::HASA3, "HASA3", TermRole::az_shift,    TermBasis::sin_kA, 3, +1, "azimuth ∝ sin 3A"},
+  {MountTerm::HACA3, "HACA3", TermRole::az_shift,    TermBasis::cos_kA, 3, +1, "azimuth ∝ cos 3A"},
   {MountTerm::HZSA,  "HZSA",  TermRole::el_shift,    TermBasis::sin_kA, 1, -1, "zenith distance ∝ sin A"},
   {MountTerm::HZCA,  "HZCA",  TermRole::el_shift,    TermBasis::cos_kA, 1, -1, "zenith distance ∝ cos A"},
   {MountTerm::HZSA2, "HZSA2", TermRole::el_shift,    TermBasis::sin_kA, 2, -1, "zenith distance ∝ sin 2A"},

@@ -76,6 +76,8 @@ TEST(MountModel, SmallAngleEffectsOfTxAndHarmonics) {
       {MountTerm::HACA, [](double A, double) { return std::cos(A); }, zero},
       {MountTerm::HASA2, [](double A, double) { return std::sin(2 * A); }, zero},
       {MountTerm::HACA2, [](double A, double) { return std::cos(2 * A); }, zero},
+      {MountTerm::HASA3, [](double A, double) { return std::sin(3 * A); }, zero},
+      {MountTerm::HACA3, [](double A, double) { return std::cos(3 * A); }, zero},
       {MountTerm::HZSA, zero, [](double A, double) { return -std::sin(A); }},
       {MountTerm::HZCA, zero, [](double A, double) { return -std::cos(A); }},
       {MountTerm::HZSA2, zero, [](double A, double) { return -std::sin(2 * A); }},

@@ -25,8 +25,9 @@
 ///  * TX   — tube flexure, tangent law: ΔE = −TX · cot E0 (undefined at the
 ///           horizon; offered to the automatic selection only on data whose
 ///           elevations keep |cot E| ≤ 10).
-///  * HASA, HACA, HASA2, HACA2 — azimuth harmonics: ΔA = c · sin/cos(k·A)
-///           (k = 1: encoder eccentricity of the azimuth ring).
+///  * HASA, HACA, HASA2, HACA2, HASA3, HACA3 — azimuth harmonics:
+///           ΔA = c · sin/cos(k·A) (k = 1: encoder eccentricity of the
+///           azimuth ring; k = 3: a three-point bearing or ring mounting).
 ///  * HZSA, HZCA, HZSA2, HZCA2 — zenith-distance harmonics in azimuth:
 ///           ΔZD = c · sin/cos(k·A), so ΔE = −c · sin/cos(k·A).
 ///  * HESE, HESE2, HECE2 — elevation harmonics in elevation:
@@ -54,7 +55,7 @@ namespace tcal {
 /// Identifiers of the mount terms, in the table's order.
 enum class MountTerm {
   IE, CA, NPAE, TF, TX,
-  HASA, HACA, HASA2, HACA2,
+  HASA, HACA, HASA2, HACA2, HASA3, HACA3,
   HZSA, HZCA, HZSA2, HZCA2,
   HESE, HESE2, HECE2,
   count_
