@@ -214,6 +214,35 @@ void unpack_terms(const std::vector<double>& v, const TermMask& fitted, Params& 
     if (fitted[j]) p.terms[j] = v[k++];
 }
 
+ceres::Solver::Options solver_options() {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 100;
+  // 1e-12 rad ≈ 2e-7″ is far below any sensor; tighter tolerances only make
+  // Ceres chase rounding noise in sums of many residuals.
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  return so;
+}
+
+/// Covariance of the blocks in their tangent spaces (size n), or an empty
+/// matrix when Ceres finds it singular.
+Eigen::MatrixXd tangent_covariance(ceres::Problem& problem, const std::vector<const double*>& blocks,
+                                   int n) {
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;  // pseudo-inverse; rank deficiency shows as warnings upstream
+  co.num_threads = 1;
+  ceres::Covariance covariance(co);
+  if (!covariance.Compute(blocks, &problem)) return {};
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> full(n, n);
+  covariance.GetCovarianceMatrixInTangentSpace(blocks, full.data());
+  return full;
+}
+
 }  // namespace
 
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const TermMask& fitted) {
@@ -269,20 +298,10 @@ SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
     }
   }
   problem.SetManifold(p.q.data(), new ceres::EigenQuaternionManifold);
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
-  // 1e-12 rad ≈ 2e-7″ is far below any sensor; tighter tolerances only make
-  // Ceres chase rounding noise in sums of many residuals.
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
   SolverStatus status{true, 0, "covariance only"};
   if (optimize) {
     ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
+    ceres::Solve(solver_options(), &problem, &summary);
     status.converged = summary.termination_type == ceres::CONVERGENCE ||
                        summary.termination_type == ceres::USER_SUCCESS;
     status.iterations = static_cast<int>(summary.iterations.size());
@@ -290,20 +309,9 @@ SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
     unpack_terms(packed, fitted, p);
   }
   if (cov) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;  // pseudo-inverse; rank deficiency shows as warnings upstream
-    co.num_threads = 1;
-    ceres::Covariance covariance(co);
     std::vector<const double*> blocks = {p.q.data()};
     if (nt > 0) blocks.push_back(packed.data());
-    if (covariance.Compute(blocks, &problem)) {
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> full(3 + nt, 3 + nt);
-      covariance.GetCovarianceMatrixInTangentSpace(blocks, full.data());
-      *cov = full;
-    } else {
-      cov->resize(0, 0);
-    }
+    *cov = tangent_covariance(problem, blocks, 3 + nt);
   }
   return status;
 }
