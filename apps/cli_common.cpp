@@ -6,13 +6,12 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 
 namespace tcal::cli {
 
 std::unique_ptr<std::istream> open_input(const std::string& path) {
-  auto f = std::make_unique<std::ifstream>(path, std::ios::binary);
-  if (!*f) throw InputError(path, 0, 0, "cannot open file");
-  return f;
+  return std::make_unique<std::ifstream>(open_input_file(path));
 }
 
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
@@ -65,17 +64,14 @@ void add_refraction_option(CLI::App& cmd, double& k) {
 }
 
 std::ostream& report_stream(const std::optional<std::string>& output) {
-  return output ? std::cout : std::cerr;
+  return output && *output != "-" ? std::cout : std::cerr;
 }
 
 void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
                       std::ostream& report) {
-  if (output) {
-    write_calibration(cal, *output);
-    report << "wrote " << *output << "\n";
-  } else {
-    std::cout << calibration_to_json(cal);
-  }
+  // One path for every destination ("-", a device, a file): OutputFile.
+  write_file_atomically(output.value_or("-"), calibration_to_json(cal));
+  if (output && *output != "-") report << "wrote " << *output << "\n";
 }
 
 void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,

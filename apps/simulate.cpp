@@ -14,8 +14,7 @@
 namespace tcal::cli {
 namespace {
 
-void write_drive(const std::string& path, const SimulatedDrive& d) {
-  AtomicOutputFile out(path);
+void write_drive(OutputFile& out, const SimulatedDrive& d) {
   CsvWriter w(out.stream());
   w.write_row({"id", "ins_heading_deg", "ins_pitch_deg", "ins_roll_deg", "encoder_az_deg",
                "encoder_el_deg", "vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
@@ -28,7 +27,6 @@ void write_drive(const std::string& path, const SimulatedDrive& d) {
                  format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3), format_fixed(t.lat_deg, 9),
                  format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
   }
-  out.commit();
 }
 
 }  // namespace
@@ -54,21 +52,26 @@ void register_simulate(CLI::App& app, Action& action) {
       const Campaign c = simulate_campaign(cfg, seed);
       std::filesystem::create_directories(o->out_dir);
       const std::string dir = o->out_dir + "/";
-      write_file_atomically(
-          dir + "level.args",
-          fmt::format("--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
-                      "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
-                      cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1],
-                      c.level_digits[2], c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg));
-      write_drive(dir + "sightings.csv", c.calibration);
-      write_drive(dir + "verify.csv", c.verification);
+      // All or nothing: the four files are written and fsynced as
+      // temporaries, and only when every one succeeded are they renamed over
+      // the old campaign (a failed write leaves the old files as they were).
+      OutputFile level(dir + "level.args"), sightings(dir + "sightings.csv"),
+          verify(dir + "verify.csv"), truth_file(dir + "truth.json");
+      level.stream() << fmt::format(
+          "--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
+          "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
+          cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1], c.level_digits[2],
+          c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg);
+      write_drive(sightings, c.calibration);
+      write_drive(verify, c.verification);
       Calibration truth = cfg.truth;
       truth.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
                                    {"command", "simulate"},
                                    {"seed", seed},
                                    {"note", "the truth the campaign was simulated from"}};
       truth.extra["noise_model"] = to_json(cfg.noise);
-      write_calibration(truth, dir + "truth.json");
+      truth_file.stream() << calibration_to_json(truth);
+      commit_all({&level, &sightings, &verify, &truth_file});
       std::cout << "wrote " << dir << "{level.args, sightings.csv, verify.csv, truth.json}\n";
       return 0;
     };

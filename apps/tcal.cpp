@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_common.hpp"
+#include "tcal/atomic_file.hpp"
 #include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
@@ -24,7 +25,12 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   try {
-    return action ? action() : 2;
+    if (!action) return 2;
+    const int rc = action();
+    // Whatever a verb printed must have reached standard output: a full disk
+    // or a closed pipe is a failure (exit 1), not a success.
+    tcal::flush_standard_output();
+    return rc;
   } catch (const tcal::InputError& e) {
     std::cerr << "tcal: error: " << e.what() << "\n";
     return 2;

@@ -1,7 +1,13 @@
 #include "tcal/json_file.hpp"
 
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
+#include <vector>
 
 #include "tcal/error.hpp"
 
@@ -25,7 +31,68 @@ TextPosition key_position(const std::string& text, const std::string& key) {
   return at == std::string::npos ? TextPosition{} : text_position(text, at);
 }
 
+namespace {
+
+/// One pass over the text before nlohmann sees it: nesting depth (nlohmann
+/// builds any depth, but copying or comparing a deep value recurses and
+/// overflows the stack) and duplicate keys (nlohmann keeps the last value
+/// silently), each reported where it occurs. Not a validator: a syntax
+/// error is left to nlohmann's message.
+void check_structure(const std::string& text, const std::string& source) {
+  struct Frame {
+    bool object;
+    std::unordered_set<std::string> keys;
+  };
+  std::vector<Frame> stack;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = text[i];
+    if (c == '[' || c == '{') {
+      if (stack.size() >= kMaxJsonDepth) {
+        const TextPosition p = text_position(text, i);
+        throw InputError(source, p.line, p.column,
+                         "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      }
+      stack.push_back({c == '{', {}});
+    } else if (c == ']' || c == '}') {
+      if (!stack.empty()) stack.pop_back();
+    } else if (c == '"') {
+      const std::size_t start = i;
+      bool escaped = false;
+      for (++i; i < n && text[i] != '"'; ++i)
+        if (text[i] == '\\') {
+          escaped = true;
+          ++i;
+        }
+      if (i >= n) return;  // unterminated: nlohmann says so
+      std::size_t after = i + 1;
+      while (after < n && (text[after] == ' ' || text[after] == '\t' || text[after] == '\n' ||
+                           text[after] == '\r'))
+        ++after;
+      if (stack.empty() || !stack.back().object || after >= n || text[after] != ':') continue;
+      std::string key = text.substr(start + 1, i - start - 1);
+      if (escaped) {  // "a" and "\u0061" are the same key
+        try {
+          key = nlohmann::json::parse(text.substr(start, i - start + 1)).get<std::string>();
+        } catch (const nlohmann::json::exception&) {
+          continue;
+        }
+      }
+      if (!stack.back().keys.insert(key).second) {
+        const TextPosition p = text_position(text, start);
+        throw InputError(source, p.line, p.column, "duplicate key '" + key + "'");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 nlohmann::json parse_json(const std::string& text, const std::string& source) {
+  if (text.size() > kMaxJsonBytes)
+    throw InputError(source, 0, 0,
+                     "JSON input larger than " + std::to_string(kMaxJsonBytes >> 20) + " MiB");
+  check_structure(text, source);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
@@ -48,9 +115,19 @@ nlohmann::json parse_json(const std::string& text, const std::string& source) {
   }
 }
 
-std::string read_text_file(const std::string& path) {
+std::ifstream open_input_file(const std::string& path) {
+  // An ifstream opens a directory on Linux and then reads nothing, which
+  // would be reported as an empty or malformed file.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    throw InputError(path, 0, 0, "is a directory");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open file");
+  if (!in) throw InputError(path, 0, 0, std::string("cannot open file: ") + std::strerror(errno));
+  return in;
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in = open_input_file(path);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -1,8 +1,10 @@
 #include "tcal/sightings.hpp"
 
 #include <fstream>
+#include <iostream>
 
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 
 namespace tcal {
 namespace {
@@ -118,8 +120,8 @@ std::vector<Sighting> read_sightings(std::istream& in, const std::string& source
 }
 
 std::vector<Sighting> read_sightings(const std::string& path, SightingRequirements req) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open file");
+  if (path == "-") return read_sightings(std::cin, "<stdin>", req);
+  std::ifstream in = open_input_file(path);
   return read_sightings(in, path, req);
 }
 

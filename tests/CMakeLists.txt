@@ -19,6 +19,8 @@ foreach(line ${TCAL_CLI_LINES})
   add_test(NAME cli.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh ${case} $<TARGET_FILE:tcal_cli>
                    ${CMAKE_CURRENT_SOURCE_DIR} ${CARTCONVERT})
+  # A case that cannot run here (no mount namespace) exits 77: skipped.
+  set_tests_properties(cli.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
 
 # The installed package works for a consumer project via find_package(tcal).

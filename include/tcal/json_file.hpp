@@ -4,6 +4,7 @@
 /// with errors that name the file, line and column.
 
 #include <cstddef>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -19,9 +20,20 @@ TextPosition text_position(const std::string& text, std::size_t offset);
 /// no positions, and the keys checked by tcal occur once in a good file.
 TextPosition key_position(const std::string& text, const std::string& key);
 
-/// Parses JSON text; a syntax error throws tcal::InputError "SOURCE:LINE:COL:
-/// malformed JSON: ...".
+/// Limits of every JSON input tcal reads (calibrations, profiles, campaign
+/// descriptions are a few kB).
+inline constexpr std::size_t kMaxJsonDepth = 64;
+inline constexpr std::size_t kMaxJsonBytes = std::size_t(64) << 20;
+
+/// Parses JSON text. Throws tcal::InputError "SOURCE:LINE:COL: ..." for a
+/// syntax error ("malformed JSON: ..."), nesting deeper than kMaxJsonDepth,
+/// a key given twice in one object ("duplicate key 'K'", at the second one),
+/// and text longer than kMaxJsonBytes.
 nlohmann::json parse_json(const std::string& text, const std::string& source);
+
+/// Opens a file for reading in binary mode; throws tcal::InputError "PATH:
+/// is a directory" or "PATH: cannot open file: REASON".
+std::ifstream open_input_file(const std::string& path);
 
 /// Reads the whole file; throws tcal::InputError when it cannot be opened.
 std::string read_text_file(const std::string& path);

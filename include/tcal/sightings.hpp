@@ -58,7 +58,8 @@ class SightingParser {
   std::optional<std::size_t> pos_[6];
 };
 
-/// Reads a whole sightings file (at least one row; throws otherwise).
+/// Reads a whole sightings file (at least one row; throws otherwise); "-" is
+/// standard input (named "<stdin>" in messages).
 std::vector<Sighting> read_sightings(const std::string& path, SightingRequirements req);
 std::vector<Sighting> read_sightings(std::istream& in, const std::string& source,
                                      SightingRequirements req);

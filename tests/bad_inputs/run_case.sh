@@ -30,5 +30,5 @@ head -1 err | grep -qF -- "tcal: error: $expected" || { cat err >&2; fail "messa
 echo precious > out.csv
 set +e; run out.csv 2>/dev/null; set -e
 [ "$(cat out.csv)" = precious ] || fail "existing output file changed"
-ls -a | grep -q '\.tmp-' && fail "temporary file left behind"
+ls -a | grep -q '^\.tcal-' && fail "temporary file left behind"
 exit 0

@@ -104,7 +104,7 @@ case_bad_csv_names_line_and_column() {
   expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
   expect_err "bad.csv:3:8: column 'encoder_az_deg': 'abc' is not a number"
   [ ! -e res.csv ] || fail "partial output left behind"
-  ls | grep -q tmp && fail "temporary file left behind"
+  ls -a | grep -q "^\.tcal-" && fail "temporary file left behind"
   echo precious > res.csv
   expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
   [ "$(cat res.csv)" = precious ] || fail "existing output lost"
@@ -184,6 +184,169 @@ case_plot_verify_writes_png() {
   expect_exit 2 "$TESTS/../scripts/plot-verify" junk.csv j.png
   expect_err "junk.csv: not a \`tcal verify --csv\` table"
   [ ! -e j.png ] || fail "output left behind"
+}
+
+
+# --- Output paths and failed writes (issue 11) -------------------------------
+COARSE_ARGS=(coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2)
+no_temporaries() { ! ls -a "${1:-.}" | grep -q '^\.tcal-' || fail "temporary file left behind in ${1:-.}"; }
+
+case_output_dash_is_standard_output() {
+  for cmd in "${COARSE_ARGS[*]}" "fine $EXAMPLES/sightings.csv"; do
+    # shellcheck disable=SC2086
+    expect_exit 0 "$TCAL" $cmd -o -
+    grep -q '"format": "tcal-calibration"' out || fail "$cmd -o -: JSON on standard output"
+    [ ! -e ./- ] || fail "$cmd -o - wrote a file named '-'"
+  done
+  expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o -
+  grep -q '^id,.*display_az_deg' out || fail "display -o -"
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - --csv - < "$EXAMPLES/verify.csv"
+  grep -q "result: PASS" out && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
+  expect_exit 0 "$TCAL" study -n 2 -j 1 -o -
+  grep -q '^campaign,seed,method' out || fail "study -o -"
+  [ ! -e ./- ] || fail "a file named '-'"
+}
+
+case_output_keeps_mode_follows_symlinks_long_names() {
+  echo old > keep.json && chmod 600 keep.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o keep.json
+  [ "$(stat -c %a keep.json)" = 600 ] || fail "mode of the replaced file lost: $(stat -c %a keep.json)"
+  grep -q '"kind": "coarse"' keep.json || fail "not replaced"
+  mkdir real && echo old > real/target.json && ln -s real/target.json link.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o link.json
+  [ -L link.json ] || fail "the symlink was replaced"
+  grep -q '"kind": "coarse"' real/target.json || fail "the symlink's target is stale"
+  ln -s real/new.json dangling.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o dangling.json
+  [ -L dangling.json ] && [ -s real/new.json ] || fail "a dangling symlink's target is created"
+  local long
+  long=$(printf 'n%.0s' $(seq 255))
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o "$long"
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o "$long"
+  [ -s "$long" ] || fail "a 255-byte name"
+  mkdir d
+  expect_exit 2 "$TCAL" "${COARSE_ARGS[@]}" -o d
+  expect_err "d: is a directory"
+  no_temporaries . && no_temporaries real
+}
+
+case_signals_remove_temporaries() {
+  ident_cal cal.json
+  for sig in TERM HUP INT; do
+    rm -f in.fifo && mkfifo in.fifo
+    echo precious > out.csv
+    # Job control on, so that the background job does not ignore SIGINT.
+    set -m
+    "$TCAL" display -c cal.json in.fifo -o out.csv 2>err &
+    local pid=$!
+    set +m
+    exec 3> in.fifo
+    printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n' >&3
+    for _ in $(seq 2000); do echo "10,0,0,5,1"; done >&3
+    local n=0
+    until ls -a | grep -q '^\.tcal-'; do
+      sleep 0.05; n=$((n + 1)); [ $n -lt 200 ] || fail "no temporary appeared"
+    done
+    kill -"$sig" "$pid"
+    set +e; wait "$pid"; local rc=$?; set -e
+    exec 3>&-
+    [ "$rc" -gt 128 ] || fail "SIG$sig: exit $rc, expected death by the signal"
+    no_temporaries .
+    [ "$(cat out.csv)" = precious ] || fail "SIG$sig: the old output changed"
+  done
+}
+
+# Runs the rest of a case inside a private mount namespace with its own tmpfs
+# /dev, so that device files are never written on the real /dev. Exits 77
+# (skipped) when namespaces are not permitted.
+in_private_dev() {
+  if ! unshare -m true 2>/dev/null; then
+    echo "SKIP: unshare -m is not permitted here; special files are tested only in a private mount namespace" >&2
+    exit 77
+  fi
+  cat > inner.sh <<'INNER'
+set -euo pipefail
+TCAL=$1 EXAMPLES=$2
+mount --make-rprivate /
+mount -t tmpfs none /dev
+mknod -m 666 /dev/null c 1 3
+mknod -m 666 /dev/full c 1 7
+mknod -m 666 /dev/zero c 1 5
+ln -s /proc/self/fd /dev/fd
+ln -s /proc/self/fd/1 /dev/stdout
+ln -s /proc/self/fd/2 /dev/stderr
+fail() { echo "FAIL: $*" >&2; exit 1; }
+expect_exit() {
+  local want=$1; shift
+  set +e; "$@" >out 2>err; local got=$?; set -e
+  [ "$got" -eq "$want" ] || { cat err >&2; fail "exit $got, expected $want: $*"; }
+}
+# expect_full CMD...: CMD with standard output on /dev/full fails with exit 1.
+expect_full() {
+  set +e; "$@" > /dev/full 2>err; local got=$?; set -e
+  [ "$got" -eq 1 ] || { cat err >&2; fail "exit $got on a full standard output, expected 1: $*"; }
+  grep -q "tcal: failure: .*failed" err || { cat err >&2; fail "no message: $*"; }
+}
+COARSE_ARGS=(coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2)
+INNER
+  cat >> inner.sh
+  unshare -m bash inner.sh "$TCAL" "$EXAMPLES"
+}
+
+case_output_special_files_in_private_dev() {
+  in_private_dev <<'INNER'
+for cmd in "coarse" "fine" "display" "target"; do
+  case $cmd in
+    coarse) expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o /dev/null ;;
+    fine) expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" -o /dev/null ;;
+    display) expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o /dev/null ;;
+    target) printf 'vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\n0,0,0,0,0.1,0\n' > p.csv
+            expect_exit 0 "$TCAL" target p.csv -o /dev/null ;;
+  esac
+  [ -c /dev/null ] || fail "$cmd -o /dev/null replaced the device"
+  ls -a /dev | grep -q '^\.tcal-' && fail "a temporary in /dev"
+done
+# /dev/stdout is the descriptor: appending through it appends.
+echo first > log
+"$TCAL" "${COARSE_ARGS[@]}" -o /dev/stdout >> log
+[ -L /dev/stdout ] || fail "/dev/stdout replaced"
+[ "$(head -1 log)" = first ] && grep -q '"kind": "coarse"' log || fail "-o /dev/stdout >> log"
+# A FIFO is written, not replaced.
+mkfifo f
+cat f > from_fifo &
+expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o f
+wait
+[ -p f ] || fail "the FIFO was replaced"
+grep -q '"kind": "coarse"' from_fifo || fail "nothing came through the FIFO"
+INNER
+}
+
+case_failed_writes_exit_1_in_private_dev() {
+  in_private_dev <<'INNER'
+expect_full "$TCAL" fine "$EXAMPLES/sightings.csv"
+expect_full "$TCAL" "${COARSE_ARGS[@]}"
+expect_full "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200
+expect_full "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv"
+expect_full "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv"
+expect_full "$TCAL" study -n 2 -j 1
+expect_full "$TCAL" simulate --config "$EXAMPLES/config.json" -o camp
+expect_exit 1 "$TCAL" fine "$EXAMPLES/sightings.csv" -o /dev/full
+expect_exit 1 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o /dev/full
+# A full disk: the old files stay, whole, and no temporary is left.
+mkdir small
+mount -t tmpfs -o size=64k none small
+expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o small/camp
+cp -r small/camp old
+echo precious > small/out.json
+cat /dev/zero > small/fill 2>/dev/null || true
+expect_exit 1 "$TCAL" fine "$EXAMPLES/sightings.csv" -o small/out.json
+grep -q "small/out.json: write failed: No space left on device" err || { cat err >&2; fail "message"; }
+[ "$(cat small/out.json)" = precious ] || fail "the old output was damaged"
+expect_exit 1 "$TCAL" simulate --config "$EXAMPLES/config.json" --seed 7 -o small/camp
+diff -r old small/camp > /dev/null || fail "simulate on a full disk changed the old campaign"
+ls -a small small/camp | grep -q '^\.tcal-' && fail "a temporary left on the full disk"
+umount small
+INNER
 }
 
 "case_$case_name"
