@@ -1,5 +1,7 @@
 #include "cli_common.hpp"
 
+#include <fmt/format.h>
+
 #include <fstream>
 #include <iostream>
 
@@ -7,6 +9,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
+#include "tcal/number.hpp"
 
 namespace tcal::cli {
 
@@ -56,11 +59,55 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
   out.commit();
 }
 
+namespace {
+
+std::string bound(double v) {
+  return fmt::format("{:g}", v);
+}
+
+CLI::Validator number_check(double lo, double hi, bool open_low) {
+  const std::string range = fmt::format("{}{}, {}]", open_low ? "(" : "[", bound(lo), bound(hi));
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const ParsedNumber p = parse_number(text);
+        if (p.status != NumberStatus::ok) return "'" + text + "' " + describe(p.status);
+        if (p.value < lo || p.value > hi || (open_low && p.value == lo))
+          return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "NUMBER in " + range);
+}
+
+}  // namespace
+
+CLI::Validator finite_in(double lo, double hi) {
+  return number_check(lo, hi, false);
+}
+
+CLI::Validator positive_up_to(double hi) {
+  return number_check(0.0, hi, true);
+}
+
+CLI::Validator whole_in(std::int64_t lo, std::int64_t hi) {
+  const std::string range = fmt::format("[{}, {}]", lo, hi);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const ParsedInteger p = parse_integer(text);
+        if (p.status != NumberStatus::ok)
+          return "'" + text + "' " +
+                 (p.status == NumberStatus::not_a_number ? std::string("is not a whole number")
+                                                         : describe(p.status));
+        if (p.value < lo || p.value > hi) return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "INTEGER in " + range);
+}
+
 void add_refraction_option(CLI::App& cmd, double& k) {
   cmd.add_option("--refraction-k", k,
                  "terrestrial refraction coefficient for targets given by positions "
                  "(0 = off, ~0.13 by day)")
-      ->check(CLI::Range(-1.0, 1.0));
+      ->check(finite_in(-1.0, 1.0));
 }
 
 std::ostream& report_stream(const std::optional<std::string>& output) {

@@ -1,6 +1,7 @@
 #pragma once
 // Shared plumbing of the tcal verbs: input files, CSV row filters, exit codes.
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -46,6 +47,17 @@ std::ostream& report_stream(const std::optional<std::string>& output);
 /// to standard output when no file is given.
 void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
                       std::ostream& report);
+
+/// CLI11 checks for every numeric flag. The text must be a decimal number
+/// (tcal/number.hpp: no hex, no "1e", no trailing junk), finite (NaN and
+/// inf refused, which CLI::Range lets through) and in range; CLI11 prefixes
+/// the message with the flag ("--fov: ..."), and the command line exits 2.
+/// A number in [lo, hi].
+CLI::Validator finite_in(double lo, double hi);
+/// A number in (0, hi].
+CLI::Validator positive_up_to(double hi);
+/// A decimal integer in [lo, hi] ("2.5", "1e3", "0x10" refused).
+CLI::Validator whole_in(std::int64_t lo, std::int64_t hi);
 
 /// Adds `--refraction-k` to a verb.
 void add_refraction_option(CLI::App& cmd, double& k);

@@ -26,32 +26,34 @@ void register_coarse(CLI::App& app, Action& action) {
       "coarse",
       "coarse calibration (elevation zero, ΔP, ΔR) from electronic-level readings; SPEC section 2");
   cmd->add_option("--level-az0", o->az0, "level reading at azimuth 0, elevation near zero")
-      ->required();
+      ->required()->check(finite_in(-1e6, 1e6));
   cmd->add_option("--level-az180", o->az180, "level reading at azimuth 180, same elevation")
-      ->required();
+      ->required()->check(finite_in(-1e6, 1e6));
   cmd->add_option("--level-az90", o->az90, "level reading at azimuth 90, elevation at true zero")
-      ->required();
-  cmd->add_option("--ins-pitch", o->ins_pitch, "INS pitch during the session, deg")->required();
-  cmd->add_option("--ins-roll", o->ins_roll, "INS roll during the session, deg")->required();
+      ->required()->check(finite_in(-1e6, 1e6));
+  cmd->add_option("--ins-pitch", o->ins_pitch, "INS pitch during the session, deg")->required()
+      ->check(finite_in(-90, 90));
+  cmd->add_option("--ins-roll", o->ins_roll, "INS roll during the session, deg")->required()
+      ->check(finite_in(-90, 90));
   cmd->add_option("--encoder-el", o->encoder_el,
                   "elevation encoder reading at the first two readings, deg")
-      ->capture_default_str();
+      ->capture_default_str()->check(finite_in(-90, 90));
   cmd->add_option("--level-unit", o->unit, "unit of the readings")
       ->check(CLI::IsMember({"deg", "arcsec", "digits"}))
       ->capture_default_str();
   cmd->add_option("--level-digit", o->level.digit_mm_per_m, "one level digit in mm/m")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(100))
       ->capture_default_str();
   cmd->add_option("--level-range", o->level.range_digits, "level display range, ± digits")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(1e6))
       ->capture_default_str();
   cmd->add_option("--heading-tolerance", o->heading_tol,
                   "mounting tolerance of the INS heading against the turntable, deg (sets the "
                   "azimuth search band)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_in(0, 180))
       ->capture_default_str();
   cmd->add_option("--fov", o->fov, "tracker field of view, deg")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(180))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,
                   "calibration JSON (default: standard output, report on standard error)");

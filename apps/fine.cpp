@@ -85,13 +85,20 @@ void register_fine(CLI::App& app, Action& action) {
   cmd->add_option("--noise", o->noise_file, "sensor profile JSON overriding the noise figures");
   cmd->add_option("--coarse", o->coarse_file,
                   "coarse calibration whose elevation zero seeds the IE term");
-  cmd->add_option("--sigma-heading", o->s_heading, "INS heading 1σ, deg");
-  cmd->add_option("--sigma-pitch", o->s_pitch, "INS pitch 1σ, deg");
-  cmd->add_option("--sigma-roll", o->s_roll, "INS roll 1σ, deg");
-  cmd->add_option("--sigma-tracking", o->s_track, "LOS centring 1σ per axis, deg");
-  cmd->add_option("--sigma-encoder", o->s_enc, "encoder 1σ, deg");
-  cmd->add_option("--sigma-target", o->s_target, "target angle 1σ per axis, deg");
-  cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m");
+  cmd->add_option("--sigma-heading", o->s_heading, "INS heading 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-pitch", o->s_pitch, "INS pitch 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-roll", o->s_roll, "INS roll 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-tracking", o->s_track, "LOS centring 1σ per axis, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-encoder", o->s_enc, "encoder 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-target", o->s_target, "target angle 1σ per axis, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m")
+      ->check(finite_in(0, 1e5));
   add_refraction_option(*cmd, o->refraction_k);
   cmd->callback([o, &action] {
     action = [o] {

@@ -1,9 +1,11 @@
 // tcal simulate: a whole calibration campaign from a described truth, to files.
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
@@ -21,11 +23,11 @@ void write_drive(OutputFile& out, const SimulatedDrive& d) {
                "target_lat_deg", "target_lon_deg", "target_h_m"});
   for (const auto& s : d.sightings) {
     const GeodeticPosition &v = *s.vehicle_position, &t = *s.target_position;
-    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
-                 format_fixed(s.attitude.roll_deg, 6), format_fixed(s.encoder->az_deg, 6),
-                 format_fixed(s.encoder->el_deg, 6), format_fixed(v.lat_deg, 9),
-                 format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3), format_fixed(t.lat_deg, 9),
-                 format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
+    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6),
+                 format_fixed(s.attitude.pitch_deg, 6), format_fixed(s.attitude.roll_deg, 6),
+                 format_fixed(s.encoder->az_deg, 6), format_fixed(s.encoder->el_deg, 6),
+                 format_fixed(v.lat_deg, 9), format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3),
+                 format_fixed(t.lat_deg, 9), format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
   }
 }
 
@@ -44,7 +46,8 @@ void register_simulate(CLI::App& app, Action& action) {
       "from a config JSON (docs/simulate.md)");
   cmd->add_option("--config", o->config, "campaign description (defaults for every key)");
   cmd->add_option("-o,--output-dir", o->out_dir, "folder to write the campaign into")->required();
-  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)");
+  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)")
+      ->check(whole_in(0, std::numeric_limits<std::uint32_t>::max()));
   cmd->callback([o, &action] {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);

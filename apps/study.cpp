@@ -7,7 +7,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <thread>
 
@@ -38,7 +40,8 @@ Outcome verify(const Calibration& cal, const SimulatedDrive& d) {
   double s2 = 0;
   for (std::size_t k = 0; k < d.sightings.size(); ++k) {
     const Sighting& s = d.sightings[k];
-    const double e = pointing_error(display(cal, s.attitude, *s.encoder), d.true_targets[k]).total_deg;
+    const double e =
+        pointing_error(display(cal, s.attitude, *s.encoder), d.true_targets[k]).total_deg;
     s2 += e * e;
     o.max_deg = std::max(o.max_deg, e);
   }
@@ -64,8 +67,10 @@ std::array<Outcome, kMethodCount> run_campaign(const CampaignConfig& cfg, unsign
   FineOptions paper;
   paper.method = FineMethod::paper;
   const std::size_t n = s.size();
-  if (n >= 3) fine(2, paper, {s[0], s[n / 3], s[2 * n / 3]});
-  else out[2].status = "refused";
+  if (n >= 3)
+    fine(2, paper, {s[0], s[n / 3], s[2 * n / 3]});
+  else
+    out[2].status = "refused";
   FineOptions svd;
   svd.method = FineMethod::svd;
   fine(3, svd, s);
@@ -101,13 +106,14 @@ void register_study(CLI::App& app, Action& action) {
       "study", "run many simulated campaigns in parallel and compare the calibration methods");
   cmd->add_option("--config", o->config, "campaign description (as for simulate)");
   cmd->add_option("--campaigns,-n", o->campaigns, "number of campaigns")
-      ->check(CLI::Range(1, 1000000))
+      ->check(whole_in(1, 1000000))
       ->capture_default_str();
   cmd->add_option("--threads,-j", o->threads, "worker threads (default: all cores)")
-      ->check(CLI::Range(1u, 256u));
-  cmd->add_option("--seed", o->seed, "seed of the first campaign (campaign k uses seed + k)");
+      ->check(whole_in(1, 256));
+  cmd->add_option("--seed", o->seed, "seed of the first campaign (campaign k uses seed + k)")
+      ->check(whole_in(0, std::numeric_limits<std::uint32_t>::max()));
   cmd->add_option("--fov", o->fov, "field of view for the pass share, deg")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(180))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "per-campaign CSV");
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on a terminal");
@@ -116,6 +122,10 @@ void register_study(CLI::App& app, Action& action) {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed0 = o->seed.value_or(cfg.seed);
       const auto n = static_cast<std::size_t>(o->campaigns);
+      // Campaign k uses seed + k: the last seed must still be a 32-bit seed.
+      if (std::uint64_t{seed0} + n - 1 > std::numeric_limits<std::uint32_t>::max())
+        throw InputError(fmt::format("--seed: {} + {} campaigns passes the largest seed {}", seed0,
+                                     n, std::numeric_limits<std::uint32_t>::max()));
       std::vector<std::array<Outcome, kMethodCount>> results(n);
       std::atomic<std::size_t> next{0}, done{0};
       std::exception_ptr failure;

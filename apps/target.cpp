@@ -9,30 +9,28 @@
 #include "cli_common.hpp"
 #include "tcal/error.hpp"
 #include "tcal/geodesy.hpp"
+#include "tcal/number.hpp"
 
 namespace tcal::cli {
 namespace {
 
 GeodeticPosition parse_position(const std::string& text, const std::string& flag) {
+  // Exactly three numbers separated by commas (tcal/number.hpp syntax, no
+  // blanks): "1,2,3," and "0x1,2,3" are refused.
   GeodeticPosition p;
-  std::istringstream ss(text);
-  std::string part;
   double v[3];
-  int n = 0;
-  while (std::getline(ss, part, ',')) {
-    if (n == 3) throw InputError(flag + ": expected LAT,LON,H (three numbers)");
-    std::size_t used = 0;
-    try {
-      v[n] = std::stod(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || part.find_first_not_of(" \t", used) != std::string::npos ||
-        !std::isfinite(v[n]))
-      throw InputError(flag + ": '" + part + "' is not a number");
-    ++n;
+  std::size_t start = 0;
+  for (int n = 0; n < 3; ++n) {
+    const std::size_t comma = text.find(',', start);
+    if ((n < 2) != (comma != std::string::npos))
+      throw InputError(flag + ": expected LAT,LON,H (three numbers separated by commas)");
+    const std::string part = text.substr(start, comma == std::string::npos ? comma : comma - start);
+    const ParsedNumber parsed = parse_number(part);
+    if (parsed.status != NumberStatus::ok)
+      throw InputError(flag + ": '" + part + "' " + describe(parsed.status));
+    v[n] = parsed.value;
+    start = comma + 1;
   }
-  if (n != 3) throw InputError(flag + ": expected LAT,LON,H (three numbers)");
   p = {v[0], v[1], v[2]};
   validate_position(p, flag);
   return p;
@@ -82,7 +80,9 @@ void register_target(CLI::App& app, Action& action) {
                                     "target_lat_deg",  "target_lon_deg",  "target_h_m"};
             for (int k = 0; k < 6; ++k) {
               const auto c = r.find(names[k]);
-              if (!c) r.fail_header(CsvReader::kNoColumn, std::string("missing column '") + names[k] + "'");
+              if (!c)
+                r.fail_header(CsvReader::kNoColumn,
+                              std::string("missing column '") + names[k] + "'");
               cols[k] = *c;
             }
             rd = &r;

@@ -29,11 +29,11 @@ void register_verify(CLI::App& app, Action& action) {
   cmd->add_option("SIGHTINGS.csv", o->input, "sightings with encoder readings and known targets")
       ->required();
   cmd->add_option("--fov", o->fov, "field of view of the tracker, deg")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(180))
       ->capture_default_str();
   cmd->add_option("--threshold", o->threshold,
                   "pass when every total error is at most this, deg (default: half the FOV)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(180));
   cmd->add_option("--csv", o->csv, "also write the table as CSV to this file");
   add_refraction_option(*cmd, o->refraction_k);
   cmd->callback([o, &action] {

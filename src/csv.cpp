@@ -6,8 +6,10 @@
 #include <cmath>
 #include <istream>
 #include <ostream>
+#include <unordered_map>
 
 #include "tcal/error.hpp"
+#include "tcal/number.hpp"
 
 namespace tcal {
 namespace {
@@ -20,14 +22,26 @@ std::size_t invalid_utf8_at(const std::string& s) {
     const unsigned char c = p[i];
     if (c == 0) return i;
     std::size_t len = 0;
-    if (c < 0x80) len = 1;
-    else if ((c & 0xE0) == 0xC0 && c >= 0xC2) len = 2;
-    else if ((c & 0xF0) == 0xE0) len = 3;
-    else if ((c & 0xF8) == 0xF0 && c <= 0xF4) len = 4;
-    else return i;
+    if (c < 0x80)
+      len = 1;
+    else if ((c & 0xE0) == 0xC0 && c >= 0xC2)
+      len = 2;  // C0, C1: overlong
+    else if ((c & 0xF0) == 0xE0)
+      len = 3;
+    else if ((c & 0xF8) == 0xF0 && c <= 0xF4)
+      len = 4;  // F5..: beyond U+10FFFF
+    else
+      return i;
     if (i + len > n) return i;
     for (std::size_t k = 1; k < len; ++k)
       if ((p[i + k] & 0xC0) != 0x80) return i;
+    // RFC 3629's table: the second byte's range after E0 (no overlong),
+    // ED (no UTF-16 surrogates D800..DFFF), F0 (no overlong), F4 (nothing
+    // beyond U+10FFFF).
+    const unsigned char d = len > 1 ? p[i + 1] : 0;
+    if ((c == 0xE0 && d < 0xA0) || (c == 0xED && d > 0x9F) || (c == 0xF0 && d < 0x90) ||
+        (c == 0xF4 && d > 0x8F))
+      return i;
     i += len;
   }
   return std::string::npos;
@@ -56,15 +70,17 @@ CsvReader::CsvReader(std::istream& in, std::string source) : in_(in), source_(st
     CsvRow row;
     split(line, row);
     header_line_ = line_no_;
+    // A hash of the names seen: a header of a million columns is checked in
+    // linear time, not quadratic.
+    std::unordered_map<std::string, std::size_t> seen;
     for (std::size_t i = 0; i < row.fields.size(); ++i) {
       std::string name(trim(row.fields[i]));
       if (name.empty())
         throw InputError(source_, line_no_, row.columns[i], "empty column name in header");
-      for (std::size_t j = 0; j < header_.size(); ++j)
-        if (header_[j] == name)
-          throw InputError(source_, line_no_, row.columns[i],
-                           "duplicated column '" + name + "' (first at column " +
-                               std::to_string(header_columns_[j]) + ")");
+      if (const auto [at, fresh] = seen.emplace(name, i); !fresh)
+        throw InputError(source_, line_no_, row.columns[i],
+                         "duplicated column '" + name + "' (first at column " +
+                             std::to_string(header_columns_[at->second]) + ")");
       header_.push_back(std::move(name));
       header_columns_.push_back(row.columns[i]);
     }
@@ -138,9 +154,9 @@ bool CsvReader::next(CsvRow& row) {
                        fmt::format("row has {} fields, the header has {} (missing '{}')",
                                    row.fields.size(), header_.size(), header_[row.fields.size()]));
     if (row.fields.size() > header_.size())
-      throw InputError(source_, line_no_, row.columns[header_.size()],
-                       fmt::format("row has {} fields, the header has {}", row.fields.size(),
-                                   header_.size()));
+      throw InputError(
+          source_, line_no_, row.columns[header_.size()],
+          fmt::format("row has {} fields, the header has {}", row.fields.size(), header_.size()));
     return true;
   }
   return false;
@@ -155,17 +171,11 @@ std::optional<std::size_t> CsvReader::find(std::string_view name) const {
 std::optional<double> CsvReader::optional_number(const CsvRow& row, std::size_t col) const {
   const std::string_view s = trim(row.fields[col]);
   if (s.empty()) return std::nullopt;
-  double v = 0;
-  const char* first = s.data();
-  if (*first == '+') ++first;  // from_chars refuses a leading '+'
-  const auto [ptr, ec] = std::from_chars(first, s.data() + s.size(), v);
-  if (ec == std::errc::result_out_of_range)
-    fail(row, col, "column '" + header_[col] + "': " + quoted_for_message(s) + " is out of range");
-  if (ec != std::errc() || ptr != s.data() + s.size())
-    fail(row, col, "column '" + header_[col] + "': " + quoted_for_message(s) + " is not a number");
-  if (!std::isfinite(v))
-    fail(row, col, "column '" + header_[col] + "': " + quoted_for_message(s) + " is not finite");
-  return v;
+  const ParsedNumber p = parse_number(s);
+  if (p.status != NumberStatus::ok)
+    fail(row, col,
+         "column '" + header_[col] + "': " + quoted_for_message(s) + " " + describe(p.status));
+  return p.value;
 }
 
 double CsvReader::number(const CsvRow& row, std::size_t col) const {
@@ -196,7 +206,9 @@ void CsvWriter::write_field(std::string_view f) {
   out_ << '"';
 }
 
-void CsvWriter::write_row(const std::vector<std::string>& fields) { write_row(fields, {}); }
+void CsvWriter::write_row(const std::vector<std::string>& fields) {
+  write_row(fields, {});
+}
 
 void CsvWriter::write_row(const std::vector<std::string>& base,
                           const std::vector<std::string>& more) {

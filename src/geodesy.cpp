@@ -14,8 +14,8 @@ void validate_position(const GeodeticPosition& p, const std::string& what) {
     throw InputError(what + ": latitude must be within [-90, 90]");
   if (!std::isfinite(p.lon_deg) || std::abs(p.lon_deg) > 540.0)
     throw InputError(what + ": longitude must be within [-540, 540]");
-  if (!std::isfinite(p.h_m) || std::abs(p.h_m) > 1e7)
-    throw InputError(what + ": height must be finite and within ±1e7 m");
+  if (!std::isfinite(p.h_m) || p.h_m < kMinHeightM || p.h_m > kMaxHeightM)
+    throw InputError(what + ": height must be within [-12000, 1e7] m");
 }
 
 double refraction_angle_rad(const GeodeticPosition& v, const GeodeticPosition& t, double k) {

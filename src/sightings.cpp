@@ -25,13 +25,13 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   for (int k = 0; k < 6; ++k) pos_[k] = r_.find(kPositionColumns[k]);
 
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
-  for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
-                                  std::pair{pitch_, "ins_pitch_deg"},
-                                  std::pair{roll_, "ins_roll_deg"}})
+  for (const auto& [col, name] :
+       {std::pair{heading_, "ins_heading_deg"}, std::pair{pitch_, "ins_pitch_deg"},
+        std::pair{roll_, "ins_roll_deg"}})
     if (!col) header_error(std::string("missing column '") + name + "'");
   if (enc_az_.has_value() != enc_el_.has_value())
-    header_error(std::string("missing column '") +
-                 (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") + "'");
+    header_error(std::string("missing column '") + (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") +
+                 "'");
   if (req_.encoder && !enc_az_) header_error("missing columns 'encoder_az_deg', 'encoder_el_deg'");
   if (tgt_az_.has_value() != tgt_el_.has_value())
     header_error(std::string("missing column '") + (tgt_az_ ? "target_el_deg" : "target_az_deg") +
@@ -41,7 +41,8 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   if (npos != 0 && npos != 6) {
     std::string missing;
     for (int k = 0; k < 6; ++k)
-      if (!pos_[k]) missing += std::string(missing.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
+      if (!pos_[k])
+        missing += std::string(missing.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
     header_error("incomplete position columns: missing " + missing);
   }
   if (req_.target && !has_target())
@@ -61,7 +62,7 @@ Sighting SightingParser::parse(const CsvRow& row) const {
                   format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
     return v;
   };
-  s.attitude.heading_deg = r_.number(row, *heading_);
+  s.attitude.heading_deg = ranged(*heading_, -360, 720);  // like the azimuths
   s.attitude.pitch_deg = ranged(*pitch_, -90, 90);
   s.attitude.roll_deg = ranged(*roll_, -180, 180);
 
@@ -90,9 +91,9 @@ Sighting SightingParser::parse(const CsvRow& row) const {
       r_.fail(row, *pos_[0], "the target position is empty");
     if (filled == 6) {
       const GeodeticPosition veh{ranged(*pos_[0], -90, 90), ranged(*pos_[1], -540, 540),
-                                 ranged(*pos_[2], -1e7, 1e7)};
+                                 ranged(*pos_[2], kMinHeightM, kMaxHeightM)};
       const GeodeticPosition tgt{ranged(*pos_[3], -90, 90), ranged(*pos_[4], -540, 540),
-                                 ranged(*pos_[5], -1e7, 1e7)};
+                                 ranged(*pos_[5], kMinHeightM, kMaxHeightM)};
       s.vehicle_position = veh;
       s.target_position = tgt;
       TargetAngles ta;

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <sstream>
 
 #include "tcal/csv.hpp"
@@ -64,7 +65,8 @@ TEST(Csv, ErrorsNameFileLineAndColumn) {
             "s.csv:2:12: column 'encoder_el_deg': 'abc' is not a number");
   EXPECT_EQ(error_of(kHeader + "1,10,0,0,5,1,1\n"),
             "s.csv:2:15: row has 7 fields, the header has 8 (missing 'target_el_deg')");
-  EXPECT_EQ(error_of(kHeader + "1,10,0,0,5,1,1,2,9\n"), "s.csv:2:18: row has 9 fields, the header has 8");
+  EXPECT_EQ(error_of(kHeader + "1,10,0,0,5,1,1,2,9\n"),
+            "s.csv:2:18: row has 9 fields, the header has 8");
   EXPECT_EQ(error_of("a,b,a\n1,2,3\n"), "s.csv:1:5: duplicated column 'a' (first at column 1)");
   EXPECT_EQ(error_of(""), "s.csv: no header row (the file is empty or holds only comments)");
   EXPECT_EQ(error_of(kHeader), "s.csv: no data rows after the header");
@@ -106,4 +108,72 @@ TEST(Csv, WriterQuotesWhenNeeded) {
   EXPECT_EQ(out.str(), "a,\"b,c\",\"d\"\"e\",1\n");
   EXPECT_EQ(format_fixed(-1e-12, 6), "0.000000");
   EXPECT_EQ(format_fixed(-0.5, 3), "-0.500");
+}
+
+TEST(Csv, NumberSyntaxIsTheStrictOne) {
+  const auto row = [](const std::string& el) { return kHeader + "1,10,0,0,5," + el + ",1,2\n"; };
+  EXPECT_EQ(error_of(row("+-0.5")), "s.csv:2:12: column 'encoder_el_deg': '+-0.5' is not a number");
+  EXPECT_EQ(error_of(row("0x10")), "s.csv:2:12: column 'encoder_el_deg': '0x10' is not a number");
+  EXPECT_EQ(error_of(row("1e")), "s.csv:2:12: column 'encoder_el_deg': '1e' is not a number");
+  EXPECT_EQ(error_of(row("-inf")), "s.csv:2:12: column 'encoder_el_deg': '-inf' is not finite");
+  EXPECT_EQ(error_of(row("+0.5")), "");
+}
+
+TEST(Csv, HeadingAndHeightsAreRangeChecked) {
+  EXPECT_EQ(
+      error_of(kHeader + "1,1e300,0,0,5,1,1,2\n"),
+      "s.csv:2:3: column 'ins_heading_deg': " + format_fixed(1e300, 6) + " is outside [-360, 720]");
+  EXPECT_EQ(error_of(kHeader + "1,720,0,0,5,1,1,2\n"), "");
+  EXPECT_NE(error_of(kHeader + "1,-360.001,0,0,5,1,1,2\n"), "");
+  const std::string pos =
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,"
+      "target_lat_deg,target_lon_deg,target_h_m\n";
+  std::istringstream deep(pos + "0,0,0,45,7,-6400000,45.05,7.05,100\n");
+  try {
+    read_sightings(deep, "p.csv", {false, true, 0.0});
+    FAIL() << "a height below the Earth's centre was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "p.csv:2:12: column 'vehicle_h_m': -6400000.000000 is outside [-12000, 10000000]");
+  }
+  std::istringstream high(pos + "0,0,0,45,7,100,45.05,7.05,1.5e7\n");
+  EXPECT_THROW(read_sightings(high, "p.csv", {false, true, 0.0}), InputError);
+}
+
+TEST(Csv, Utf8IsStrict) {
+  // Valid: 2-, 3- and 4-byte forms up to U+10FFFF.
+  EXPECT_EQ(error_of(kHeader + "é€\xF4\x8F\xBF\xBF,10,0,0,5,1,1,2\n"), "");
+  for (const char* bad : {"\xC0\xAF",           // overlong '/'
+                          "\xE0\x80\xAF",       // overlong, 3 bytes
+                          "\xF0\x80\x80\xAF",   // overlong, 4 bytes
+                          "\xED\xA0\x80",       // U+D800, a surrogate
+                          "\xED\xBF\xBF",       // U+DFFF
+                          "\xF4\x90\x80\x80",   // U+110000
+                          "\xF5\x80\x80\x80"})  // beyond
+    EXPECT_EQ(error_of(kHeader + "x" + bad + ",10,0,0,5,1,1,2\n"),
+              "s.csv:2:2: not UTF-8 text (binary data?)")
+        << bad;
+}
+
+TEST(Csv, DuplicateColumnCheckIsNotQuadratic) {
+  // 200000 distinct columns and a duplicate at the end: quadratic would be
+  // 2e10 comparisons (minutes), a hash set is milliseconds.
+  std::string header;
+  for (int k = 0; k < 200000; ++k) {
+    header += 'c';
+    header += std::to_string(k);
+    header += ',';
+  }
+  header += "c7\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  std::istringstream in(header + "1\n");
+  try {
+    CsvReader r(in, "w.csv");
+    FAIL() << "duplicate not found";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("duplicated column 'c7' (first at column 22)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
 }

@@ -26,8 +26,13 @@ struct TargetAngles {
   AzElDeg azel() const { return {az_deg, el_deg}; }
 };
 
+/// Heights accepted anywhere (ellipsoidal, m): the deepest ocean trench is
+/// about −11 km below the ellipsoid; 1e7 m is beyond any sensible target.
+inline constexpr double kMinHeightM = -12e3;
+inline constexpr double kMaxHeightM = 1e7;
+
 /// Throws tcal::InputError unless lat ∈ [−90, 90], lon ∈ [−540, 540] and h is
-/// finite and within ±1e7 m; `what` names the position in the message.
+/// within [kMinHeightM, kMaxHeightM]; `what` names the position in the message.
 void validate_position(const GeodeticPosition& p, const std::string& what);
 
 /// Azimuth, elevation and slant range of `target` seen from `vehicle`, exact

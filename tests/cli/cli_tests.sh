@@ -349,5 +349,65 @@ umount small
 INNER
 }
 
+# --- Numeric flags (issue 11): finite, in range, decimal; the error names the flag.
+case_numeric_flags_are_checked() {
+  ident_cal cal.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n10,0,0,5,1\n' > enc.csv
+  local S="$EXAMPLES/sightings.csv" V="$EXAMPLES/verify.csv"
+  # Each line: FLAG then the command it is given to (FLAG VALUE appended).
+  local cases=(
+    "--level-az0|coarse --level-az180 0 --level-az90 0 --ins-pitch 0 --ins-roll 0"
+    "--level-az180|coarse --level-az0 0 --level-az90 0 --ins-pitch 0 --ins-roll 0"
+    "--level-az90|coarse --level-az0 0 --level-az180 0 --ins-pitch 0 --ins-roll 0"
+    "--ins-pitch|coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-roll 0"
+    "--ins-roll|coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-pitch 0"
+    "--encoder-el|${COARSE_ARGS[*]}"
+    "--level-digit|${COARSE_ARGS[*]}"
+    "--level-range|${COARSE_ARGS[*]}"
+    "--heading-tolerance|${COARSE_ARGS[*]}"
+    "--fov|${COARSE_ARGS[*]}"
+    "--sigma-heading|fine $S" "--sigma-pitch|fine $S" "--sigma-roll|fine $S"
+    "--sigma-tracking|fine $S" "--sigma-encoder|fine $S" "--sigma-target|fine $S"
+    "--sigma-position|fine $S" "--refraction-k|fine $S"
+    "--refraction-k|display -c cal.json enc.csv" "--refraction-k|guide -c cal.json enc.csv"
+    "--refraction-k|target --from 0,0,0 --to 0,0.1,0"
+    "--fov|verify -c cal.json $V" "--threshold|verify -c cal.json $V"
+    "--refraction-k|verify -c cal.json $V"
+    "--campaigns|study -j 1" "--threads|study -n 1" "--seed|study -n 1 -j 1" "--fov|study -n 1 -j 1"
+    "--seed|simulate -o sim"
+  )
+  local entry flag cmd value
+  for entry in "${cases[@]}"; do
+    flag=${entry%%|*} cmd=${entry#*|}
+    for value in nan inf -inf 0x10 1e 1.5x +-1 1e999 99999999999; do
+      # shellcheck disable=SC2086
+      expect_exit 2 "$TCAL" $cmd "$flag" "$value"
+      grep -qF -- "$flag" err || { cat err >&2; fail "the error does not name $flag ($cmd $flag $value)"; }
+    done
+  done
+  [ ! -e sim ] || fail "simulate wrote something"
+  # Integers where integers are meant; in range.
+  for value in 2.5 1e3 -1 4294967296; do expect_exit 2 "$TCAL" simulate -o sim --seed "$value"; done
+  expect_exit 2 "$TCAL" study -n 2.5
+  expect_exit 2 "$TCAL" study -n 3 -j 1 --seed 4294967294
+  expect_err "--seed: 4294967294 + 3 campaigns passes the largest seed 4294967295"
+  # Out of range in the coarse's own terms.
+  expect_exit 2 "$TCAL" coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-pitch 95 --ins-roll 0
+  expect_err "--ins-pitch: '95' is outside [-90, 90]"
+  # Good values still pass.
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" --encoder-el 0.5 --fov 2 --level-digit +0.02
+  expect_exit 0 "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 --refraction-k 0.13
+}
+
+case_target_positions_are_strict() {
+  for bad in 0x10,0,0 1,2,3, 1,2 1,2,3,4 ",1,2" "1, 2,3" 1,2,3e 91,0,0 0,0,-13000 0,0,2e7 nan,0,0; do
+    expect_exit 2 "$TCAL" target --from "$bad" --to 0,0.1,0
+    expect_err "--from"
+  done
+  expect_exit 2 "$TCAL" target --from 0,0,0 --to 1,2,3,
+  expect_err "--to: expected LAT,LON,H"
+  expect_exit 0 "$TCAL" target --from 0,0,-11000 --to +0,0.1,0
+}
+
 "case_$case_name"
 echo "ok: $case_name"
