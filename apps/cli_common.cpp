@@ -48,7 +48,17 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
   std::vector<std::string> values(added.size()), fields;
   while (reader.next(row)) {
     std::fill(values.begin(), values.end(), std::string());
-    compute(row, values);
+    // A model that fails on one row (an unreachable direction) or an error
+    // raised without a place is located at that row: a stream of a million
+    // rows must say which one.
+    try {
+      compute(row, values);
+    } catch (const ModelError& e) {
+      throw ModelError(fmt::format("{}:{}: {}", reader.source(), row.line, e.what()));
+    } catch (const InputError& e) {
+      if (e.line() != 0) throw;
+      throw InputError(reader.source(), row.line, 0, e.what());
+    }
     fields = std::move(row.fields);
     fields.resize(header.size());
     for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);

@@ -1,8 +1,12 @@
 // tcal guide: digital guidance — encoder commands for targets (SPEC section 4).
+#include <fmt/format.h>
+
+#include <cmath>
 #include <optional>
 
 #include "cli_common.hpp"
 #include "tcal/calibration_json.hpp"
+#include "tcal/error.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/sightings.hpp"
 
@@ -26,6 +30,13 @@ void register_guide(CLI::App& app, Action& action) {
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
             const AzElDeg cmd = guide(cal, s.attitude, *s.target_n);
+            // The encoder reads elevations in [-90, 90] (what display accepts):
+            // a command beyond is a direction the turntable cannot reach.
+            if (!(std::abs(cmd.el_deg) <= 90.0))
+              throw ModelError(fmt::format(
+                  "the command elevation {:.6f}° is outside [-90, 90]: the turntable cannot "
+                  "point there",
+                  cmd.el_deg));
             out[0] = format_fixed(cmd.az_deg);
             out[1] = format_fixed(cmd.el_deg);
           });

@@ -409,5 +409,34 @@ case_target_positions_are_strict() {
   expect_exit 0 "$TCAL" target --from 0,0,-11000 --to +0,0.1,0
 }
 
+case_streaming_errors_are_located() {
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"IE_deg":-0.5}}' > ie.json
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,10\n2,0,0,0,10,89.9\n' > t.csv
+  expect_exit 2 "$TCAL" guide -c ie.json t.csv -o cmd.csv
+  expect_err "tcal: error: t.csv:3: the command elevation 90.400000° is outside [-90, 90]"
+  [ ! -e cmd.csv ] || fail "output left behind"
+  # The last reachable elevation still works.
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,89.5\n' > ok.csv
+  expect_exit 0 "$TCAL" guide -c ie.json ok.csv -o cmd.csv
+  near "$(col cmd.csv command_el_deg 1)" 90 1e-9
+}
+
+case_directory_inputs_and_stdin() {
+  mkdir d
+  ident_cal cal.json
+  expect_exit 2 "$TCAL" display -c cal.json d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" display -c d "$EXAMPLES/verify.csv"
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" fine d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" simulate --config d -o x
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --noise d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - < "$EXAMPLES/verify.csv"
+  grep -q "result: PASS" out || fail "verify reads standard input"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
