@@ -2,7 +2,9 @@
 
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
-
+#include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <random>
 
 #include "tcal/angle.hpp"
@@ -14,19 +16,6 @@ namespace tcal {
 namespace {
 
 using json = nlohmann::json;
-
-double num(const json& j, const char* key, double def, const std::string& source) {
-  if (!j.contains(key)) return def;
-  if (!j[key].is_number())
-    throw InputError(source, 0, 0, std::string("'") + key + "' must be a number");
-  return j[key].get<double>();
-}
-
-json object_at(const json& j, const char* key, const std::string& source) {
-  if (!j.contains(key)) return json::object();
-  if (!j[key].is_object()) throw InputError(source, 0, 0, std::string("'") + key + "' must be an object");
-  return j[key];
-}
 
 SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
                               const std::vector<GeodeticPosition>& targets, std::mt19937_64& rng,
@@ -56,7 +45,8 @@ SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
     pose.attitude.pitch_deg = cfg.tilt_deg * u(rng);
     pose.attitude.roll_deg = cfg.tilt_deg * u(rng);
     pose.target_n = ta.azel();
-    Sighting s = simulate_sighting(cfg.truth, pose, sight_noise, rng, prefix + std::to_string(k + 1));
+    Sighting s =
+        simulate_sighting(cfg.truth, pose, sight_noise, rng, prefix + std::to_string(k + 1));
     s.vehicle_position = noisy(veh);
     s.target_position = noisy(tg);
     const TargetAngles measured = target_angles(*s.vehicle_position, *s.target_position);
@@ -70,50 +60,85 @@ SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
 
 }  // namespace
 
-CampaignConfig campaign_config_from_json(const json& j, const std::string& source) {
-  if (!j.is_object()) throw InputError(source, 0, 0, "a campaign description must be a JSON object");
+CampaignConfig campaign_config_from_json(const json& j, const JsonChecker& in) {
+  if (!j.is_object())
+    throw InputError(in.source(), 1, 1, "a campaign description must be a JSON object");
+  in.expect_keys(j, "",
+                 {"comment", "seed", "truth", "noise", "site", "targets", "sightings",
+                  "verification", "tilt_deg", "vehicle_move_m", "level"});
   CampaignConfig c;
-  c.seed = static_cast<unsigned>(num(j, "seed", 1, source));
-  const json t = object_at(j, "truth", source);
-  c.truth.T_i_t = euler_to_matrix({deg_to_rad(num(t, "alpha_deg", -1.088, source)),
-                                   deg_to_rad(num(t, "beta_deg", 0.186, source)),
-                                   deg_to_rad(num(t, "gamma_deg", -0.051, source))});
-  const json tm = object_at(t, "mount", source);
-  for (int k = 0; k < kMountTermCount; ++k) {
-    const std::string key = std::string(mount_term_name(static_cast<MountTerm>(k))) + "_deg";
-    c.truth.mount.term_rad[k] = deg_to_rad(num(tm, key.c_str(), 0, source));
+  c.seed = static_cast<unsigned>(
+      in.integer(j, "", "seed", c.seed, 0, std::numeric_limits<std::uint32_t>::max()));
+  const json t = in.object(j, "", "truth");
+  in.expect_keys(t, "/truth", {"alpha_deg", "beta_deg", "gamma_deg", "mount"});
+  c.truth.T_i_t =
+      euler_to_matrix({deg_to_rad(in.number(t, "/truth", "alpha_deg", -1.088, -360, 360)),
+                       deg_to_rad(in.number(t, "/truth", "beta_deg", 0.186, -90, 90)),
+                       deg_to_rad(in.number(t, "/truth", "gamma_deg", -0.051, -90, 90))});
+  const json tm = in.object(t, "/truth", "mount");
+  std::vector<std::string> mount_keys;
+  for (int k = 0; k < kMountTermCount; ++k)
+    mount_keys.push_back(std::string(mount_term_name(static_cast<MountTerm>(k))) + "_deg");
+  for (const auto& [key, value] : tm.items()) {
+    if (std::find(mount_keys.begin(), mount_keys.end(), key) != mount_keys.end()) continue;
+    std::string hint;
+    for (const auto& m : mount_keys)
+      if (closest_key(key, {m}) == m) hint = m;
+    in.fail("/truth/mount/" + key, "unknown key '" + key + "' in 'truth/mount'" +
+                                       (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
   }
-  c.noise = noise_model_from_json(object_at(j, "noise", source), source);
-  const json site = object_at(j, "site", source);
-  c.site = {num(site, "lat_deg", c.site.lat_deg, source), num(site, "lon_deg", c.site.lon_deg, source),
-            num(site, "h_m", c.site.h_m, source)};
-  validate_position(c.site, source + ": site");
+  // Axis errors of a real turntable are arc minutes; 10° is far beyond.
+  for (int k = 0; k < kMountTermCount; ++k)
+    c.truth.mount.term_rad[k] = deg_to_rad(
+        in.number(tm, "/truth/mount", mount_keys[static_cast<std::size_t>(k)], 0, -10, 10));
+  c.noise = noise_model_from_json(in.object(j, "", "noise"), in, "/noise");
+  const json site = in.object(j, "", "site");
+  in.expect_keys(site, "/site", {"lat_deg", "lon_deg", "h_m"});
+  c.site = {in.number(site, "/site", "lat_deg", c.site.lat_deg, -90, 90),
+            in.number(site, "/site", "lon_deg", c.site.lon_deg, -540, 540),
+            in.number(site, "/site", "h_m", c.site.h_m, kMinHeightM, kMaxHeightM)};
   if (j.contains("targets")) {
     if (!j["targets"].is_array() || j["targets"].empty())
-      throw InputError(source, 0, 0, "'targets' must be a non-empty array");
+      in.fail("/targets", "'targets' must be a non-empty array");
     c.targets.clear();
-    for (const auto& tj : j["targets"])
-      c.targets.push_back({num(tj, "az_deg", 0, source), num(tj, "range_m", 10000, source),
-                           num(tj, "dh_m", 0, source)});
+    for (std::size_t k = 0; k < j["targets"].size(); ++k) {
+      const json& tj = j["targets"][k];
+      const std::string at = "/targets/" + std::to_string(k);
+      if (!tj.is_object()) in.fail("/targets", "'targets' must hold objects");
+      in.expect_keys(tj, at, {"az_deg", "range_m", "dh_m"});
+      c.targets.push_back({in.number(tj, at, "az_deg", 0, -360, 720),
+                           in.number(tj, at, "range_m", 10000, 1, 2e7),
+                           in.number(tj, at, "dh_m", 0, -1e5, 1e6)});
+    }
   }
-  c.sightings = static_cast<int>(num(j, "sightings", c.sightings, source));
-  c.verification = static_cast<int>(num(j, "verification", c.verification, source));
-  if (c.sightings < 1 || c.verification < 1 || c.sightings > 10000000 || c.verification > 10000000)
-    throw InputError(source, 0, 0, "'sightings' and 'verification' must be within 1..10^7");
-  c.tilt_deg = num(j, "tilt_deg", c.tilt_deg, source);
-  c.vehicle_move_m = num(j, "vehicle_move_m", c.vehicle_move_m, source);
-  const json lv = object_at(j, "level", source);
-  c.level.digit_mm_per_m = num(lv, "digit_mm_per_m", c.level.digit_mm_per_m, source);
-  c.level_attitude = {num(lv, "ins_heading_deg", c.level_attitude.heading_deg, source),
-                      num(lv, "ins_pitch_deg", c.level_attitude.pitch_deg, source),
-                      num(lv, "ins_roll_deg", c.level_attitude.roll_deg, source)};
-  c.level_encoder_el_deg = num(lv, "encoder_el_deg", 0.0, source);
+  c.sightings = static_cast<int>(in.integer(j, "", "sightings", c.sightings, 1, 10000000));
+  c.verification = static_cast<int>(in.integer(j, "", "verification", c.verification, 1, 10000000));
+  c.tilt_deg = in.number(j, "", "tilt_deg", c.tilt_deg, 0, 90);
+  c.vehicle_move_m = in.number(j, "", "vehicle_move_m", c.vehicle_move_m, 0, 1e5);
+  const json lv = in.object(j, "", "level");
+  in.expect_keys(
+      lv, "/level",
+      {"digit_mm_per_m", "ins_heading_deg", "ins_pitch_deg", "ins_roll_deg", "encoder_el_deg"});
+  // digit_mm_per_m > 0: a level of zero resolution would divide by zero.
+  c.level.digit_mm_per_m =
+      in.number(lv, "/level", "digit_mm_per_m", c.level.digit_mm_per_m, 1e-6, 100);
+  c.level_attitude = {
+      in.number(lv, "/level", "ins_heading_deg", c.level_attitude.heading_deg, -360, 720),
+      in.number(lv, "/level", "ins_pitch_deg", c.level_attitude.pitch_deg, -90, 90),
+      in.number(lv, "/level", "ins_roll_deg", c.level_attitude.roll_deg, -90, 90)};
+  c.level_encoder_el_deg = in.number(lv, "/level", "encoder_el_deg", 0.0, -90, 90);
   return c;
 }
 
+CampaignConfig campaign_config_from_json(const json& j, const std::string& source) {
+  return campaign_config_from_json(j, JsonChecker(source, {}));
+}
+
 CampaignConfig read_campaign_config(const std::optional<std::string>& path) {
-  return path ? campaign_config_from_json(read_json_file(*path), *path)
-              : campaign_config_from_json(json::object(), "defaults");
+  if (!path) return campaign_config_from_json(json::object(), "defaults");
+  JsonKeyPositions positions;
+  const json j = read_json_file(*path, &positions);
+  return campaign_config_from_json(j, JsonChecker(*path, std::move(positions)));
 }
 
 Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed) {

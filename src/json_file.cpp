@@ -2,7 +2,9 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -33,42 +35,73 @@ TextPosition key_position(const std::string& text, const std::string& key) {
 
 namespace {
 
+std::string pointer_token(const std::string& key) {
+  std::string out;
+  for (char c : key) {
+    if (c == '~')
+      out += "~0";
+    else if (c == '/')
+      out += "~1";
+    else
+      out += c;
+  }
+  return out;
+}
+
 /// One pass over the text before nlohmann sees it: nesting depth (nlohmann
 /// builds any depth, but copying or comparing a deep value recurses and
 /// overflows the stack) and duplicate keys (nlohmann keeps the last value
-/// silently), each reported where it occurs. Not a validator: a syntax
-/// error is left to nlohmann's message.
-void check_structure(const std::string& text, const std::string& source) {
+/// silently), each reported where it occurs; and, when asked, where every
+/// key is. Not a validator: a syntax error is left to nlohmann's message.
+void check_structure(const std::string& text, const std::string& source,
+                     JsonKeyPositions* positions) {
   struct Frame {
     bool object;
+    std::string pointer;  // of this container
     std::unordered_set<std::string> keys;
+    std::string last_key;
+    std::size_t index = 0;  // arrays: of the current element
   };
   std::vector<Frame> stack;
   const std::size_t n = text.size();
+  std::size_t line = 1, line_start = 0;  // the position, kept as we go
+  const auto here = [&](std::size_t at) { return TextPosition{line, at - line_start + 1}; };
   for (std::size_t i = 0; i < n; ++i) {
     const char c = text[i];
-    if (c == '[' || c == '{') {
+    if (c == '\n') {
+      ++line;
+      line_start = i + 1;
+    } else if (c == '[' || c == '{') {
       if (stack.size() >= kMaxJsonDepth) {
-        const TextPosition p = text_position(text, i);
+        const TextPosition p = here(i);
         throw InputError(source, p.line, p.column,
                          "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
       }
-      stack.push_back({c == '{', {}});
+      std::string pointer;
+      if (!stack.empty())
+        pointer = stack.back().pointer + "/" +
+                  (stack.back().object ? pointer_token(stack.back().last_key)
+                                       : std::to_string(stack.back().index));
+      stack.push_back({c == '{', std::move(pointer), {}, {}, 0});
     } else if (c == ']' || c == '}') {
       if (!stack.empty()) stack.pop_back();
+    } else if (c == ',') {
+      if (!stack.empty() && !stack.back().object) ++stack.back().index;
     } else if (c == '"') {
       const std::size_t start = i;
+      const TextPosition at = here(i);
       bool escaped = false;
-      for (++i; i < n && text[i] != '"'; ++i)
+      for (++i; i < n && text[i] != '"'; ++i) {
         if (text[i] == '\\') {
           escaped = true;
           ++i;
         }
+      }
       if (i >= n) return;  // unterminated: nlohmann says so
       std::size_t after = i + 1;
       while (after < n && (text[after] == ' ' || text[after] == '\t' || text[after] == '\n' ||
                            text[after] == '\r'))
-        ++after;
+        ++after;  // a look-ahead: the loop still counts those line breaks
       if (stack.empty() || !stack.back().object || after >= n || text[after] != ':') continue;
       std::string key = text.substr(start + 1, i - start - 1);
       if (escaped) {  // "a" and "\u0061" are the same key
@@ -78,21 +111,22 @@ void check_structure(const std::string& text, const std::string& source) {
           continue;
         }
       }
-      if (!stack.back().keys.insert(key).second) {
-        const TextPosition p = text_position(text, start);
-        throw InputError(source, p.line, p.column, "duplicate key '" + key + "'");
-      }
+      if (!stack.back().keys.insert(key).second)
+        throw InputError(source, at.line, at.column, "duplicate key '" + key + "'");
+      if (positions) (*positions)[stack.back().pointer + "/" + pointer_token(key)] = at;
+      stack.back().last_key = std::move(key);
     }
   }
 }
 
 }  // namespace
 
-nlohmann::json parse_json(const std::string& text, const std::string& source) {
+nlohmann::json parse_json(const std::string& text, const std::string& source,
+                          JsonKeyPositions* positions) {
   if (text.size() > kMaxJsonBytes)
     throw InputError(source, 0, 0,
                      "JSON input larger than " + std::to_string(kMaxJsonBytes >> 20) + " MiB");
-  check_structure(text, source);
+  check_structure(text, source, positions);
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
@@ -133,8 +167,119 @@ std::string read_text_file(const std::string& path) {
   return ss.str();
 }
 
-nlohmann::json read_json_file(const std::string& path) {
-  return parse_json(read_text_file(path), path);
+nlohmann::json read_json_file(const std::string& path, JsonKeyPositions* positions) {
+  return parse_json(read_text_file(path), path, positions);
+}
+
+std::string closest_key(std::string_view word, std::initializer_list<std::string_view> known) {
+  std::string best;
+  std::size_t best_d = std::string::npos;
+  for (const std::string_view k : known) {
+    // Levenshtein distance, one row.
+    std::vector<std::size_t> row(k.size() + 1);
+    for (std::size_t j = 0; j <= k.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= word.size(); ++i) {
+      std::size_t diag = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= k.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (word[i - 1] != k[j - 1])});
+        diag = up;
+      }
+    }
+    // A key written without its unit suffix ("heading" for "heading_deg").
+    if (word.size() >= 3 && k.substr(0, word.size()) == word) row[k.size()] = 1;
+    if (row[k.size()] < best_d) {
+      best_d = row[k.size()];
+      best = std::string(k);
+    }
+  }
+  // A misspelling changes a few letters, not half the word.
+  return best_d <= std::max<std::size_t>(2, word.size() / 3) ? best : std::string();
+}
+
+void JsonChecker::fail(const std::string& pointer, const std::string& message) const {
+  std::string p = pointer;
+  while (!p.empty()) {
+    if (const auto it = positions_.find(p); it != positions_.end())
+      throw InputError(source_, it->second.line, it->second.column, message);
+    p.erase(p.rfind('/'));
+  }
+  throw InputError(source_, 0, 0, message);
+}
+
+void JsonChecker::expect_keys(const nlohmann::json& j, const std::string& pointer,
+                              std::initializer_list<std::string_view> known) const {
+  const std::string where = pointer.empty() ? "" : " in '" + pointer.substr(1) + "'";
+  if (!j.is_object()) fail(pointer, "expected an object" + where);
+  for (const auto& [key, value] : j.items()) {
+    bool ok = false;
+    for (const std::string_view k : known) ok = ok || key == k;
+    if (ok) continue;
+    const std::string hint = closest_key(key, known);
+    fail(pointer + "/" + pointer_token(key),
+         "unknown key '" + key + "'" + where +
+             (hint.empty() ? "" : " (did you mean '" + hint + "'?)"));
+  }
+}
+
+namespace {
+std::string bound_text(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+double JsonChecker::number(const nlohmann::json& j, const std::string& pointer,
+                           const std::string& key, double def, double lo, double hi) const {
+  if (!j.contains(key)) return def;
+  const std::string at = pointer + "/" + pointer_token(key);
+  const nlohmann::json& v = j[key];
+  if (!v.is_number()) fail(at, "'" + key + "' must be a number");
+  const double x = v.get<double>();
+  if (!(x >= lo && x <= hi))
+    fail(at, "'" + key + "': " + bound_text(x) + " is outside [" + bound_text(lo) + ", " +
+                 bound_text(hi) + "]");
+  return x;
+}
+
+std::int64_t JsonChecker::integer(const nlohmann::json& j, const std::string& pointer,
+                                  const std::string& key, std::int64_t def, std::int64_t lo,
+                                  std::int64_t hi) const {
+  if (!j.contains(key)) return def;
+  const std::string at = pointer + "/" + pointer_token(key);
+  const nlohmann::json& v = j[key];
+  if (!v.is_number()) fail(at, "'" + key + "' must be a whole number");
+  std::int64_t x = 0;
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<std::uint64_t>();
+    if (u > static_cast<std::uint64_t>(hi))
+      fail(at, "'" + key + "': " + std::to_string(u) + " is outside [" + std::to_string(lo) + ", " +
+                   std::to_string(hi) + "]");
+    x = static_cast<std::int64_t>(u);
+  } else if (v.is_number_integer()) {
+    x = v.get<std::int64_t>();
+  } else {
+    const double d = v.get<double>();
+    if (d != std::floor(d)) fail(at, "'" + key + "': " + bound_text(d) + " is not a whole number");
+    if (!(d >= static_cast<double>(lo) && d <= static_cast<double>(hi)))
+      fail(at, "'" + key + "': " + bound_text(d) + " is outside [" + std::to_string(lo) + ", " +
+                   std::to_string(hi) + "]");
+    x = static_cast<std::int64_t>(d);
+  }
+  if (x < lo || x > hi)
+    fail(at, "'" + key + "': " + std::to_string(x) + " is outside [" + std::to_string(lo) + ", " +
+                 std::to_string(hi) + "]");
+  return x;
+}
+
+nlohmann::json JsonChecker::object(const nlohmann::json& j, const std::string& pointer,
+                                   const std::string& key) const {
+  if (!j.contains(key)) return nlohmann::json::object();
+  if (!j[key].is_object())
+    fail(pointer + "/" + pointer_token(key), "'" + key + "' must be an object");
+  return j[key];
 }
 
 }  // namespace tcal

@@ -1,6 +1,7 @@
 #include "tcal/noise_model.hpp"
 
 #include <cmath>
+#include <string_view>
 #include <utility>
 
 #include "tcal/error.hpp"
@@ -9,32 +10,36 @@
 namespace tcal {
 namespace {
 std::pair<const char*, double NoiseModel::*> const kFields[] = {
-    {"heading_deg", &NoiseModel::heading_deg},   {"pitch_deg", &NoiseModel::pitch_deg},
-    {"roll_deg", &NoiseModel::roll_deg},         {"tracking_deg", &NoiseModel::tracking_deg},
-    {"encoder_deg", &NoiseModel::encoder_deg},   {"target_angle_deg", &NoiseModel::target_angle_deg},
+    {"heading_deg", &NoiseModel::heading_deg}, {"pitch_deg", &NoiseModel::pitch_deg},
+    {"roll_deg", &NoiseModel::roll_deg},       {"tracking_deg", &NoiseModel::tracking_deg},
+    {"encoder_deg", &NoiseModel::encoder_deg}, {"target_angle_deg", &NoiseModel::target_angle_deg},
     {"position_m", &NoiseModel::position_m}};
 }
 
-NoiseModel noise_model_from_json(const nlohmann::json& j, const std::string& source,
-                                 NoiseModel base) {
-  if (!j.is_object()) throw InputError(source, 0, 0, "a sensor profile must be a JSON object");
-  for (const auto& [key, value] : j.items()) {
-    bool known = false;
-    for (const auto& [name, member] : kFields) {
-      if (key != name) continue;
-      known = true;
-      if (!value.is_number() || !std::isfinite(value.get<double>()) || value.get<double>() < 0)
-        throw InputError(source, 0, 0, "'" + key + "': expected a non-negative number");
-      base.*member = value.get<double>();
-    }
-    if (!known && key != "format" && key != "comment")
-      throw InputError(source, 0, 0, "'" + key + "': unknown noise figure");
+NoiseModel noise_model_from_json(const nlohmann::json& j, const JsonChecker& in,
+                                 const std::string& pointer, NoiseModel base) {
+  if (!j.is_object()) in.fail(pointer, "a sensor profile must be a JSON object");
+  in.expect_keys(j, pointer,
+                 {"format", "comment", "heading_deg", "pitch_deg", "roll_deg", "tracking_deg",
+                  "encoder_deg", "target_angle_deg", "position_m"});
+  for (const auto& [name, member] : kFields) {
+    // 1σ of angles up to 90°, of positions up to 100 km: beyond is a typo.
+    const double hi = std::string_view(name) == "position_m" ? 1e5 : 90.0;
+    base.*member = in.number(j, pointer, name, base.*member, 0.0, hi);
   }
   return base;
 }
 
+NoiseModel noise_model_from_json(const nlohmann::json& j, const std::string& source,
+                                 NoiseModel base) {
+  return noise_model_from_json(j, JsonChecker(source, {}), "", base);
+}
+
 NoiseModel read_noise_profile(const std::string& path, NoiseModel base) {
-  return noise_model_from_json(read_json_file(path), path, base);
+  JsonKeyPositions positions;
+  const nlohmann::json j = read_json_file(path, &positions);
+  if (!j.is_object()) throw InputError(path, 1, 1, "a sensor profile must be a JSON object");
+  return noise_model_from_json(j, JsonChecker(path, std::move(positions)), "", base);
 }
 
 nlohmann::json to_json(const NoiseModel& n) {

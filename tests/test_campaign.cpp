@@ -5,18 +5,21 @@
 #include "tcal/angle.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/pointing.hpp"
 
 using namespace tcal;
 
 TEST(Campaign, SameSeedSameCampaign) {
   const CampaignConfig cfg = campaign_config_from_json(nlohmann::json::object(), "defaults");
-  const Campaign a = simulate_campaign(cfg, 7), b = simulate_campaign(cfg, 7), c = simulate_campaign(cfg, 8);
+  const Campaign a = simulate_campaign(cfg, 7), b = simulate_campaign(cfg, 7),
+                 c = simulate_campaign(cfg, 8);
   ASSERT_EQ(a.calibration.sightings.size(), 12u);
   ASSERT_EQ(a.verification.sightings.size(), 20u);
   EXPECT_EQ(a.level_digits, b.level_digits);
   for (std::size_t k = 0; k < a.calibration.sightings.size(); ++k) {
-    EXPECT_EQ(a.calibration.sightings[k].encoder->az_deg, b.calibration.sightings[k].encoder->az_deg);
+    EXPECT_EQ(a.calibration.sightings[k].encoder->az_deg,
+              b.calibration.sightings[k].encoder->az_deg);
     EXPECT_EQ(a.calibration.sightings[k].attitude.heading_deg,
               b.calibration.sightings[k].attitude.heading_deg);
   }
@@ -25,8 +28,12 @@ TEST(Campaign, SameSeedSameCampaign) {
 
 TEST(Campaign, NoiseFreeSightingsPointExactlyWithTheTruth) {
   nlohmann::json j = {{"noise",
-                       {{"heading_deg", 0}, {"pitch_deg", 0}, {"roll_deg", 0}, {"tracking_deg", 0},
-                        {"encoder_deg", 0}, {"position_m", 0}}},
+                       {{"heading_deg", 0},
+                        {"pitch_deg", 0},
+                        {"roll_deg", 0},
+                        {"tracking_deg", 0},
+                        {"encoder_deg", 0},
+                        {"position_m", 0}}},
                       {"truth", {{"mount", {{"IE_deg", 0.05}, {"CA_deg", -0.02}}}}}};
   const CampaignConfig cfg = campaign_config_from_json(j, "cfg");
   const Campaign c = simulate_campaign(cfg, 3);
@@ -48,4 +55,59 @@ TEST(Campaign, BadConfigIsRefused) {
   EXPECT_THROW(campaign_config_from_json({{"targets", nlohmann::json::array()}}, "c"), InputError);
   EXPECT_THROW(campaign_config_from_json({{"site", {{"lat_deg", 95}}}}, "c"), InputError);
   EXPECT_THROW(campaign_config_from_json({{"noise", {{"bogus", 1}}}}, "c"), InputError);
+}
+
+namespace {
+// The message of reading `text` as a campaign description with positions.
+std::string config_error(const std::string& text) {
+  try {
+    JsonKeyPositions pos;
+    const nlohmann::json j = parse_json(text, "c.json", &pos);
+    campaign_config_from_json(j, JsonChecker("c.json", pos));
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+}  // namespace
+
+TEST(Campaign, ConfigErrorsAreLocatedWithSuggestions) {
+  EXPECT_EQ(config_error("{\"seed\": 1,\n  \"sightngs\": 10}"),
+            "c.json:2:3: unknown key 'sightngs' (did you mean 'sightings'?)");
+  EXPECT_EQ(config_error("{\"noise\": {\"heading\": 0.1}}"),
+            "c.json:1:12: unknown key 'heading' in 'noise' (did you mean 'heading_deg'?)");
+  EXPECT_EQ(config_error("{\"truth\": {\"mount\": {\"IEE_deg\": 0.1}}}"),
+            "c.json:1:22: unknown key 'IEE_deg' in 'truth/mount' (did you mean 'IE_deg'?)");
+  EXPECT_EQ(config_error("{\"xyzzy\": 1}"), "c.json:1:2: unknown key 'xyzzy'");
+  // The second target's key, not the first one's.
+  EXPECT_EQ(config_error("{\"targets\": [{\"az_deg\": 1},\n {\"az_deg\": 1000}]}"),
+            "c.json:2:3: 'az_deg': 1000 is outside [-360, 720]");
+}
+
+TEST(Campaign, ConfigNumbersAreCheckedForTypeAndRange) {
+  EXPECT_EQ(config_error("{\"seed\": -1}"), "c.json:1:2: 'seed': -1 is outside [0, 4294967295]");
+  EXPECT_EQ(config_error("{\"seed\": 4294967296}"),
+            "c.json:1:2: 'seed': 4294967296 is outside [0, 4294967295]");
+  EXPECT_EQ(config_error("{\"seed\": 2.5}"), "c.json:1:2: 'seed': 2.5 is not a whole number");
+  EXPECT_EQ(config_error("{\"sightings\": 2.5}"),
+            "c.json:1:2: 'sightings': 2.5 is not a whole number");
+  EXPECT_EQ(config_error("{\"tilt_deg\": 200}"), "c.json:1:2: 'tilt_deg': 200 is outside [0, 90]");
+  EXPECT_EQ(config_error("{\"level\": {\"digit_mm_per_m\": 0}}"),
+            "c.json:1:12: 'digit_mm_per_m': 0 is outside [1e-06, 100]");
+  EXPECT_EQ(config_error("{\"truth\": {\"mount\": {\"CA_deg\": 89.9}}}"),
+            "c.json:1:22: 'CA_deg': 89.9 is outside [-10, 10]");
+  EXPECT_EQ(config_error("{\"site\": {\"h_m\": -7e6}}"),
+            "c.json:1:11: 'h_m': -7e+06 is outside [-12000, 1e+07]");
+  EXPECT_EQ(config_error("{\"noise\": {\"position_m\": -1}}"),
+            "c.json:1:12: 'position_m': -1 is outside [0, 100000]");
+  // Whole numbers written as such in floating point are whole.
+  EXPECT_EQ(config_error("{\"seed\": 4294967295, \"sightings\": 1e1}"), "accepted");
+  EXPECT_EQ(campaign_config_from_json({{"sightings", 1e1}}, "c").sightings, 10);
+  EXPECT_EQ(campaign_config_from_json({{"seed", 4294967295u}}, "c").seed, 4294967295u);
+}
+
+TEST(Campaign, ClosestKey) {
+  EXPECT_EQ(closest_key("sead", {"seed", "site"}), "seed");
+  EXPECT_EQ(closest_key("tilt", {"tilt_deg", "seed"}), "tilt_deg");
+  EXPECT_EQ(closest_key("completely_else", {"seed", "site"}), "");
 }

@@ -18,6 +18,7 @@
 #include "tcal/calibration.hpp"
 #include "tcal/coarse.hpp"
 #include "tcal/geodesy.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/noise_model.hpp"
 #include "tcal/sightings.hpp"
 
@@ -46,7 +47,13 @@ struct CampaignConfig {
 
 /// Reads a campaign description (every key optional, defaults above; the
 /// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°).
-/// Throws tcal::InputError naming `source` for keys of the wrong type.
+/// Throws tcal::InputError at the key (file:line:col when `in` knows the
+/// positions) for an unknown key (with the closest known one), a value of
+/// the wrong type (`seed`, `sightings`, `verification` are whole numbers) or
+/// out of range (seed 0..2^32−1, tilt_deg 0..90, level digit_mm_per_m > 0,
+/// mount terms within ±10°, angles and positions as in the CSV inputs).
+CampaignConfig campaign_config_from_json(const nlohmann::json& j, const JsonChecker& in);
+/// As above, without positions (messages name `source` only).
 CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::string& source);
 /// The description in a JSON file, or every default when `path` is empty.
 CampaignConfig read_campaign_config(const std::optional<std::string>& path);

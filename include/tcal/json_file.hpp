@@ -4,9 +4,13 @@
 /// with errors that name the file, line and column.
 
 #include <cstddef>
+#include <cstdint>
 #include <fstream>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
+#include <unordered_map>
 
 namespace tcal {
 
@@ -29,7 +33,12 @@ inline constexpr std::size_t kMaxJsonBytes = std::size_t(64) << 20;
 /// syntax error ("malformed JSON: ..."), nesting deeper than kMaxJsonDepth,
 /// a key given twice in one object ("duplicate key 'K'", at the second one),
 /// and text longer than kMaxJsonBytes.
-nlohmann::json parse_json(const std::string& text, const std::string& source);
+/// Where each key of a JSON text is: the JSON pointer (RFC 6901) of the
+/// member, e.g. "/targets/1/az_deg", to the position of its key.
+using JsonKeyPositions = std::unordered_map<std::string, TextPosition>;
+
+nlohmann::json parse_json(const std::string& text, const std::string& source,
+                          JsonKeyPositions* positions = nullptr);
 
 /// Opens a file for reading in binary mode; throws tcal::InputError "PATH:
 /// is a directory" or "PATH: cannot open file: REASON".
@@ -39,6 +48,44 @@ std::ifstream open_input_file(const std::string& path);
 std::string read_text_file(const std::string& path);
 
 /// read_text_file then parse_json.
-nlohmann::json read_json_file(const std::string& path);
+nlohmann::json read_json_file(const std::string& path, JsonKeyPositions* positions = nullptr);
+
+/// Reads the members of a configuration object (campaign descriptions,
+/// sensor profiles) with errors at the key's file:line:col: unknown keys
+/// refused with the closest known key as a suggestion, numbers checked for
+/// type (integers where integers are meant) and range. `pointer` is the
+/// JSON pointer of the object read ("" for the top level).
+class JsonChecker {
+ public:
+  JsonChecker(std::string source, JsonKeyPositions positions)
+      : source_(std::move(source)), positions_(std::move(positions)) {}
+
+  /// Throws tcal::InputError at the key `pointer` ("/level/tilt_deg"), or at
+  /// its parent's key when it has no key of its own.
+  [[noreturn]] void fail(const std::string& pointer, const std::string& message) const;
+
+  /// `j` must be an object whose keys are all in `known`.
+  void expect_keys(const nlohmann::json& j, const std::string& pointer,
+                   std::initializer_list<std::string_view> known) const;
+  /// The member `key` of object `j` as a number in [lo, hi], or `def`.
+  double number(const nlohmann::json& j, const std::string& pointer, const std::string& key,
+                double def, double lo, double hi) const;
+  /// As number(), but a whole number (2.5 is refused; 1e3 is 1000).
+  std::int64_t integer(const nlohmann::json& j, const std::string& pointer, const std::string& key,
+                       std::int64_t def, std::int64_t lo, std::int64_t hi) const;
+  /// The member `key` of `j` as an object (empty when absent).
+  nlohmann::json object(const nlohmann::json& j, const std::string& pointer,
+                        const std::string& key) const;
+
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+  JsonKeyPositions positions_;
+};
+
+/// The closest of `known` to `word` (edit distance), when close enough to be
+/// a likely misspelling; empty otherwise.
+std::string closest_key(std::string_view word, std::initializer_list<std::string_view> known);
 
 }  // namespace tcal

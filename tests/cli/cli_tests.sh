@@ -159,7 +159,7 @@ case_simulate_is_reproducible() {
   cmp -s a/sightings.csv c/sightings.csv && fail "another seed gives the same campaign"
   echo '{"sightings": "x"}' > bad.json
   expect_exit 2 "$TCAL" simulate --config bad.json -o d
-  expect_err "'sightings' must be a number"
+  expect_err "bad.json:1:2: 'sightings' must be a whole number"
 }
 
 case_study_compares_methods() {
