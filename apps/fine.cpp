@@ -123,9 +123,9 @@ void register_fine(CLI::App& app, Action& action) {
         const Calibration co = read_calibration(*o->coarse_file);
         fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
       }
+      HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
       const std::vector<Sighting> s =
-          o->input == "-" ? read_sightings(std::cin, "<stdin>", {true, true, o->refraction_k})
-                          : read_sightings(o->input, {true, true, o->refraction_k});
+          read_sightings(in.stream(), in.source(), {true, true, o->refraction_k});
       const FineResult r = fine_calibrate(s, fo);
 
       Calibration cal = r.calibration;
@@ -187,7 +187,7 @@ void register_fine(CLI::App& app, Action& action) {
           {"tool", std::string("tcal ") + kVersion},
           {"command", "fine"},
           {"input", o->input},
-          {"input_sha256", o->input == "-" ? std::string() : sha256_file_hex(o->input)},
+          {"input_sha256", in.sha256_hex()},
           {"time_utc", utc_now()}};
 
       std::ostream& rep = report_stream(o->output);

@@ -1,7 +1,11 @@
 #include "tcal/sha256.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <fstream>
+#include <iostream>
+#include <streambuf>
 
 #include "tcal/json_file.hpp"
 
@@ -17,7 +21,9 @@ constexpr std::array<std::uint32_t, 64> kK = {
     0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
     0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
 
-std::uint32_t rotr(std::uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
+std::uint32_t rotr(std::uint32_t x, int n) {
+  return (x >> n) | (x << (32 - n));
+}
 
 void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
   std::uint32_t w[64];
@@ -33,7 +39,8 @@ void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
   for (int i = 0; i < 64; ++i) {
     const std::uint32_t t1 =
         k + (rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25)) + ((e & f) ^ (~e & g)) + kK[i] + w[i];
-    const std::uint32_t t2 = (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
+    const std::uint32_t t2 =
+        (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
     k = g;
     g = f;
     f = e;
@@ -47,20 +54,35 @@ void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
 }
 }  // namespace
 
-std::string sha256_hex(std::string_view data) {
-  std::array<std::uint32_t, 8> h = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-                                    0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-  const std::size_t n = data.size();
-  const std::size_t rest = n % 64;
-  const std::size_t full = n - rest;
-  for (std::size_t i = 0; i < full; i += 64)
-    compress(h, reinterpret_cast<const unsigned char*>(data.data() + i));
+Sha256::Sha256()
+    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
+         0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+
+void Sha256::update(const void* data, std::size_t n) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  length_ += n;
+  if (used_ > 0) {  // fill the pending block first
+    const std::size_t take = std::min(n, block_.size() - used_);
+    std::copy(p, p + take, block_.begin() + static_cast<std::ptrdiff_t>(used_));
+    used_ += take;
+    p += take;
+    n -= take;
+    if (used_ < block_.size()) return;
+    compress(h_, block_.data());
+    used_ = 0;
+  }
+  for (; n >= 64; p += 64, n -= 64) compress(h_, p);
+  std::copy(p, p + n, block_.begin());
+  used_ = n;
+}
+
+std::string Sha256::hex() const {
+  std::array<std::uint32_t, 8> h = h_;
   unsigned char tail[128] = {};
-  const std::size_t i = full;
-  for (std::size_t k = 0; k < rest; ++k) tail[k] = static_cast<unsigned char>(data[i + k]);
-  tail[rest] = 0x80;
-  const std::size_t len = rest + 9 <= 64 ? 64 : 128;
-  const std::uint64_t bits = static_cast<std::uint64_t>(n) * 8;
+  std::copy(block_.begin(), block_.begin() + static_cast<std::ptrdiff_t>(used_), tail);
+  tail[used_] = 0x80;
+  const std::size_t len = used_ + 9 <= 64 ? 64 : 128;
+  const std::uint64_t bits = length_ * 8;
   for (int k = 0; k < 8; ++k) tail[len - 1 - k] = static_cast<unsigned char>(bits >> (8 * k));
   compress(h, tail);
   if (len == 128) compress(h, tail + 64);
@@ -71,6 +93,69 @@ std::string sha256_hex(std::string_view data) {
   return out;
 }
 
-std::string sha256_file_hex(const std::string& path) { return sha256_hex(read_text_file(path)); }
+std::string sha256_hex(std::string_view data) {
+  Sha256 h;
+  h.update(data.data(), data.size());
+  return h.hex();
+}
+
+namespace {
+
+/// Passes the bytes of another streambuf through, hashing each chunk as it
+/// is handed to the reader.
+class HashingBuf : public std::streambuf {
+ public:
+  HashingBuf(std::streambuf* source, Sha256& hash) : source_(source), hash_(hash) {}
+
+ protected:
+  int_type underflow() override {
+    if (gptr() < egptr()) return traits_type::to_int_type(*gptr());
+    const std::streamsize n =
+        source_->sgetn(buf_.data(), static_cast<std::streamsize>(buf_.size()));
+    if (n <= 0) return traits_type::eof();
+    hash_.update(buf_.data(), static_cast<std::size_t>(n));
+    setg(buf_.data(), buf_.data(), buf_.data() + n);
+    return traits_type::to_int_type(*gptr());
+  }
+
+ private:
+  std::streambuf* source_;
+  Sha256& hash_;
+  std::array<char, 1 << 16> buf_;
+};
+
+}  // namespace
+
+struct HashingInput::Impl {
+  std::ifstream file;
+  Sha256 hash;
+  std::unique_ptr<HashingBuf> buf;
+  std::unique_ptr<std::istream> in;
+};
+
+HashingInput::HashingInput(const std::string& path)
+    : source_(path == "-" ? "<stdin>" : path), impl_(std::make_unique<Impl>()) {
+  std::streambuf* raw = std::cin.rdbuf();
+  if (path != "-") {
+    impl_->file = open_input_file(path);
+    raw = impl_->file.rdbuf();
+  }
+  impl_->buf = std::make_unique<HashingBuf>(raw, impl_->hash);
+  impl_->in = std::make_unique<std::istream>(impl_->buf.get());
+}
+
+HashingInput::~HashingInput() = default;
+
+std::istream& HashingInput::stream() {
+  return *impl_->in;
+}
+
+std::string HashingInput::sha256_hex() const {
+  return impl_->hash.hex();
+}
+
+std::string sha256_file_hex(const std::string& path) {
+  return sha256_hex(read_text_file(path));
+}
 
 }  // namespace tcal

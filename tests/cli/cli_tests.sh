@@ -438,5 +438,23 @@ case_directory_inputs_and_stdin() {
   grep -q "result: PASS" out || fail "verify reads standard input"
 }
 
+case_fine_hashes_what_it_reads() {
+  local want
+  want=$(sha256sum < "$EXAMPLES/sightings.csv" | cut -d' ' -f1)
+  sha() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['provenance']['input_sha256'])" "$1"; }
+  expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" -o a.json
+  [ "$(sha a.json)" = "$want" ] || fail "file hash"
+  # A process substitution and a FIFO can be read once only: no hang, same hash.
+  expect_exit 0 timeout 60 "$TCAL" fine <(cat "$EXAMPLES/sightings.csv") -o b.json
+  [ "$(sha b.json)" = "$want" ] || fail "hash of <(...)"
+  mkfifo f
+  cat "$EXAMPLES/sightings.csv" > f &
+  expect_exit 0 timeout 60 "$TCAL" fine f -o c.json
+  wait
+  [ "$(sha c.json)" = "$want" ] || fail "hash of a FIFO"
+  expect_exit 0 "$TCAL" fine - -o d.json < "$EXAMPLES/sightings.csv"
+  [ "$(sha d.json)" = "$want" ] || fail "hash of standard input"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
