@@ -21,8 +21,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // A bad flag is bad input like a bad file: the same "tcal: error:" form.
+    std::cerr << "tcal: error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
   }
   try {
     if (!action) return 2;

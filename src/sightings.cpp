@@ -1,5 +1,8 @@
 #include "tcal/sightings.hpp"
 
+#include <fmt/format.h>
+
+#include <cmath>
 #include <fstream>
 #include <iostream>
 
@@ -58,8 +61,9 @@ Sighting SightingParser::parse(const CsvRow& row) const {
     const double v = r_.number(row, col);
     if (v < lo || v > hi)
       r_.fail(row, col,
-              "column '" + r_.header()[col] + "': " + format_fixed(v, 6) + " is outside [" +
-                  format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
+              "column '" + r_.header()[col] +
+                  "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
+                  " is outside [" + format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
     return v;
   };
   s.attitude.heading_deg = ranged(*heading_, -360, 720);  // like the azimuths

@@ -120,9 +120,8 @@ TEST(Csv, NumberSyntaxIsTheStrictOne) {
 }
 
 TEST(Csv, HeadingAndHeightsAreRangeChecked) {
-  EXPECT_EQ(
-      error_of(kHeader + "1,1e300,0,0,5,1,1,2\n"),
-      "s.csv:2:3: column 'ins_heading_deg': " + format_fixed(1e300, 6) + " is outside [-360, 720]");
+  EXPECT_EQ(error_of(kHeader + "1,1e300,0,0,5,1,1,2\n"),
+            "s.csv:2:3: column 'ins_heading_deg': 1e+300 is outside [-360, 720]");
   EXPECT_EQ(error_of(kHeader + "1,720,0,0,5,1,1,2\n"), "");
   EXPECT_NE(error_of(kHeader + "1,-360.001,0,0,5,1,1,2\n"), "");
   const std::string pos =

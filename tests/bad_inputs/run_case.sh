@@ -10,13 +10,34 @@ trap 'rm -rf "$WORK"' EXIT
 cp "$DIR"/* "$WORK"/
 cd "$WORK"
 fail() { echo "FAIL [$name]: $*" >&2; exit 1; }
+# An input named *.dir is a directory (the corpus holds files only).
+case $input in *.dir) mkdir -p "$input" ;; esac
 run() {  # run OUT: the case's command writing to OUT
   case $verb in
     display|ok) "$TCAL" display --calibration identity.json "$input" -o "$1" ;;
     calib) "$TCAL" display --calibration "$input" good.csv -o "$1" ;;
     target) "$TCAL" target "$input" -o "$1" ;;
+    guide) "$TCAL" guide --calibration identity.json "$input" -o "$1" ;;
+    guide_mount) "$TCAL" guide --calibration mount_ie.json "$input" -o "$1" ;;
+    fine) "$TCAL" fine "$input" -o "$1" ;;
+    fine_coarse) "$TCAL" fine good_sightings.csv --coarse "$input" -o "$1" ;;
+    verify) "$TCAL" verify --calibration identity.json "$input" --csv "$1" ;;
+    verify_calib) "$TCAL" verify --calibration "$input" good_sightings.csv --csv "$1" ;;
+    noise) "$TCAL" fine good_sightings.csv --noise "$input" -o "$1" ;;
+    config) "$TCAL" simulate --config "$input" -o "$1" ;;
+    study) "$TCAL" study --config "$input" -n 1 -j 1 -o "$1" ;;
+    # INPUT holds the level flags, as simulate writes them to level.args.
+    # shellcheck disable=SC2046
+    level) "$TCAL" coarse $(cat "$input") -o "$1" ;;
   esac
 }
+case $verb in
+  ok_*)  # must be accepted by the verb after ok_, and write its output
+    verb=${verb#ok_}
+    run out.json 2>err || { cat err >&2; fail "valid input refused"; }
+    [ -s out.json ] || fail "no output written"
+    exit 0 ;;
+esac
 if [ "$verb" = ok ]; then
   run out.csv 2>err || { cat err >&2; fail "valid input refused"; }
   [ "$(grep -vc '^#' out.csv)" -eq 3 ] || fail "expected a header and two rows"
