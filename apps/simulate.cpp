@@ -11,6 +11,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
+#include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
@@ -53,6 +54,15 @@ void register_simulate(CLI::App& app, Action& action) {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
       const Campaign c = simulate_campaign(cfg, seed);
+      // Never write a campaign that tcal itself would refuse: the level
+      // session must fit the level's display range (coarse checks it).
+      try {
+        coarse_input(cfg, c);
+      } catch (const InputError& e) {
+        throw InputError(
+            o->config.value_or("defaults"), 0, 0,
+            std::string("the simulated level session does not fit the level: ") + e.what());
+      }
       std::filesystem::create_directories(o->out_dir);
       const std::string dir = o->out_dir + "/";
       // All or nothing: the four files are written and fsynced as

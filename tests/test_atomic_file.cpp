@@ -101,6 +101,20 @@ TEST_F(AtomicFileTest, FollowsSymlinksToTheirTarget) {
   EXPECT_THROW(write_file_atomically(path("loop1"), "x"), tcal::InputError);
 }
 
+TEST_F(AtomicFileTest, PlantedSymlinksCannotRedirectTheOutput) {
+  // The former scheme wrote PATH.tmp-PID-N without O_EXCL: symlinks planted
+  // under those names made tcal overwrite their targets. mkstemp's names are
+  // random and opened O_EXCL, so nothing planted is followed.
+  put(path("victim"), "victim");
+  for (int n = 0; n < 16; ++n)
+    fs::create_symlink(dir_ / "victim",
+                       dir_ / ("out.tmp-" + std::to_string(::getpid()) + "-" + std::to_string(n)));
+  for (int k = 0; k < 16; ++k) write_file_atomically(path("out"), "output\n");
+  EXPECT_EQ(slurp(path("victim")), "victim");
+  EXPECT_EQ(slurp(path("out")), "output\n");
+  EXPECT_EQ(names().size(), 2u + 16u);
+}
+
 TEST_F(AtomicFileTest, LongestLegalNameWorks) {
   for (const std::size_t n : {254u, 255u}) {
     const std::string p = path(std::string(n, 'n'));

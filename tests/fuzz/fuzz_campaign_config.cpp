@@ -16,7 +16,9 @@ namespace {
 void require(bool ok) {
   if (!ok) std::abort();
 }
-bool within(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+bool within(double v, double lo, double hi) {
+  return std::isfinite(v) && v >= lo && v <= hi;
+}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -32,7 +34,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     require(c.level.digit_mm_per_m > 0 && within(c.level.digit_mm_per_m, 0, 100));
     require(within(c.site.lat_deg, -90, 90) && within(c.site.h_m, -12e3, 1e7));
     require(!c.targets.empty());
-    for (const auto& t : c.targets) require(within(t.range_m, 1, 2e7) && within(t.az_deg, -360, 720));
+    for (const auto& t : c.targets)
+      require(within(t.range_m, 1, 2e7) && within(t.az_deg, -360, 720));
     require(tcal::is_rotation(c.truth.T_i_t, 1e-9));
     for (double term : c.truth.mount.term_rad) require(std::isfinite(term));
     require(within(c.noise.heading_deg, 0, 90) && within(c.noise.position_m, 0, 1e5));
