@@ -93,13 +93,20 @@ void register_fine(CLI::App& app, Action& action) {
   cmd->add_option("--noise", o->noise_file, "sensor profile JSON overriding the noise figures");
   cmd->add_option("--coarse", o->coarse_file,
                   "coarse calibration whose elevation zero seeds the IE term");
-  cmd->add_option("--sigma-heading", o->s_heading, "INS heading 1σ, deg");
-  cmd->add_option("--sigma-pitch", o->s_pitch, "INS pitch 1σ, deg");
-  cmd->add_option("--sigma-roll", o->s_roll, "INS roll 1σ, deg");
-  cmd->add_option("--sigma-tracking", o->s_track, "LOS centring 1σ per axis, deg");
-  cmd->add_option("--sigma-encoder", o->s_enc, "encoder 1σ, deg");
-  cmd->add_option("--sigma-target", o->s_target, "target angle 1σ per axis, deg");
-  cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m");
+  cmd->add_option("--sigma-heading", o->s_heading, "INS heading 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-pitch", o->s_pitch, "INS pitch 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-roll", o->s_roll, "INS roll 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-tracking", o->s_track, "LOS centring 1σ per axis, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-encoder", o->s_enc, "encoder 1σ, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-target", o->s_target, "target angle 1σ per axis, deg")
+      ->check(finite_in(0, 90));
+  cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m")
+      ->check(finite_in(0, 1e5));
   add_refraction_option(*cmd, o->refraction_k);
   cmd->callback([o, &action] {
     action = [o] {
@@ -127,19 +134,17 @@ void register_fine(CLI::App& app, Action& action) {
         const Calibration co = read_calibration(*o->coarse_file);
         fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
       }
+      HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
       const std::vector<Sighting> s =
-          o->format == "tpoint"
-              ? read_tpoint(o->input)
-              : o->input == "-" ? read_sightings(std::cin, "<stdin>", {true, true, o->refraction_k})
-                                : read_sightings(o->input, {true, true, o->refraction_k});
+          o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
+                                : read_sightings(in.stream(), in.source(), {true, true, o->refraction_k});
       const FineResult r = fine_calibrate(s, fo);
-      const Calibration cal = fine_calibration_file(
-          r, fo, s.size(),
-          {"fine", o->input, o->input == "-" ? std::string() : sha256_file_hex(o->input), ""});
+      const Calibration cal =
+          fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
       std::ostream& rep = report_stream(o->output);
       print_report(rep, r, s.size());
       if (o->residuals) {
-        AtomicOutputFile res(*o->residuals);
+        OutputFile res(*o->residuals);
         write_residuals_csv(r, res.stream());
         res.commit();
         rep << "wrote " << *o->residuals << "\n";

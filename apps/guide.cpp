@@ -1,8 +1,12 @@
 // tcal guide: digital guidance — encoder commands for targets (SPEC section 4).
+#include <fmt/format.h>
+
+#include <cmath>
 #include <optional>
 
 #include "cli_common.hpp"
 #include "tcal/calibration_json.hpp"
+#include "tcal/error.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/sightings.hpp"
 

@@ -1,34 +1,35 @@
 // tcal simulate: a whole calibration campaign from a described truth, to files.
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
+#include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
 namespace {
 
-void write_drive(const std::string& path, const SimulatedDrive& d) {
-  AtomicOutputFile out(path);
+void write_drive(OutputFile& out, const SimulatedDrive& d) {
   CsvWriter w(out.stream());
   w.write_row({"id", "ins_heading_deg", "ins_pitch_deg", "ins_roll_deg", "encoder_az_deg",
                "encoder_el_deg", "vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
                "target_lat_deg", "target_lon_deg", "target_h_m"});
   for (const auto& s : d.sightings) {
     const GeodeticPosition &v = *s.vehicle_position, &t = *s.target_position;
-    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
-                 format_fixed(s.attitude.roll_deg, 6), format_fixed(s.encoder->az_deg, 6),
-                 format_fixed(s.encoder->el_deg, 6), format_fixed(v.lat_deg, 9),
-                 format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3), format_fixed(t.lat_deg, 9),
-                 format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
+    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6),
+                 format_fixed(s.attitude.pitch_deg, 6), format_fixed(s.attitude.roll_deg, 6),
+                 format_fixed(s.encoder->az_deg, 6), format_fixed(s.encoder->el_deg, 6),
+                 format_fixed(v.lat_deg, 9), format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3),
+                 format_fixed(t.lat_deg, 9), format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
   }
-  out.commit();
 }
 
 }  // namespace
@@ -46,29 +47,44 @@ void register_simulate(CLI::App& app, Action& action) {
       "from a config JSON (docs/simulate.md)");
   cmd->add_option("--config", o->config, "campaign description (defaults for every key)");
   cmd->add_option("-o,--output-dir", o->out_dir, "folder to write the campaign into")->required();
-  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)");
+  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)")
+      ->check(whole_in(0, std::numeric_limits<std::uint32_t>::max()));
   cmd->callback([o, &action] {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
       const Campaign c = simulate_campaign(cfg, seed);
+      // Never write a campaign that tcal itself would refuse: the level
+      // session must fit the level's display range (coarse checks it).
+      try {
+        coarse_input(cfg, c);
+      } catch (const InputError& e) {
+        throw InputError(
+            o->config.value_or("defaults"), 0, 0,
+            std::string("the simulated level session does not fit the level: ") + e.what());
+      }
       std::filesystem::create_directories(o->out_dir);
       const std::string dir = o->out_dir + "/";
-      write_file_atomically(
-          dir + "level.args",
-          fmt::format("--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
-                      "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
-                      cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1],
-                      c.level_digits[2], c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg));
-      write_drive(dir + "sightings.csv", c.calibration);
-      write_drive(dir + "verify.csv", c.verification);
+      // All or nothing: the four files are written and fsynced as
+      // temporaries, and only when every one succeeded are they renamed over
+      // the old campaign (a failed write leaves the old files as they were).
+      OutputFile level(dir + "level.args"), sightings(dir + "sightings.csv"),
+          verify(dir + "verify.csv"), truth_file(dir + "truth.json");
+      level.stream() << fmt::format(
+          "--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
+          "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
+          cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1], c.level_digits[2],
+          c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg);
+      write_drive(sightings, c.calibration);
+      write_drive(verify, c.verification);
       Calibration truth = cfg.truth;
       truth.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
                                    {"command", "simulate"},
                                    {"seed", seed},
                                    {"note", "the truth the campaign was simulated from"}};
       truth.extra["noise_model"] = to_json(cfg.noise);
-      write_calibration(truth, dir + "truth.json");
+      truth_file.stream() << calibration_to_json(truth);
+      commit_all({&level, &sightings, &verify, &truth_file});
       std::cout << "wrote " << dir << "{level.args, sightings.csv, verify.csv, truth.json}\n";
       return 0;
     };

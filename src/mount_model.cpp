@@ -87,9 +87,11 @@ AzElDeg MountModel::encoder_from_los(const Eigen::Vector3d& v_t, double az_hint_
     el += step.y();
     if (std::abs(step.x()) * std::cos(el) < tol && std::abs(step.y()) < tol) {
       const AzElDeg x{wrap_0_360_deg(rad_to_deg(az)), rad_to_deg(el)};
+      // The encoder reads elevations in [-90, 90] (what display accepts): a
+      // command beyond is a direction the turntable cannot reach.
       if (!(std::abs(x.el_deg) <= 90.0))
-        throw ModelError(format_fixed(x.el_deg, 6) +
-                         "° encoder elevation needed: the direction is out of the mount's reach");
+        throw ModelError("the command elevation " + format_fixed(x.el_deg, 6) +
+                         "° is outside [-90, 90]: the turntable cannot point there");
       return x;
     }
   }
