@@ -8,6 +8,15 @@ namespace tcal {
 namespace {
 constexpr const char* kPositionColumns[6] = {"vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
                                              "target_lat_deg",  "target_lon_deg",  "target_h_m"};
+constexpr const char* kRateColumns[3] = {"ins_heading_rate_deg_s", "ins_pitch_rate_deg_s",
+                                         "ins_roll_rate_deg_s"};
+}  // namespace
+
+Attitude attitude_at(const Sighting& s, double latency_s) {
+  if (!s.ins_rate_deg_s) return s.attitude;
+  const Eigen::Vector3d& r = *s.ins_rate_deg_s;
+  return {s.attitude.heading_deg + r[0] * latency_s, s.attitude.pitch_deg + r[1] * latency_s,
+          s.attitude.roll_deg + r[2] * latency_s};
 }
 
 SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req)
@@ -21,15 +30,16 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   tgt_az_ = r_.find("target_az_deg");
   tgt_el_ = r_.find("target_el_deg");
   for (int k = 0; k < 6; ++k) pos_[k] = r_.find(kPositionColumns[k]);
+  for (int k = 0; k < 3; ++k) rate_[k] = r_.find(kRateColumns[k]);
 
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
-  for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
-                                  std::pair{pitch_, "ins_pitch_deg"},
-                                  std::pair{roll_, "ins_roll_deg"}})
+  for (const auto& [col, name] :
+       {std::pair{heading_, "ins_heading_deg"}, std::pair{pitch_, "ins_pitch_deg"},
+        std::pair{roll_, "ins_roll_deg"}})
     if (!col) header_error(std::string("missing column '") + name + "'");
   if (enc_az_.has_value() != enc_el_.has_value())
-    header_error(std::string("missing column '") +
-                 (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") + "'");
+    header_error(std::string("missing column '") + (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") +
+                 "'");
   if (req_.encoder && !enc_az_) header_error("missing columns 'encoder_az_deg', 'encoder_el_deg'");
   if (tgt_az_.has_value() != tgt_el_.has_value())
     header_error(std::string("missing column '") + (tgt_az_ ? "target_el_deg" : "target_az_deg") +
@@ -39,9 +49,15 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   if (npos != 0 && npos != 6) {
     std::string missing;
     for (int k = 0; k < 6; ++k)
-      if (!pos_[k]) missing += std::string(missing.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
+      if (!pos_[k])
+        missing += std::string(missing.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
     header_error("incomplete position columns: missing " + missing);
   }
+  const int nrate = rate_[0].has_value() + rate_[1].has_value() + rate_[2].has_value();
+  if (nrate != 0 && nrate != 3)
+    header_error(
+        "give all three rate columns 'ins_heading_rate_deg_s', 'ins_pitch_rate_deg_s', "
+        "'ins_roll_rate_deg_s' or none");
   if (req_.target && !has_target())
     header_error(
         "no target columns: give 'target_az_deg', 'target_el_deg' or the six position columns");
@@ -63,6 +79,16 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   s.attitude.pitch_deg = ranged(*pitch_, -90, 90);
   s.attitude.roll_deg = ranged(*roll_, -180, 180);
 
+  if (rate_[0]) {
+    int filled = 0;
+    for (const auto& c : rate_) filled += !row.fields[*c].empty();
+    if (filled != 0 && filled != 3)
+      for (const auto& c : rate_)
+        if (row.fields[*c].empty()) r_.fail(row, *c, "rate column is empty");
+    if (filled == 3)
+      s.ins_rate_deg_s = Eigen::Vector3d(r_.number(row, *rate_[0]), r_.number(row, *rate_[1]),
+                                         r_.number(row, *rate_[2]));
+  }
   auto pair_filled = [&](std::size_t a, std::size_t b, bool required, const char* what) {
     const bool fa = !row.fields[a].empty(), fb = !row.fields[b].empty();
     if (fa != fb) r_.fail(row, fa ? b : a, std::string("half of the ") + what + " is empty");

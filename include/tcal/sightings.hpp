@@ -22,14 +22,24 @@
 namespace tcal {
 
 struct Sighting {
-  std::string id;           ///< the `id` column, else the 1-based row number
-  std::size_t line = 0;     ///< line in the source file
+  std::string id;        ///< the `id` column, else the 1-based row number
+  std::size_t line = 0;  ///< line in the source file
   Attitude attitude;
   std::optional<AzElDeg> encoder;
   std::optional<AzElDeg> target_n;  ///< geographic angles of the target
   std::optional<GeodeticPosition> vehicle_position, target_position;
-  std::optional<double> range_m;    ///< when positions are given
+  std::optional<double> range_m;  ///< when positions are given
+  /// dH/dt, dP/dt, dR/dt in deg/s: the columns `ins_heading_rate_deg_s`,
+  /// `ins_pitch_rate_deg_s`, `ins_roll_rate_deg_s` (SPEC 5.1), when present.
+  std::optional<Eigen::Vector3d> ins_rate_deg_s;
 };
+
+/// The INS attitude at the turntable time of a sighting for a latency
+/// (INS time − turntable time of the same instant, SPEC 5.1): attitude +
+/// rate × latency, angle by angle (first order; the error is ½ |rate
+/// derivative| latency², 5e-5° at 10°/s² and 10 ms). Without rates the
+/// attitude is returned unchanged.
+Attitude attitude_at(const Sighting& s, double latency_s);
 
 struct SightingRequirements {
   bool encoder = false;  ///< encoder columns must exist and be filled in
@@ -56,6 +66,7 @@ class SightingParser {
   SightingRequirements req_;
   std::optional<std::size_t> id_, heading_, pitch_, roll_, enc_az_, enc_el_, tgt_az_, tgt_el_;
   std::optional<std::size_t> pos_[6];
+  std::optional<std::size_t> rate_[3];
 };
 
 /// Reads a whole sightings file (at least one row; throws otherwise).

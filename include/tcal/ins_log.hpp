@@ -1,0 +1,111 @@
+#pragma once
+/// @file ins_log.hpp
+/// An INS log as a time series of attitude (and position) in UTC, and its
+/// interpolation to the turntable's time stamps (SPEC 5.1).
+///
+/// Conventions: times are UTC seconds since 1970 (utc_time.hpp); attitudes
+/// are SPEC section 1's (H, P, R) in degrees, whatever the log's own
+/// convention was (nmea.hpp, novatel.hpp say how each converts); positions
+/// are WGS84 latitude, longitude and ellipsoidal height. The attitude is
+/// interpolated on the rotation group: SLERP between the passive matrices
+/// `T_n_i` (eq. 7) of the bracketing samples, then back to (H, P, R) with
+/// eq. 3; positions are interpolated linearly. Rates are the time
+/// derivatives of H, P, R in deg/s from the bracketing samples (heading and
+/// roll unwrapped), the `ins_*_rate_deg_s` columns of SPEC 5.1.
+#include <Eigen/Core>
+#include <cstddef>
+#include <iosfwd>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tcal/geodesy.hpp"
+#include "tcal/rotation.hpp"
+
+namespace tcal {
+
+enum class InsLogFormat { nmea, novatel, csv };
+
+/// "NMEA 0183", "NovAtel OEM ASCII", "CSV".
+const char* to_string(InsLogFormat f);
+
+struct AttitudeSample {
+  double t_utc_s = 0.0;
+  Attitude attitude;
+};
+
+struct PositionSample {
+  double t_utc_s = 0.0;
+  GeodeticPosition position;
+};
+
+struct InsLog {
+  std::string source;
+  InsLogFormat format = InsLogFormat::csv;
+  std::vector<AttitudeSample> attitude;  ///< sorted by time, times distinct
+  std::vector<PositionSample> position;  ///< sorted by time, times distinct
+  std::size_t lines = 0;                 ///< non-blank lines read
+  /// Corrupt lines (bad checksum or CRC, truncated, bad fields) per kind,
+  /// e.g. "PASHR: bad checksum".
+  std::map<std::string, std::size_t> corrupt;
+  /// Valid lines not used, per kind, e.g. "GGA: no fix", "RMC: not used".
+  std::map<std::string, std::size_t> ignored;
+  std::size_t corrupt_total() const;
+};
+
+/// Reads an INS log, detecting its format from the content: NovAtel when a
+/// line starts with `#` or `%` followed by an upper-case log name and `,`,
+/// else NMEA when lines start with `$`, else the CSV form (`time_utc`,
+/// `ins_heading_deg`, `ins_pitch_deg`, `ins_roll_deg`, optionally
+/// `vehicle_lat_deg`, `vehicle_lon_deg`, `vehicle_h_m`). Corrupt lines are
+/// skipped and counted. Throws tcal::InputError naming the source when no
+/// line gives an attitude, when an NMEA log has no `$GPZDA` (no date), or
+/// when the CSV header lacks a column. `in` must be seekable (the first
+/// lines are read twice).
+InsLog read_ins_log(std::istream& in, const std::string& source);
+InsLog read_ins_log(const std::string& path);
+
+/// The INS state at one time.
+struct InsState {
+  Attitude attitude;
+  Eigen::Vector3d rate_deg_s = Eigen::Vector3d::Zero();  ///< dH/dt, dP/dt, dR/dt
+  std::optional<GeodeticPosition> position;              ///< when the log has positions
+};
+
+enum class InsLookup {
+  ok,
+  outside,       ///< before the first or after the last sample
+  attitude_gap,  ///< bracketing attitude samples more than max_gap apart
+  position_gap,  ///< bracketing position fixes more than max_position_gap apart
+};
+
+struct InsQuery {
+  InsLookup status = InsLookup::outside;
+  InsState state;
+};
+
+/// SLERP of the attitude (and linear interpolation of the position) of a
+/// log. Accuracy: exact at the samples (to 1e-12°); between them, the error
+/// against the true motion is that of constant-rate rotation over one
+/// sample interval, ≈ |ω̇| Δt² / 8 (1e-4° at 10°/s² and 10 ms).
+class InsInterpolator {
+ public:
+  /// `log` must outlive the interpolator.
+  explicit InsInterpolator(const InsLog& log, double max_gap_s = 0.1,
+                           double max_position_gap_s = 1.0);
+  /// The state at UTC time `t`. A time equal to a sample's needs no
+  /// neighbour closer than the gap on the other side only if it is the last.
+  InsQuery at(double t_utc_s) const;
+
+ private:
+  const InsLog& log_;
+  double max_gap_s_, max_position_gap_s_;
+};
+
+/// SLERP between two attitudes at fraction `f` in [0, 1] (0 gives `a`):
+/// `T_n_i` of both (eq. 7), quaternion SLERP along the shorter arc, back to
+/// (H, P, R) with eq. 3; heading in [0, 360).
+Attitude slerp_attitude(const Attitude& a, const Attitude& b, double f);
+
+}  // namespace tcal

@@ -1,0 +1,222 @@
+// INS logs: format detection, reading, SLERP interpolation, gaps, rates
+// (ins_log.hpp).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "tcal/angle.hpp"
+#include "tcal/error.hpp"
+#include "tcal/ins_log.hpp"
+#include "tcal/novatel.hpp"
+#include "tcal/utc_time.hpp"
+#include "test_support.hpp"
+
+namespace tcal {
+namespace {
+
+std::string nmea(const std::string& body) {
+  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
+    return a ^ static_cast<unsigned char>(c);
+  });
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "*%02X", x);
+  return "$" + body + buf + "\r\n";
+}
+
+std::string hhmmss(double tod) {
+  char buf[32];
+  const int h = static_cast<int>(tod / 3600), m = static_cast<int>(tod / 60) % 60;
+  std::snprintf(buf, sizeof buf, "%02d%02d%05.2f", h, m, tod - h * 3600 - m * 60);
+  return buf;
+}
+
+double midnight(int y, int m, int d) {
+  return static_cast<double>(days_from_civil(y, m, d)) * 86400.0;
+}
+
+TEST(InsLog, ReadsNmeaAcrossMidnight) {
+  // 10 Hz $PASHR from 23:59:59.0 to 00:00:01.0, one GGA per second, a ZDA
+  // after midnight, and corrupt and foreign lines.
+  std::string text;
+  for (int k = 0; k <= 20; ++k) {
+    const double tod = std::fmod(86399.0 + 0.1 * k, 86400.0);
+    char body[160];
+    std::snprintf(body, sizeof body, "PASHR,%s,%.2f,T,%+.2f,%+.2f,+0.00,0.010,0.010,0.050,2,1",
+                  hhmmss(tod).c_str(), 10.0 + k, 0.5, -0.25);
+    text += nmea(body);
+    if (k % 10 == 0)
+      text += nmea("GPGGA," + hhmmss(tod) + ",4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,");
+    if (k == 15) text += nmea("GPZDA," + hhmmss(tod) + ",01,01,2027,00,00");
+  }
+  text += "$PASHR,000001.10,30.00,T,+0.50,-0.25,+0.00*00\r\n";  // bad checksum
+  text += "$PASHR,000001.20,30.00,T,+0.50\r\n";                 // truncated
+  text += nmea("GPRMC,000001.30,A,4352.8,N,12521.0,E,0.0,0.0,010127,,");
+  text += nmea("GPHDT,30.00,T");
+  std::istringstream in(text);
+  const InsLog log = read_ins_log(in, "drive.nmea");
+  EXPECT_EQ(log.format, InsLogFormat::nmea);
+  ASSERT_EQ(log.attitude.size(), 21u);
+  ASSERT_EQ(log.position.size(), 3u);
+  EXPECT_NEAR(log.attitude.front().t_utc_s, midnight(2026, 12, 31) + 86399.0, 1e-6);
+  EXPECT_NEAR(log.attitude.back().t_utc_s, midnight(2027, 1, 1) + 1.0, 1e-6);
+  for (std::size_t k = 1; k < log.attitude.size(); ++k)
+    EXPECT_NEAR(log.attitude[k].t_utc_s - log.attitude[k - 1].t_utc_s, 0.1, 1e-6);
+  EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 13.0);
+  EXPECT_DOUBLE_EQ(log.attitude[3].attitude.roll_deg, 0.5);
+  EXPECT_DOUBLE_EQ(log.attitude[3].attitude.pitch_deg, -0.25);
+  EXPECT_NEAR(log.position[0].position.h_m, 200.0 - 12.5, 1e-9);
+  EXPECT_NEAR(log.position[0].position.lat_deg, 43.88, 1e-12);
+  EXPECT_EQ(log.corrupt_total(), 2u);
+  EXPECT_EQ(log.corrupt.at("PASHR: bad checksum"), 1u);
+  EXPECT_EQ(log.corrupt.at("PASHR: no checksum"), 1u);
+  EXPECT_EQ(log.ignored.at("RMC: not used"), 1u);
+  EXPECT_EQ(log.ignored.at("HDT: heading taken from $PASHR"), 1u);
+}
+
+TEST(InsLog, NmeaWithoutZdaOrAttitudeIsAnError) {
+  std::istringstream no_zda(nmea("PASHR,120000.00,10.00,T,+0.50,-0.25,+0.00,0.01,0.01,0.05,2,1"));
+  try {
+    (void)read_ins_log(no_zda, "a.nmea");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("a.nmea"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("GPZDA"), std::string::npos);
+  }
+  std::istringstream junk("$GPGGA,bad*00\n$PASHR*11\n");
+  EXPECT_THROW((void)read_ins_log(junk, "b.nmea"), InputError);
+  std::istringstream empty("");
+  EXPECT_THROW((void)read_ins_log(empty, "c.csv"), InputError);
+}
+
+std::string novatel_line(int week, double sow, double roll, double pitch, double az) {
+  char body[400];
+  std::snprintf(body, sizeof body,
+                "INSPVAA,COM1,0,31.0,FINESTEERING,%d,%.3f,02040000,5615,1541;%d,%.9f,43.880000000,"
+                "125.350000000,220.000,0.1,0.2,0.0,%.9f,%.9f,%.9f,INS_SOLUTION_GOOD",
+                week, sow, week, sow, roll, pitch, az);
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "*%08x", novatel::crc32(body));
+  return std::string("#") + body + crc + "\r\n";
+}
+
+TEST(InsLog, ReadsNovatel) {
+  std::string text = "#BESTPOSA,COM1,0,31.0,FINESTEERING,2200,1.0,0,0,0;x*00000000\r\n";
+  for (int k = 0; k < 5; ++k)
+    text += novatel_line(2200, 100.0 + 0.05 * k, 1.5, -2.0, std::fmod(350.0 + 5 * k, 360.0));
+  std::istringstream in(text);
+  const InsLog log = read_ins_log(in, "span.log");
+  EXPECT_EQ(log.format, InsLogFormat::novatel);
+  ASSERT_EQ(log.attitude.size(), 5u);
+  EXPECT_EQ(log.corrupt_total(), 1u);  // the BESTPOSA has a bad CRC
+  EXPECT_DOUBLE_EQ(log.attitude[0].attitude.heading_deg, 350.0);
+  EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 5.0);
+  EXPECT_DOUBLE_EQ(log.attitude[0].attitude.roll_deg, 1.5);
+  EXPECT_DOUBLE_EQ(log.attitude[0].attitude.pitch_deg, -2.0);
+  EXPECT_NEAR(log.attitude[0].t_utc_s, gps_to_unix_utc(2200, 100.0), 1e-9);
+  EXPECT_EQ(log.position.size(), 5u);
+  EXPECT_DOUBLE_EQ(log.position[0].position.h_m, 220.0);
+}
+
+TEST(InsLog, ReadsCsvAndCountsBadRows) {
+  std::istringstream in(
+      "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"
+      "vehicle_h_m\n"
+      "2027-01-01T00:00:00.00Z,10,1,2,43.88,125.35,200\n"
+      "2027-01-01T00:00:00.01Z,11,1,2,43.88,125.35,200\n"
+      "2027-01-01T00:00:0x.02Z,12,1,2,43.88,125.35,200\n"
+      "2027-01-01T00:00:00.03Z,abc,1,2,43.88,125.35,200\n"
+      "2027-01-01T00:00:00.04Z,13,1\n");
+  const InsLog log = read_ins_log(in, "ins.csv");
+  EXPECT_EQ(log.format, InsLogFormat::csv);
+  EXPECT_EQ(log.attitude.size(), 2u);
+  EXPECT_EQ(log.position.size(), 2u);
+  EXPECT_EQ(log.corrupt.at("CSV: bad time_utc"), 1u);
+  EXPECT_EQ(log.corrupt.at("CSV: bad number"), 1u);
+  EXPECT_EQ(log.corrupt.at("CSV: malformed row"), 1u);
+  std::istringstream missing("time_utc,ins_heading_deg,ins_pitch_deg\n2027-01-01T00:00:00Z,1,2\n");
+  EXPECT_THROW((void)read_ins_log(missing, "m.csv"), InputError);
+}
+
+// Closed form of the geodesic: if T_b = R(n, θ) T_a for a fixed axis n, the
+// attitude at fraction f is R(n, fθ) T_a. Angle-by-angle interpolation is
+// off by up to ~0.1° for these attitudes, so the test tells them apart.
+TEST(InsLog, SlerpFollowsTheGeodesic) {
+  std::mt19937_64 rng(test::kSeed);
+  double worst = 0, worst_linear = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Attitude a = test::random_attitude(rng, 30.0);
+    const Eigen::Vector3d n = Eigen::Vector3d::Random().normalized();
+    const double theta = deg_to_rad(test::uniform(rng, 1.0, 20.0));
+    const Eigen::Matrix3d Ta = T_n_i_from_attitude(a);
+    const Eigen::Matrix3d Tb = Eigen::AngleAxisd(theta, n).toRotationMatrix() * Ta;
+    const EulerRad eb = matrix_to_euler(Tb);
+    const Attitude b{rad_to_deg(-eb.alpha_rad), rad_to_deg(eb.beta_rad), rad_to_deg(eb.gamma_rad)};
+    const double f = test::uniform(rng, 0.0, 1.0);
+    const Eigen::Matrix3d want = Eigen::AngleAxisd(f * theta, n).toRotationMatrix() * Ta;
+    worst =
+        std::max(worst, rotation_angle_between(T_n_i_from_attitude(slerp_attitude(a, b, f)), want));
+    const Attitude lin{a.heading_deg + f * azimuth_difference_deg(b.heading_deg, a.heading_deg),
+                       a.pitch_deg + f * (b.pitch_deg - a.pitch_deg),
+                       a.roll_deg + f * (b.roll_deg - a.roll_deg)};
+    worst_linear = std::max(worst_linear, rotation_angle_between(T_n_i_from_attitude(lin), want));
+  }
+  EXPECT_LT(rad_to_deg(worst), 1e-11);
+  EXPECT_GT(rad_to_deg(worst_linear), 1e-3);
+  // Ends: f = 0 and 1 give the samples.
+  const Attitude a{359.0, 2.0, -3.0}, b{1.0, 2.5, -2.0};
+  EXPECT_NEAR(slerp_attitude(a, b, 0).heading_deg, 359.0, 1e-10);
+  EXPECT_NEAR(slerp_attitude(a, b, 1).heading_deg, 1.0, 1e-10);
+  EXPECT_NEAR(slerp_attitude(a, b, 1).roll_deg, -2.0, 1e-10);
+}
+
+InsLog synthetic_log(double dt, int n) {
+  InsLog log;
+  log.source = "synthetic";
+  for (int k = 0; k < n; ++k) {
+    const double t = 1.8e9 + k * dt;
+    // Turning at 10°/s through north, pitching and rolling slowly.
+    log.attitude.push_back(
+        {t, {wrap_0_360_deg(355.0 + 10.0 * k * dt), 1.0 + 0.5 * k * dt, -2.0 - 0.25 * k * dt}});
+  }
+  for (int k = 0; k * 0.1 < n * dt; ++k)
+    log.position.push_back({1.8e9 + k * 0.1, {43.0 + 1e-5 * k, 125.0, 200.0 + 0.1 * k}});
+  return log;
+}
+
+TEST(InsLog, InterpolatorRatesGapsAndPositions) {
+  InsLog log = synthetic_log(0.01, 200);
+  const InsInterpolator interp(log);
+  const auto q = interp.at(1.8e9 + 0.505);
+  ASSERT_EQ(q.status, InsLookup::ok);
+  // Times near 1.8e9 s resolve 2.4e-7 s: rates to ≈3e-5 relative here.
+  EXPECT_NEAR(q.state.rate_deg_s[0], 10.0, 3e-4);
+  EXPECT_NEAR(q.state.rate_deg_s[1], 0.5, 2e-5);
+  EXPECT_NEAR(q.state.rate_deg_s[2], -0.25, 1e-5);
+  EXPECT_NEAR(q.state.attitude.heading_deg, 0.05, 1e-5);  // 360.05 wrapped
+  ASSERT_TRUE(q.state.position);
+  EXPECT_NEAR(q.state.position->lat_deg, 43.0 + 5.05e-5, 1e-10);
+  EXPECT_NEAR(q.state.position->h_m, 200.505, 1e-6);
+  // At a sample time: the sample.
+  EXPECT_NEAR(interp.at(1.8e9 + 0.5).state.attitude.pitch_deg, 1.25, 1e-9);
+  EXPECT_EQ(interp.at(1.8e9 - 0.001).status, InsLookup::outside);
+  EXPECT_EQ(interp.at(1.8e9 + 2.5).status, InsLookup::outside);
+  // Remove 0.12 s of attitude: a gap beyond 0.1 s.
+  log.attitude.erase(log.attitude.begin() + 100, log.attitude.begin() + 111);
+  const InsInterpolator gappy(log);
+  EXPECT_EQ(gappy.at(1.8e9 + 1.05).status, InsLookup::attitude_gap);
+  EXPECT_EQ(gappy.at(1.8e9 + 0.985).status, InsLookup::ok);
+  const InsInterpolator wide(log, 0.2);
+  EXPECT_EQ(wide.at(1.8e9 + 1.05).status, InsLookup::ok);
+  // Positions 1.2 s apart: a position gap.
+  log.position.erase(log.position.begin() + 5, log.position.begin() + 16);
+  const InsInterpolator pgap(log, 0.2);
+  EXPECT_EQ(pgap.at(1.8e9 + 1.05).status, InsLookup::position_gap);
+}
+
+}  // namespace
+}  // namespace tcal

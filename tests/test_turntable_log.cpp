@@ -1,0 +1,107 @@
+// Turntable log and tracker-offset correction (turntable_log.hpp).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+#include <sstream>
+
+#include "tcal/angle.hpp"
+#include "tcal/error.hpp"
+#include "tcal/turntable_log.hpp"
+#include "tcal/utc_time.hpp"
+#include "test_support.hpp"
+
+namespace tcal {
+namespace {
+
+// Independent construction of the LOS frame in t from its definition
+// (SPEC 5.1): y along the LOS u(A, E), x along the elevation axis (the t X
+// axis turned by the azimuth, clockwise: (cos A, −sin A, 0)), z = x × y.
+AzElDeg by_basis(const AzElDeg& enc, double x_deg, double y_deg) {
+  const double A = deg_to_rad(enc.az_deg), x = deg_to_rad(x_deg), y = deg_to_rad(y_deg);
+  const Eigen::Vector3d ex(std::cos(A), -std::sin(A), 0.0);
+  const Eigen::Vector3d ey = direction_from_azel(enc);
+  const Eigen::Vector3d ez = ex.cross(ey);
+  const Eigen::Vector3d d =
+      std::cos(y) * std::sin(x) * ex + std::cos(y) * std::cos(x) * ey + std::sin(y) * ez;
+  return azel_from_direction(d);
+}
+
+TEST(TurntableLog, TrackerOffsetMatchesIndependentFrame) {
+  std::mt19937_64 rng(test::kSeed);
+  for (int k = 0; k < 500; ++k) {
+    const AzElDeg enc{test::uniform(rng, 0, 360), test::uniform(rng, -30, 80)};
+    const double x = test::uniform(rng, -2, 2), y = test::uniform(rng, -2, 2);
+    const AzElDeg a = correct_for_tracker(enc, x, y), b = by_basis(enc, x, y);
+    EXPECT_NEAR(azimuth_difference_deg(a.az_deg, b.az_deg), 0.0, 1e-10);
+    EXPECT_NEAR(a.el_deg, b.el_deg, 1e-10);
+  }
+}
+
+TEST(TurntableLog, TrackerOffsetClosedForms) {
+  // y alone adds to the elevation; x alone turns about the LOS frame's z:
+  // sin(A' − A) cos E' = ... small offsets: A' ≈ A + x / cos E.
+  const AzElDeg up = correct_for_tracker({30, 10}, 0.0, 0.5);
+  EXPECT_NEAR(up.az_deg, 30.0, 1e-12);
+  EXPECT_NEAR(up.el_deg, 10.5, 1e-12);
+  const AzElDeg right = correct_for_tracker({30, 60}, 0.01, 0.0);
+  EXPECT_NEAR(right.az_deg, 30.0 + 0.01 / std::cos(deg_to_rad(60)), 1e-7);
+  EXPECT_GT(right.az_deg, 30.0);  // to the right of the boresight = larger azimuth
+  // Exact: for x alone, sin E' = cos x sin E.
+  const AzElDeg big = correct_for_tracker({0, 40}, 5.0, 0.0);
+  EXPECT_NEAR(std::sin(deg_to_rad(big.el_deg)),
+              std::cos(deg_to_rad(5.0)) * std::sin(deg_to_rad(40.0)), 1e-14);
+  EXPECT_NEAR(correct_for_tracker({359.99, 0}, 0.02, 0).az_deg, 0.01, 1e-9);
+}
+
+TEST(TurntableLog, ReadsRowsAndCountsCorrupt) {
+  std::istringstream in(
+      "time_utc,encoder_az_deg,encoder_el_deg,tracker_x_deg,tracker_y_deg,locked,target\n"
+      "2027-01-01T00:00:00.005Z,10,5,0.01,-0.02,1,T1\n"
+      "2027-01-01T00:00:00.015Z,10.1,5,,,0,T1\n"
+      "2027-01-01T00:00:00.025Z,10.2,abc,0,0,1,T1\n"
+      "not a time,10.2,5,0,0,1,T1\n"
+      "2027-01-01T00:00:00.035Z,10.3,5,0,0,2,T1\n"
+      "2027-01-01T00:00:00.045Z,10.4,5,0,0\n"
+      "2027-01-01T00:00:00.055Z,10.5,5,0,0,1,T2\n");
+  TurntableLogReader r(in, "tt.csv");
+  EXPECT_TRUE(r.has_tracker());
+  CsvRow row;
+  TurntableSample s;
+  ASSERT_TRUE(r.next(row, s));
+  EXPECT_NEAR(s.t_utc_s, static_cast<double>(days_from_civil(2027, 1, 1)) * 86400 + 0.005, 1e-6);
+  EXPECT_DOUBLE_EQ(*s.tracker_y_deg, -0.02);
+  EXPECT_TRUE(s.locked);
+  ASSERT_TRUE(r.next(row, s));
+  EXPECT_FALSE(s.locked);
+  EXPECT_FALSE(s.tracker_x_deg);
+  ASSERT_TRUE(r.next(row, s));
+  EXPECT_EQ(s.target, "T2");
+  EXPECT_FALSE(r.next(row, s));
+  EXPECT_EQ(r.rows_read(), 7u);
+  EXPECT_EQ(r.corrupt_total(), 4u);
+  EXPECT_EQ(r.corrupt().at("bad encoder reading"), 1u);
+  EXPECT_EQ(r.corrupt().at("bad time_utc"), 1u);
+  EXPECT_EQ(r.corrupt().at("bad locked flag"), 1u);
+  EXPECT_EQ(r.corrupt().at("malformed row"), 1u);
+  EXPECT_EQ(r.first_problem(), "4:31: bad encoder reading");
+}
+
+TEST(TurntableLog, HeaderErrorsAndTargets) {
+  std::istringstream no_el("time_utc,encoder_az_deg\n");
+  EXPECT_THROW(TurntableLogReader(no_el, "a.csv"), InputError);
+  std::istringstream half("time_utc,encoder_az_deg,encoder_el_deg,tracker_x_deg\n");
+  EXPECT_THROW(TurntableLogReader(half, "b.csv"), InputError);
+  std::istringstream t(
+      "target,target_az_deg,target_el_deg,target_lat_deg,target_lon_deg,target_h_m\n"
+      "T1,10,1,,,\nT2,,,43.8,125.2,300\n");
+  const auto table = read_target_table(t, "targets.csv");
+  ASSERT_EQ(table.size(), 2u);
+  EXPECT_DOUBLE_EQ(table.at("T1").azel->az_deg, 10.0);
+  EXPECT_DOUBLE_EQ(table.at("T2").position->h_m, 300.0);
+  std::istringstream dup("target,target_az_deg,target_el_deg\nT1,1,1\nT1,2,2\n");
+  EXPECT_THROW((void)read_target_table(dup, "d.csv"), InputError);
+}
+
+}  // namespace
+}  // namespace tcal
