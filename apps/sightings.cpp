@@ -84,19 +84,19 @@ int run(const SightingsOptions& o) {
   writer.write_row(header);
 
   std::size_t locked = 0, written = 0, outside = 0, att_gap = 0, pos_gap = 0;
-  double t_first = 0, t_last = 0, s_first = 0, s_last = 0;
+  std::int64_t t_first = 0, t_last = 0, s_first = 0, s_last = 0;
   bool any_row = false;
   CsvRow row;
   TurntableSample s;
   std::vector<std::string> fields;
   while (tt.next(row, s)) {
-    if (!any_row) t_first = t_last = s.t_utc_s;
+    if (!any_row) t_first = t_last = s.t_utc_ns;
     any_row = true;
-    t_first = std::min(t_first, s.t_utc_s);
-    t_last = std::max(t_last, s.t_utc_s);
+    t_first = std::min(t_first, s.t_utc_ns);
+    t_last = std::max(t_last, s.t_utc_ns);
     if (!s.locked) continue;
     ++locked;
-    const InsQuery q = interp.at(s.t_utc_s);
+    const InsQuery q = interp.at(s.t_utc_ns);
     if (q.status == InsLookup::outside) {
       ++outside;
       continue;
@@ -146,8 +146,8 @@ int run(const SightingsOptions& o) {
       }
     }
     writer.write_row(fields);
-    if (written == 0) s_first = s.t_utc_s;
-    s_last = s.t_utc_s;
+    if (written == 0) s_first = s.t_utc_ns;
+    s_last = s.t_utc_ns;
     ++written;
   }
   const std::size_t good = tt.rows_read() - tt.corrupt_total();
@@ -157,14 +157,20 @@ int run(const SightingsOptions& o) {
                          " rows, all corrupt" +
                          (tt.first_problem().empty() ? "" : "; first: " + tt.first_problem()) +
                          ")");
+  if (written == 0)
+    throw InputError(
+        o.turntable, 0, 0,
+        fmt::format("no sighting written: of {} locked rows, {} fall outside the INS "
+                    "log, {} in attitude gaps > {} s, {} in position gaps > {} s",
+                    locked, outside, att_gap, o.max_gap_s, pos_gap, o.max_position_gap_s));
   auto& err = std::cerr;
-  const double att_span = ins.attitude.back().t_utc_s - ins.attitude.front().t_utc_s;
+  const double att_span = ns_to_s(ins.attitude.back().t_utc_ns - ins.attitude.front().t_utc_ns);
   err << fmt::format("INS log {} ({}): {} lines, {} attitude samples", o.ins, to_string(ins.format),
                      ins.lines, ins.attitude.size());
   if (att_span > 0) err << fmt::format(" ({:.1f} Hz)", (ins.attitude.size() - 1) / att_span);
   err << fmt::format(", {} position fixes, {} to {}\n", ins.position.size(),
-                     format_iso8601_utc(ins.attitude.front().t_utc_s, 3),
-                     format_iso8601_utc(ins.attitude.back().t_utc_s, 3));
+                     format_iso8601_utc(ins.attitude.front().t_utc_ns, 3),
+                     format_iso8601_utc(ins.attitude.back().t_utc_ns, 3));
   err << fmt::format("  corrupt lines: {}\n", kinds(ins.corrupt));
   err << fmt::format("  not used: {}\n", kinds(ins.ignored));
   err << fmt::format("turntable log {}: {} rows read, {} locked, {} written", o.turntable,
@@ -176,17 +182,14 @@ int run(const SightingsOptions& o) {
   err << fmt::format("  corrupt rows: {}{}\n", kinds(tt.corrupt()),
                      tt.first_problem().empty() ? "" : " (first at " + tt.first_problem() + ")");
   err << fmt::format("  time span {} to {} ({:.3f} s", format_iso8601_utc(t_first, 3),
-                     format_iso8601_utc(t_last, 3), t_last - t_first);
+                     format_iso8601_utc(t_last, 3), ns_to_s(t_last - t_first));
   if (t_last > t_first && good > 1)
-    err << fmt::format(", {:.1f} Hz", static_cast<double>(good - 1) / (t_last - t_first));
+    err << fmt::format(", {:.1f} Hz", static_cast<double>(good - 1) / ns_to_s(t_last - t_first));
   err << ")";
   if (written > 1 && s_last > s_first)
     err << fmt::format("; sightings {:.1f} per s",
-                       static_cast<double>(written - 1) / (s_last - s_first));
+                       static_cast<double>(written - 1) / ns_to_s(s_last - s_first));
   err << "\n";
-  if (written == 0)
-    throw InputError(o.turntable, 0, 0,
-                     "no sighting written: no locked row falls inside the INS log without a gap");
   out.commit();
   if (o.output) err << "wrote " << *o.output << "\n";
   return 0;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <istream>
 
@@ -63,9 +64,9 @@ InsLogFormat detect(std::istream& in) {
 template <class S>
 void sort_unique(std::vector<S>& v, InsLog& log, const char* what) {
   std::stable_sort(v.begin(), v.end(),
-                   [](const S& a, const S& b) { return a.t_utc_s < b.t_utc_s; });
+                   [](const S& a, const S& b) { return a.t_utc_ns < b.t_utc_ns; });
   const auto end = std::unique(v.begin(), v.end(),
-                               [](const S& a, const S& b) { return a.t_utc_s == b.t_utc_s; });
+                               [](const S& a, const S& b) { return a.t_utc_ns == b.t_utc_ns; });
   if (const auto dup = static_cast<std::size_t>(v.end() - end); dup > 0)
     log.ignored[std::string(what) + ": repeated time stamp"] += dup;
   v.erase(end, v.end());
@@ -153,7 +154,7 @@ void read_novatel(std::istream& in, InsLog& log) {
       ++log.ignored[r.type + ": " + v.status];
       continue;
     }
-    const double t = v.utc_s();
+    const std::int64_t t = v.utc_ns();
     // NovAtel azimuth = heading, pitch and roll as SPEC section 1
     // (novatel.hpp).
     log.attitude.push_back({t, {wrap_0_360_deg(v.azimuth_deg), v.pitch_deg, v.roll_deg}});
@@ -254,32 +255,35 @@ Attitude slerp_attitude(const Attitude& a, const Attitude& b, double f) {
 }
 
 InsInterpolator::InsInterpolator(const InsLog& log, double max_gap_s, double max_position_gap_s)
-    : log_(log), max_gap_s_(max_gap_s), max_position_gap_s_(max_position_gap_s) {}
+    : log_(log),
+      max_gap_ns_(std::llround(max_gap_s * 1e9)),
+      max_position_gap_ns_(std::llround(max_position_gap_s * 1e9)) {}
 
 namespace {
 // Index k with v[k].t ≤ t ≤ v[k+1].t; nullopt when t is outside.
 template <class S>
-std::optional<std::size_t> bracket(const std::vector<S>& v, double t) {
-  if (v.size() < 2 || t < v.front().t_utc_s || t > v.back().t_utc_s) return std::nullopt;
-  auto it =
-      std::upper_bound(v.begin(), v.end(), t, [](double x, const S& s) { return x < s.t_utc_s; });
+std::optional<std::size_t> bracket(const std::vector<S>& v, std::int64_t t) {
+  if (v.size() < 2 || t < v.front().t_utc_ns || t > v.back().t_utc_ns) return std::nullopt;
+  auto it = std::upper_bound(v.begin(), v.end(), t,
+                             [](std::int64_t x, const S& s) { return x < s.t_utc_ns; });
   std::size_t k = static_cast<std::size_t>(it - v.begin());
   if (k == v.size()) --k;  // t equals the last time
   return k - 1;
 }
 }  // namespace
 
-InsQuery InsInterpolator::at(double t) const {
+InsQuery InsInterpolator::at(std::int64_t t) const {
   InsQuery q;
   const auto k = bracket(log_.attitude, t);
   if (!k) return q;
   const AttitudeSample &a = log_.attitude[*k], &b = log_.attitude[*k + 1];
-  const double dt = b.t_utc_s - a.t_utc_s;
-  if (dt > max_gap_s_) {
+  const std::int64_t dt_ns = b.t_utc_ns - a.t_utc_ns;
+  if (dt_ns > max_gap_ns_) {
     q.status = InsLookup::attitude_gap;
     return q;
   }
-  const double f = (t - a.t_utc_s) / dt;
+  const double f = static_cast<double>(t - a.t_utc_ns) / static_cast<double>(dt_ns);
+  const double dt = ns_to_s(dt_ns);
   q.state.attitude = slerp_attitude(a.attitude, b.attitude, f);
   q.state.rate_deg_s =
       Eigen::Vector3d(azimuth_difference_deg(b.attitude.heading_deg, a.attitude.heading_deg),
@@ -293,12 +297,12 @@ InsQuery InsInterpolator::at(double t) const {
       return q;
     }
     const PositionSample &pa = log_.position[*j], &pb = log_.position[*j + 1];
-    const double pdt = pb.t_utc_s - pa.t_utc_s;
-    if (pdt > max_position_gap_s_) {
+    const std::int64_t pdt = pb.t_utc_ns - pa.t_utc_ns;
+    if (pdt > max_position_gap_ns_) {
       q.status = InsLookup::position_gap;
       return q;
     }
-    const double g = (t - pa.t_utc_s) / pdt;
+    const double g = static_cast<double>(t - pa.t_utc_ns) / static_cast<double>(pdt);
     const double dlon = wrap_pm180_deg(pb.position.lon_deg - pa.position.lon_deg);
     q.state.position =
         GeodeticPosition{pa.position.lat_deg + g * (pb.position.lat_deg - pa.position.lat_deg),

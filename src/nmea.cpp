@@ -225,7 +225,7 @@ ParseResult parse_sentence(std::string_view line) {
   return r;
 }
 
-std::optional<std::vector<double>> assign_utc(const std::vector<TimeOfDayStamp>& stamps) {
+std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps) {
   std::size_t first_zda = stamps.size();
   for (std::size_t k = 0; k < stamps.size(); ++k)
     if (stamps[k].zda) {
@@ -233,25 +233,27 @@ std::optional<std::vector<double>> assign_utc(const std::vector<TimeOfDayStamp>&
       break;
     }
   if (first_zda == stamps.size()) return std::nullopt;
-  std::vector<double> out(stamps.size());
+  std::vector<std::int64_t> out(stamps.size());
   auto midnight = [](const Zda& z) {
-    return static_cast<double>(days_from_civil(z.year, z.month, z.day)) * 86400.0;
+    return days_from_civil(z.year, z.month, z.day) * 86400 * kNsPerS;
   };
+  auto ns = [](double tod_s) { return std::llround(tod_s * 1e9); };
+  constexpr std::int64_t kDayNs = 86400 * kNsPerS;
   const Zda& z0 = *stamps[first_zda].zda;
   for (std::size_t k = 0; k < first_zda; ++k) {
     const double tod = stamps[k].time_of_day_s;
-    out[k] = midnight(z0) + tod - (tod > z0.time_of_day_s ? 86400.0 : 0.0);
+    out[k] = midnight(z0) + ns(tod) - (tod > z0.time_of_day_s ? kDayNs : 0);
   }
-  double day_start = midnight(z0);
+  std::int64_t day_start = midnight(z0);
   double prev_tod = z0.time_of_day_s;
   for (std::size_t k = first_zda; k < stamps.size(); ++k) {
     const double tod = stamps[k].time_of_day_s;
     if (stamps[k].zda) {
       day_start = midnight(*stamps[k].zda);
     } else if (tod < prev_tod - 12 * 3600.0) {
-      day_start += 86400.0;
+      day_start += kDayNs;
     }
-    out[k] = day_start + tod;
+    out[k] = day_start + ns(tod);
     prev_tod = tod;
   }
   return out;

@@ -58,8 +58,8 @@ std::uint32_t crc32(std::string_view data) {
   return crc;
 }
 
-double Inspva::utc_s() const {
-  return gps_to_unix_utc(week, seconds_of_week);
+std::int64_t Inspva::utc_ns() const {
+  return gps_to_unix_utc_ns(week, seconds_of_week);
 }
 
 bool Inspva::attitude_valid() const {

@@ -107,7 +107,7 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
       count("bad time_utc", where + ":" + std::to_string(row.columns[*time_]));
       continue;
     }
-    s.t_utc_s = *t;
+    s.t_utc_ns = *t;
     std::optional<double> az, el;
     try {
       az = csv_.number(row, *az_);

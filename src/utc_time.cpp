@@ -73,7 +73,7 @@ constexpr std::array<LeapStep, 18> kLeapSteps{{{1981, 7, 1},
 
 }  // namespace
 
-std::optional<double> parse_iso8601_utc(std::string_view s) {
+std::optional<std::int64_t> parse_iso8601_utc(std::string_view s) {
   int y, mo, d, h, mi, sec;
   if (!digits(s, 0, 4, y) || s.size() < 19 || s[4] != '-' || !digits(s, 5, 2, mo) || s[7] != '-' ||
       !digits(s, 8, 2, d) || (s[10] != 'T' && s[10] != ' ') || !digits(s, 11, 2, h) ||
@@ -82,31 +82,46 @@ std::optional<double> parse_iso8601_utc(std::string_view s) {
   if (mo < 1 || mo > 12 || d < 1 || d > days_in_month(y, mo) || h > 23 || mi > 59 || sec > 60)
     return std::nullopt;
   std::size_t i = 19;
-  double frac = 0.0;
+  std::int64_t frac_ns = 0;
   if (i < s.size() && (s[i] == '.' || s[i] == ',')) {
-    double scale = 0.1;
+    std::int64_t scale = kNsPerS / 10;
     std::size_t n = 0;
-    for (++i; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i, ++n, scale *= 0.1)
-      frac += (s[i] - '0') * scale;
-    if (n == 0) return std::nullopt;
+    bool round_up = false;
+    for (++i; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i, ++n) {
+      if (n < 9)
+        frac_ns += (s[i] - '0') * scale;
+      else if (n == 9)
+        round_up = s[i] >= '5';
+      scale /= 10;
+    }
+    if (n == 0 || n > 30) return std::nullopt;
+    frac_ns += round_up;
   }
   const std::string_view rest = s.substr(i);
   if (!(rest.empty() || rest == "Z" || rest == "z" || rest == "+00:00" || rest == "+0000" ||
         rest == "-00:00"))
     return std::nullopt;
-  return static_cast<double>(days_from_civil(y, mo, d)) * 86400.0 + h * 3600.0 + mi * 60.0 + sec +
-         frac;
+  return (days_from_civil(y, mo, d) * 86400 + h * 3600 + mi * 60 + sec) * kNsPerS + frac_ns;
 }
 
-std::string format_iso8601_utc(double unix_s, int decimals) {
+std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
   if (decimals < 0) decimals = 0;
   if (decimals > 9) decimals = 9;
-  const double scale = std::pow(10.0, decimals);
-  // Whole units of 10^-decimals s, so that rounding carries into the seconds.
-  const double units = std::round(unix_s * scale);
-  const double whole_s = std::floor(units / scale);
-  const auto frac_units = static_cast<long long>(units - whole_s * scale);
-  const auto secs = static_cast<std::int64_t>(whole_s);
+  std::int64_t unit = 1;
+  for (int k = decimals; k < 9; ++k) unit *= 10;
+  // Round to the unit (half up), then split; floor division for negatives.
+  std::int64_t units = unix_ns / unit, rem_ns = unix_ns % unit;
+  if (rem_ns < 0) {
+    rem_ns += unit;
+    --units;
+  }
+  if (2 * rem_ns >= unit) ++units;
+  const std::int64_t per_s = kNsPerS / unit;
+  std::int64_t secs = units / per_s, frac = units % per_s;
+  if (frac < 0) {
+    frac += per_s;
+    --secs;
+  }
   std::int64_t days = secs / 86400, rem = secs % 86400;
   if (rem < 0) {
     rem += 86400;
@@ -120,27 +135,28 @@ std::string format_iso8601_utc(double unix_s, int decimals) {
                         static_cast<int>(rem % 60));
   if (decimals > 0)
     n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), ".%0*lld", decimals,
-                       frac_units);
+                       static_cast<long long>(frac));
   std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "Z");
   return buf;
 }
 
-int gps_minus_utc_s(double gps_unix_s) {
+int gps_minus_utc_s(std::int64_t gps_unix_ns) {
   int offset = 0;
   for (const auto& step : kLeapSteps) {
     // The step takes effect at 00:00:00 UTC of its date, which is GPS time
     // that instant + the new offset.
-    const double at_gps =
-        static_cast<double>(days_from_civil(step.year, step.month, 1)) * 86400.0 + step.offset_s;
-    if (gps_unix_s >= at_gps) offset = step.offset_s;
+    const std::int64_t at_gps_ns =
+        (days_from_civil(step.year, step.month, 1) * 86400 + step.offset_s) * kNsPerS;
+    if (gps_unix_ns >= at_gps_ns) offset = step.offset_s;
   }
   return offset;
 }
 
-double gps_to_unix_utc(int week, double seconds_of_week) {
-  const double gps_epoch = static_cast<double>(days_from_civil(1980, 1, 6)) * 86400.0;
-  const double gps = gps_epoch + week * 604800.0 + seconds_of_week;
-  return gps - gps_minus_utc_s(gps);
+std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week) {
+  const std::int64_t gps_epoch_ns = days_from_civil(1980, 1, 6) * 86400 * kNsPerS;
+  const std::int64_t gps_ns = gps_epoch_ns + static_cast<std::int64_t>(week) * 604800 * kNsPerS +
+                              std::llround(seconds_of_week * 1e9);
+  return gps_ns - static_cast<std::int64_t>(gps_minus_utc_s(gps_ns)) * kNsPerS;
 }
 
 }  // namespace tcal

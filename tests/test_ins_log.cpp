@@ -35,8 +35,11 @@ std::string hhmmss(double tod) {
   return buf;
 }
 
-double midnight(int y, int m, int d) {
-  return static_cast<double>(days_from_civil(y, m, d)) * 86400.0;
+std::int64_t midnight(int y, int m, int d) {
+  return days_from_civil(y, m, d) * 86400 * kNsPerS;
+}
+std::int64_t ns(double s) {
+  return std::llround(s * 1e9);
 }
 
 TEST(InsLog, ReadsNmeaAcrossMidnight) {
@@ -62,10 +65,10 @@ TEST(InsLog, ReadsNmeaAcrossMidnight) {
   EXPECT_EQ(log.format, InsLogFormat::nmea);
   ASSERT_EQ(log.attitude.size(), 21u);
   ASSERT_EQ(log.position.size(), 3u);
-  EXPECT_NEAR(log.attitude.front().t_utc_s, midnight(2026, 12, 31) + 86399.0, 1e-6);
-  EXPECT_NEAR(log.attitude.back().t_utc_s, midnight(2027, 1, 1) + 1.0, 1e-6);
+  EXPECT_EQ(log.attitude.front().t_utc_ns, midnight(2026, 12, 31) + ns(86399.0));
+  EXPECT_EQ(log.attitude.back().t_utc_ns, midnight(2027, 1, 1) + ns(1.0));
   for (std::size_t k = 1; k < log.attitude.size(); ++k)
-    EXPECT_NEAR(log.attitude[k].t_utc_s - log.attitude[k - 1].t_utc_s, 0.1, 1e-6);
+    EXPECT_EQ(log.attitude[k].t_utc_ns - log.attitude[k - 1].t_utc_ns, ns(0.1));
   EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 13.0);
   EXPECT_DOUBLE_EQ(log.attitude[3].attitude.roll_deg, 0.5);
   EXPECT_DOUBLE_EQ(log.attitude[3].attitude.pitch_deg, -0.25);
@@ -117,7 +120,7 @@ TEST(InsLog, ReadsNovatel) {
   EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 5.0);
   EXPECT_DOUBLE_EQ(log.attitude[0].attitude.roll_deg, 1.5);
   EXPECT_DOUBLE_EQ(log.attitude[0].attitude.pitch_deg, -2.0);
-  EXPECT_NEAR(log.attitude[0].t_utc_s, gps_to_unix_utc(2200, 100.0), 1e-9);
+  EXPECT_EQ(log.attitude[0].t_utc_ns, gps_to_unix_utc_ns(2200, 100.0));
   EXPECT_EQ(log.position.size(), 5u);
   EXPECT_DOUBLE_EQ(log.position[0].position.h_m, 220.0);
 }
@@ -178,44 +181,46 @@ InsLog synthetic_log(double dt, int n) {
   InsLog log;
   log.source = "synthetic";
   for (int k = 0; k < n; ++k) {
-    const double t = 1.8e9 + k * dt;
+    const std::int64_t t = 1'800'000'000 * kNsPerS + ns(k * dt);
     // Turning at 10°/s through north, pitching and rolling slowly.
     log.attitude.push_back(
         {t, {wrap_0_360_deg(355.0 + 10.0 * k * dt), 1.0 + 0.5 * k * dt, -2.0 - 0.25 * k * dt}});
   }
   for (int k = 0; k * 0.1 < n * dt; ++k)
-    log.position.push_back({1.8e9 + k * 0.1, {43.0 + 1e-5 * k, 125.0, 200.0 + 0.1 * k}});
+    log.position.push_back(
+        {1'800'000'000 * kNsPerS + ns(k * 0.1), {43.0 + 1e-5 * k, 125.0, 200.0 + 0.1 * k}});
   return log;
 }
 
 TEST(InsLog, InterpolatorRatesGapsAndPositions) {
   InsLog log = synthetic_log(0.01, 200);
+  const std::int64_t t0 = 1'800'000'000 * kNsPerS;
   const InsInterpolator interp(log);
-  const auto q = interp.at(1.8e9 + 0.505);
+  const auto q = interp.at(t0 + ns(0.505));
   ASSERT_EQ(q.status, InsLookup::ok);
-  // Times near 1.8e9 s resolve 2.4e-7 s: rates to ≈3e-5 relative here.
-  EXPECT_NEAR(q.state.rate_deg_s[0], 10.0, 3e-4);
-  EXPECT_NEAR(q.state.rate_deg_s[1], 0.5, 2e-5);
-  EXPECT_NEAR(q.state.rate_deg_s[2], -0.25, 1e-5);
+  EXPECT_NEAR(q.state.rate_deg_s[0], 10.0, 1e-9);
+  EXPECT_NEAR(q.state.rate_deg_s[1], 0.5, 1e-9);
+  EXPECT_NEAR(q.state.rate_deg_s[2], -0.25, 1e-9);
+  // SLERP of a turn with tilt: within 1e-5° of the angle-wise value here.
   EXPECT_NEAR(q.state.attitude.heading_deg, 0.05, 1e-5);  // 360.05 wrapped
   ASSERT_TRUE(q.state.position);
   EXPECT_NEAR(q.state.position->lat_deg, 43.0 + 5.05e-5, 1e-10);
   EXPECT_NEAR(q.state.position->h_m, 200.505, 1e-6);
   // At a sample time: the sample.
-  EXPECT_NEAR(interp.at(1.8e9 + 0.5).state.attitude.pitch_deg, 1.25, 1e-9);
-  EXPECT_EQ(interp.at(1.8e9 - 0.001).status, InsLookup::outside);
-  EXPECT_EQ(interp.at(1.8e9 + 2.5).status, InsLookup::outside);
+  EXPECT_NEAR(interp.at(t0 + ns(0.5)).state.attitude.pitch_deg, 1.25, 1e-9);
+  EXPECT_EQ(interp.at(t0 - ns(0.001)).status, InsLookup::outside);
+  EXPECT_EQ(interp.at(t0 + ns(2.5)).status, InsLookup::outside);
   // Remove 0.12 s of attitude: a gap beyond 0.1 s.
   log.attitude.erase(log.attitude.begin() + 100, log.attitude.begin() + 111);
   const InsInterpolator gappy(log);
-  EXPECT_EQ(gappy.at(1.8e9 + 1.05).status, InsLookup::attitude_gap);
-  EXPECT_EQ(gappy.at(1.8e9 + 0.985).status, InsLookup::ok);
+  EXPECT_EQ(gappy.at(t0 + ns(1.05)).status, InsLookup::attitude_gap);
+  EXPECT_EQ(gappy.at(t0 + ns(0.985)).status, InsLookup::ok);
   const InsInterpolator wide(log, 0.2);
-  EXPECT_EQ(wide.at(1.8e9 + 1.05).status, InsLookup::ok);
+  EXPECT_EQ(wide.at(t0 + ns(1.05)).status, InsLookup::ok);
   // Positions 1.2 s apart: a position gap.
   log.position.erase(log.position.begin() + 5, log.position.begin() + 16);
   const InsInterpolator pgap(log, 0.2);
-  EXPECT_EQ(pgap.at(1.8e9 + 1.05).status, InsLookup::position_gap);
+  EXPECT_EQ(pgap.at(t0 + ns(1.05)).status, InsLookup::position_gap);
 }
 
 }  // namespace

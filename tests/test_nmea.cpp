@@ -4,6 +4,7 @@
 // here independently.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <string>
@@ -89,8 +90,11 @@ TEST(Nmea, CorruptLines) {
   EXPECT_EQ(parse_sentence("garbage").status, Status::corrupt);
 }
 
-double midnight(int y, int m, int d) {
-  return static_cast<double>(days_from_civil(y, m, d)) * 86400.0;
+std::int64_t midnight(int y, int m, int d) {
+  return days_from_civil(y, m, d) * 86400 * kNsPerS;
+}
+std::int64_t ns(double s) {
+  return std::llround(s * 1e9);
 }
 
 TEST(Nmea, DateRules) {
@@ -103,16 +107,16 @@ TEST(Nmea, DateRules) {
       {0.1, {}},     {3600.0, {}}, {3601.0, Zda{3601.0, 2026, 1, 2}}, {3602.0, {}}};
   const auto t = assign_utc(s);
   ASSERT_TRUE(t);
-  EXPECT_DOUBLE_EQ((*t)[0], midnight(2025, 12, 31) + 86399.5);
-  EXPECT_DOUBLE_EQ((*t)[1], midnight(2026, 1, 1) + 0.5);
-  EXPECT_DOUBLE_EQ((*t)[2], midnight(2026, 1, 1) + 1.0);
-  EXPECT_DOUBLE_EQ((*t)[4], midnight(2026, 1, 1) + 86399.9);
-  EXPECT_DOUBLE_EQ((*t)[5], midnight(2026, 1, 2) + 0.1);
-  EXPECT_DOUBLE_EQ((*t)[6], midnight(2026, 1, 2) + 3600.0);
-  EXPECT_DOUBLE_EQ((*t)[8], midnight(2026, 1, 2) + 3602.0);
+  EXPECT_EQ((*t)[0], midnight(2025, 12, 31) + ns(86399.5));
+  EXPECT_EQ((*t)[1], midnight(2026, 1, 1) + ns(0.5));
+  EXPECT_EQ((*t)[2], midnight(2026, 1, 1) + ns(1.0));
+  EXPECT_EQ((*t)[4], midnight(2026, 1, 1) + ns(86399.9));
+  EXPECT_EQ((*t)[5], midnight(2026, 1, 2) + ns(0.1));
+  EXPECT_EQ((*t)[6], midnight(2026, 1, 2) + ns(3600.0));
+  EXPECT_EQ((*t)[8], midnight(2026, 1, 2) + ns(3602.0));
   // A small step back (out-of-order line, < 12 h) is not a midnight.
   const auto u = assign_utc({{10.0, Zda{10.0, 2026, 3, 1}}, {9.0, {}}});
-  EXPECT_DOUBLE_EQ((*u)[1], midnight(2026, 3, 1) + 9.0);
+  EXPECT_EQ((*u)[1], midnight(2026, 3, 1) + ns(9.0));
   EXPECT_FALSE(assign_utc({{1.0, {}}, {2.0, {}}}));
 }
 

@@ -74,8 +74,8 @@ TEST(Novatel, ShortHeaderAndUtc) {
   ASSERT_EQ(r.status, Status::ok) << r.problem;
   EXPECT_EQ(r.type, "INSPVASA");
   // Week 2200 + 302400.01 s GPS, 18 leap seconds.
-  const double gps_epoch = static_cast<double>(days_from_civil(1980, 1, 6)) * 86400.0;
-  EXPECT_NEAR(r.inspva->utc_s(), gps_epoch + 2200 * 604800.0 + 302400.01 - 18.0, 1e-6);
+  const std::int64_t gps_epoch = days_from_civil(1980, 1, 6) * 86400 * kNsPerS;
+  EXPECT_EQ(r.inspva->utc_ns(), gps_epoch + (2200LL * 604800 + 302400 - 18) * kNsPerS + 10'000'000);
 }
 
 TEST(Novatel, CorruptAndOther) {

@@ -69,7 +69,7 @@ TEST(TurntableLog, ReadsRowsAndCountsCorrupt) {
   CsvRow row;
   TurntableSample s;
   ASSERT_TRUE(r.next(row, s));
-  EXPECT_NEAR(s.t_utc_s, static_cast<double>(days_from_civil(2027, 1, 1)) * 86400 + 0.005, 1e-6);
+  EXPECT_EQ(s.t_utc_ns, days_from_civil(2027, 1, 1) * 86400 * kNsPerS + 5'000'000);
   EXPECT_DOUBLE_EQ(*s.tracker_y_deg, -0.02);
   EXPECT_TRUE(s.locked);
   ASSERT_TRUE(r.next(row, s));

@@ -3,7 +3,8 @@
 /// Output that appears whole or not at all: written to a temporary file in
 /// the target's folder and renamed over it on commit(); an uncommitted file
 /// (error, exception) is removed, and an existing file at the path is left
-/// as it was.
+/// as it was. A path that is a device or a pipe (/dev/null, a FIFO) is
+/// written directly, since a rename would replace the device node.
 
 #include <fstream>
 #include <memory>
@@ -29,6 +30,7 @@ class AtomicOutputFile {
   std::string path_, tmp_;
   std::ofstream out_;
   bool committed_ = false;
+  bool direct_ = false;  ///< writing to a device or pipe in place
 };
 
 /// Standard output, or an AtomicOutputFile when a path is given.

@@ -3,7 +3,7 @@
 /// An INS log as a time series of attitude (and position) in UTC, and its
 /// interpolation to the turntable's time stamps (SPEC 5.1).
 ///
-/// Conventions: times are UTC seconds since 1970 (utc_time.hpp); attitudes
+/// Conventions: times are UTC nanoseconds since 1970 (utc_time.hpp); attitudes
 /// are SPEC section 1's (H, P, R) in degrees, whatever the log's own
 /// convention was (nmea.hpp, novatel.hpp say how each converts); positions
 /// are WGS84 latitude, longitude and ellipsoidal height. The attitude is
@@ -14,6 +14,7 @@
 /// roll unwrapped), the `ins_*_rate_deg_s` columns of SPEC 5.1.
 #include <Eigen/Core>
 #include <cstddef>
+#include <cstdint>
 #include <iosfwd>
 #include <map>
 #include <optional>
@@ -31,12 +32,12 @@ enum class InsLogFormat { nmea, novatel, csv };
 const char* to_string(InsLogFormat f);
 
 struct AttitudeSample {
-  double t_utc_s = 0.0;
+  std::int64_t t_utc_ns = 0;
   Attitude attitude;
 };
 
 struct PositionSample {
-  double t_utc_s = 0.0;
+  std::int64_t t_utc_ns = 0;
   GeodeticPosition position;
 };
 
@@ -94,13 +95,12 @@ class InsInterpolator {
   /// `log` must outlive the interpolator.
   explicit InsInterpolator(const InsLog& log, double max_gap_s = 0.1,
                            double max_position_gap_s = 1.0);
-  /// The state at UTC time `t`. A time equal to a sample's needs no
-  /// neighbour closer than the gap on the other side only if it is the last.
-  InsQuery at(double t_utc_s) const;
+  /// The state at UTC time `t_utc_ns`.
+  InsQuery at(std::int64_t t_utc_ns) const;
 
  private:
   const InsLog& log_;
-  double max_gap_s_, max_position_gap_s_;
+  std::int64_t max_gap_ns_, max_position_gap_ns_;
 };
 
 /// SLERP between two attitudes at fraction `f` in [0, 1] (0 gives `a`):

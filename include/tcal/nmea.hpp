@@ -98,12 +98,12 @@ struct TimeOfDayStamp {
   std::optional<Zda> zda;
 };
 
-/// UTC (seconds since 1970) of each stamp by the date rules of SPEC 5.1:
+/// UTC (nanoseconds since 1970, utc_time.hpp) of each stamp by the date rules of SPEC 5.1:
 /// a ZDA sets the date; each later line takes the current date, advanced by
 /// one day when its time of day falls by more than 12 h from the previous
 /// line's (midnight passed); lines before the first ZDA take its date, the
 /// day before when their time of day is later than that ZDA's. Returns
 /// nullopt when there is no ZDA (the date is unknown).
-std::optional<std::vector<double>> assign_utc(const std::vector<TimeOfDayStamp>& stamps);
+std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps);
 
 }  // namespace tcal::nmea

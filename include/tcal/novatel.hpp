@@ -49,8 +49,8 @@ struct Inspva {
   double v_north_m_s = 0.0, v_east_m_s = 0.0, v_up_m_s = 0.0;
   double roll_deg = 0.0, pitch_deg = 0.0, azimuth_deg = 0.0;
   std::string status;  ///< e.g. INS_SOLUTION_GOOD
-  /// UTC seconds since 1970 of the solution (gps_to_unix_utc).
-  double utc_s() const;
+  /// UTC nanoseconds since 1970 of the solution (gps_to_unix_utc_ns).
+  std::int64_t utc_ns() const;
   /// True for the statuses whose attitude is valid: INS_SOLUTION_GOOD,
   /// INS_ALIGNMENT_COMPLETE, INS_HIGH_VARIANCE, INS_SOLUTION_FREE.
   bool attitude_valid() const;

@@ -21,6 +21,7 @@
 /// encoder reading is the az/el of v_t. For small offsets this is
 /// A' ≈ A + x / cos E, E' ≈ E + y.
 #include <cstddef>
+#include <cstdint>
 #include <iosfwd>
 #include <map>
 #include <optional>
@@ -50,7 +51,7 @@ std::map<std::string, TargetEntry> read_target_table(const std::string& path);
 std::map<std::string, TargetEntry> read_target_table(std::istream& in, const std::string& source);
 
 struct TurntableSample {
-  double t_utc_s = 0.0;
+  std::int64_t t_utc_ns = 0;  ///< UTC ns since 1970 (utc_time.hpp)
   AzElDeg encoder;
   std::optional<double> tracker_x_deg, tracker_y_deg;
   bool locked = true;

@@ -3,11 +3,12 @@
 /// UTC time stamps of the logs (SPEC 5.1): ISO 8601 text, civil dates, and
 /// GPS week/seconds → UTC with the leap-second table.
 ///
-/// Conventions: a time is a `double` count of SI seconds since
-/// 1970-01-01T00:00:00 UTC, leap seconds not counted (POSIX time), so one
-/// UTC day is always 86400 s. A double resolves 2.4e-7 s at the dates of
-/// interest (2^-22 s near 1.8e9 s), far below the 1e-3..1e-2 s of the logs;
-/// differences of nearby times are exact to that resolution.
+/// Conventions: a time is an integer count (`std::int64_t`, suffix `_ns`)
+/// of nanoseconds since 1970-01-01T00:00:00 UTC, leap seconds not counted
+/// (POSIX time), so one UTC day is always 86400 s. Integers, because a
+/// double of seconds since 1970 resolves only 2.4e-7 s today, which would
+/// show as 2e-6° in an attitude interpolated at 10°/s; int64 ns reach the
+/// year 2262.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -24,21 +25,28 @@ std::int64_t days_from_civil(int year, int month, int day);
 /// accepted: the logs are UTC by contract. Seconds up to 60.999… (a leap
 /// second is folded onto the next second's start). Returns nullopt when the
 /// text is not such a time.
-std::optional<double> parse_iso8601_utc(std::string_view text);
+/// Fractions beyond 9 digits are rounded to the nanosecond.
+std::optional<std::int64_t> parse_iso8601_utc(std::string_view text);
 
 /// Formats as `YYYY-MM-DDThh:mm:ss.ffffffZ` with `decimals` digits (0..9)
 /// after the point, rounded to that digit.
-std::string format_iso8601_utc(double unix_s, int decimals = 6);
+std::string format_iso8601_utc(std::int64_t unix_ns, int decimals = 6);
 
-/// GPS − UTC in whole seconds at a GPS time (seconds since 1970-01-01 on the
-/// GPS scale, i.e. UTC + offset): 0 at the GPS epoch 1980-01-06, +1 per leap
+inline constexpr std::int64_t kNsPerS = 1'000'000'000;
+/// Nanoseconds → seconds as a double (for differences and rates).
+inline constexpr double ns_to_s(std::int64_t ns) {
+  return static_cast<double>(ns) * 1e-9;
+}
+
+/// GPS − UTC in whole seconds at a GPS time (nanoseconds since 1970-01-01
+/// on the GPS scale, i.e. UTC + offset): 0 at the GPS epoch 1980-01-06, +1 per leap
 /// second of the IERS table, 18 s since 2017-01-01 (the last leap second up
 /// to the time of writing; IERS Bulletin C 70, July 2025, announced none).
-int gps_minus_utc_s(double gps_unix_s);
+int gps_minus_utc_s(std::int64_t gps_unix_ns);
 
-/// GPS week (full, not modulo 1024) and seconds of the week → UTC seconds
-/// since 1970 (IS-GPS-200 §20.3.3.5.2.4: UTC = GPS time − ΔtLS). GPS
-/// time 0 is 1980-01-06T00:00:00 UTC.
-double gps_to_unix_utc(int week, double seconds_of_week);
+/// GPS week (full, not modulo 1024) and seconds of the week → UTC
+/// nanoseconds since 1970 (seconds of week rounded to the nanosecond) (IS-GPS-200 §20.3.3.5.2.4:
+/// UTC = GPS time − ΔtLS). GPS time 0 is 1980-01-06T00:00:00 UTC.
+std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week);
 
 }  // namespace tcal

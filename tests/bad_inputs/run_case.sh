@@ -15,6 +15,8 @@ run() {  # run OUT: the case's command writing to OUT
     display|ok) "$TCAL" display --calibration identity.json "$input" -o "$1" ;;
     calib) "$TCAL" display --calibration "$input" good.csv -o "$1" ;;
     target) "$TCAL" target "$input" -o "$1" ;;
+    sightings) "$TCAL" sightings --ins "$input" --turntable tt_good.csv -o "$1" ;;
+    sightings_tt) "$TCAL" sightings --ins ins_good.csv --turntable "$input" -o "$1" ;;
   esac
 }
 if [ "$verb" = ok ]; then

@@ -31,7 +31,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -184,6 +184,119 @@ case_plot_verify_writes_png() {
   expect_exit 2 "$TESTS/../scripts/plot-verify" junk.csv j.png
   expect_err "junk.csv: not a \`tcal verify --csv\` table"
   [ ! -e j.png ] || fail "output left behind"
+}
+
+# NMEA 0183 framing (NMEA 0183 §5.3): "$" body "*" XOR of the body's bytes in hex.
+nmea_line() {
+  local body=$1 x=0 i c
+  for ((i = 0; i < ${#body}; i++)); do
+    printf -v c '%d' "'${body:i:1}"
+    x=$((x ^ c))
+  done
+  printf '$%s*%02X\r\n' "$body" "$x"
+}
+
+case_sightings_from_csv_logs() {
+  cat > ins.csv <<'EOF2'
+time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m
+2027-01-01T00:00:00.00Z,10,1,2,43.88,125.35,200
+2027-01-01T00:00:00.05Z,11,1,2,43.88,125.35,200
+2027-01-01T00:00:00.10Z,12,1,2,43.88,125.35,200
+2027-01-01T00:00:00.30Z,13,1,2,43.88,125.35,200
+bad,13,1,2,43.88,125.35,200
+EOF2
+  cat > tt.csv <<'EOF2'
+time_utc,encoder_az_deg,encoder_el_deg,tracker_x_deg,tracker_y_deg,locked,target,note
+2027-01-01T00:00:00.025Z,10,5,0,0.5,1,T1,a
+2027-01-01T00:00:00.075Z,10,5,0,0,0,T1,b
+2027-01-01T00:00:00.200Z,10,5,0,0,1,T1,c
+2027-01-01T00:00:00.400Z,10,5,0,0,1,T1,d
+2027-01-01T00:00:00.080Z,10,5,0.1,0,1,T2,"e, quoted"
+2027-01-01T00:00:00.090Z,10,5,0.1
+EOF2
+  printf 'target,target_lat_deg,target_lon_deg,target_h_m\nT1,43.83,125.25,200\nT2,43.9,125.3,300\n' > targets.csv
+  expect_exit 0 "$TCAL" sightings --ins ins.csv --turntable tt.csv --targets targets.csv -o s.csv
+  expect_err "6 rows read, 4 locked, 2 written; dropped by gaps: 2 (attitude gap > 0.1 s: 1"
+  expect_err "outside the INS log: 1"
+  expect_err "corrupt lines: 1 CSV: bad time_utc"
+  expect_err "corrupt rows: 1 malformed row"
+  [ "$(grep -c . s.csv)" -eq 3 ] || fail "two sightings expected"
+  [ "$(col s.csv note 1)" = a ] || fail "input column carried"
+  grep -q '"e, quoted"' s.csv || fail "quoted input field carried"
+  near "$(col s.csv ins_heading_deg 1)" 10.5 1e-9
+  near "$(col s.csv ins_heading_rate_deg_s 1)" 20 1e-9
+  near "$(col s.csv encoder_el_deg 1)" 5.5 1e-9
+  near "$(col s.csv raw_encoder_el_deg 1)" 5 1e-9
+  # x = 0.1° right at E = 5°: A' = A + atan(tan x / cos E) to first order.
+  local want
+  want=$(awk 'BEGIN { d = atan2(1, 1) / 45; printf "%.9f", 10 + atan2(sin(0.1 * d), cos(0.1 * d) * cos(5 * d)) / d }')
+  near "$(col s.csv encoder_az_deg 2)" "$want" 1e-6
+  near "$(col s.csv target_h_m 1)" 200 1e-9  # row 2 has a quoted comma: col() would miscount
+  near "$(col s.csv vehicle_lat_deg 1)" 43.88 1e-9
+  # The output is a sightings file: display reads it.
+  ident_cal cal.json
+  expect_exit 0 "$TCAL" display --calibration cal.json s.csv -o d.csv
+  # Without --targets the named targets are an error, and nothing is written.
+  expect_exit 2 "$TCAL" sightings --ins ins.csv --turntable tt.csv -o t.csv
+  expect_err "tt.csv:1:"
+  expect_err "give --targets"
+  [ ! -e t.csv ] || fail "output left behind"
+}
+
+case_sightings_from_nmea() {
+  {
+    nmea_line "GPZDA,235959.90,31,12,2026,00,00"
+    local k tod
+    for k in 0 1 2 3 4; do
+      tod=$(awk -v k="$k" 'BEGIN { t = 86399.9 + 0.05 * k; if (t >= 86400) t -= 86400;
+        h = int(t / 3600); m = int((t - h * 3600) / 60); printf "%02d%02d%05.2f", h, m, t - h * 3600 - m * 60 }')
+      nmea_line "PASHR,$tod,$(awk -v k="$k" 'BEGIN { printf "%.2f", 359 + k }' | awk '{ v = $1; if (v >= 360) v -= 360; printf "%.2f", v }'),T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1"
+      [ "$k" -eq 2 ] && echo '$PASHR,000000.00,0.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1*00'
+      [ "$k" -eq 0 ] && nmea_line "GPGGA,$tod,4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,"
+      [ "$k" -eq 4 ] && nmea_line "GPGGA,$tod,4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,"
+    done
+  } > drive.nmea
+  printf 'time_utc,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n2026-12-31T23:59:59.975Z,0,0,0,0\n2027-01-01T00:00:00.075Z,0,0,0,0\n' > tt.csv
+  expect_exit 0 "$TCAL" sightings --ins drive.nmea --turntable tt.csv -o s.csv
+  expect_err "(NMEA 0183)"
+  expect_err "corrupt lines: 1 PASHR: bad checksum"
+  expect_err "2 written"
+  # Headings 359, 0, 1, 2, 3 at 23:59:59.90 … 00:00:00.10 (midnight passed
+  # after the ZDA): 23:59:59.975 lies halfway between 0 and 1.
+  near "$(col s.csv ins_heading_deg 1)" 0.5 1e-4
+  near "$(col s.csv ins_heading_deg 2)" 2.5 1e-4
+  near "$(col s.csv ins_heading_rate_deg_s 1)" 20 1e-6
+  near "$(col s.csv vehicle_h_m 1)" 187.5 1e-6
+  near "$(col s.csv ins_roll_deg 1)" 1 1e-6
+}
+
+case_output_to_a_pipe_keeps_the_pipe() {
+  # -o on a device or FIFO writes into it; a rename would replace the node
+  # (as root, -o /dev/null would have replaced /dev/null by a file).
+  printf 'time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg\n2027-01-01T00:00:00Z,1,0,0\n2027-01-01T00:00:01Z,2,0,0\n' > ins.csv
+  printf 'time_utc,encoder_az_deg,encoder_el_deg\n2027-01-01T00:00:00.5Z,0,0\n' > tt.csv
+  mkfifo p
+  cat p > got &
+  local reader=$!
+  expect_exit 0 "$TCAL" sightings --ins ins.csv --turntable tt.csv --max-gap 2 -o p
+  [ -p p ] || { kill "$reader"; fail "the FIFO was replaced"; }
+  wait "$reader"
+  near "$(col got ins_heading_deg 1)" 1.5 1e-9
+}
+
+case_sightings_bad_logs() {
+  printf 'not a log at all\n' > junk.txt
+  printf 'time_utc,encoder_az_deg,encoder_el_deg\n2027-01-01T00:00:00Z,0,0\n' > tt.csv
+  expect_exit 2 "$TCAL" sightings --ins junk.txt --turntable tt.csv -o s.csv
+  expect_err "junk.txt:1: missing column 'time_utc'"
+  expect_exit 2 "$TCAL" sightings --ins missing.nmea --turntable tt.csv -o s.csv
+  expect_err "missing.nmea: cannot open file"
+  echo precious > s.csv
+  nmea_line "PASHR,000000.00,0.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1" > bad.nmea
+  expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv -o s.csv
+  expect_err "bad.nmea: no \$GPZDA sentence"
+  [ "$(cat s.csv)" = precious ] || fail "existing output changed"
+  expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv --max-gap -1 -o s.csv
 }
 
 "case_$case_name"

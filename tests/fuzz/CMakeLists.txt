@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only: `cmake --preset fuzz`); scripts/fuzz runs them.
-foreach(name fuzz_sightings_csv fuzz_calibration_json)
+foreach(name fuzz_sightings_csv fuzz_calibration_json fuzz_nmea fuzz_novatel fuzz_turntable_log)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE tcal)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
