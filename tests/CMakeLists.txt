@@ -9,7 +9,10 @@ target_link_libraries(tcal_tests PRIVATE tcal GTest::gtest GTest::gtest_main fmt
 target_compile_definitions(tcal_tests PRIVATE
   TCAL_CARTCONVERT="${CARTCONVERT}"
   TCAL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  TCAL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
+  TCAL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples"
+  TCAL_CLI="$<TARGET_FILE:tcal_cli>")
+# test_drive_log runs `tcal sightings` end to end.
+add_dependencies(tcal_tests tcal_cli)
 gtest_discover_tests(tcal_tests DISCOVERY_TIMEOUT 60)
 
 # Command-line tests: each case of cli/cli_tests.sh is one CTest test.
