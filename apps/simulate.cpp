@@ -9,6 +9,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
+#include "tcal/drive_log.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
@@ -22,11 +23,11 @@ void write_drive(const std::string& path, const SimulatedDrive& d) {
                "target_lat_deg", "target_lon_deg", "target_h_m"});
   for (const auto& s : d.sightings) {
     const GeodeticPosition &v = *s.vehicle_position, &t = *s.target_position;
-    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
-                 format_fixed(s.attitude.roll_deg, 6), format_fixed(s.encoder->az_deg, 6),
-                 format_fixed(s.encoder->el_deg, 6), format_fixed(v.lat_deg, 9),
-                 format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3), format_fixed(t.lat_deg, 9),
-                 format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
+    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6),
+                 format_fixed(s.attitude.pitch_deg, 6), format_fixed(s.attitude.roll_deg, 6),
+                 format_fixed(s.encoder->az_deg, 6), format_fixed(s.encoder->el_deg, 6),
+                 format_fixed(v.lat_deg, 9), format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3),
+                 format_fixed(t.lat_deg, 9), format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
   }
   out.commit();
 }
@@ -38,6 +39,8 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<std::string> config;
     std::string out_dir;
     std::optional<unsigned> seed;
+    std::optional<std::string> logs;
+    double latency_s = 0.02;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -47,6 +50,13 @@ void register_simulate(CLI::App& app, Action& action) {
   cmd->add_option("--config", o->config, "campaign description (defaults for every key)");
   cmd->add_option("-o,--output-dir", o->out_dir, "folder to write the campaign into")->required();
   cmd->add_option("--seed", o->seed, "random seed (overrides the config's)");
+  cmd->add_option("--logs", o->logs,
+                  "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
+                  "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
+      ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_option("--latency", o->latency_s,
+                  "with --logs: INS time minus turntable time, s (default 0.02)")
+      ->check(CLI::Range(-1.0, 1.0));
   cmd->callback([o, &action] {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
@@ -56,10 +66,11 @@ void register_simulate(CLI::App& app, Action& action) {
       const std::string dir = o->out_dir + "/";
       write_file_atomically(
           dir + "level.args",
-          fmt::format("--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
-                      "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
-                      cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1],
-                      c.level_digits[2], c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg));
+          fmt::format(
+              "--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
+              "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
+              cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1], c.level_digits[2],
+              c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg));
       write_drive(dir + "sightings.csv", c.calibration);
       write_drive(dir + "verify.csv", c.verification);
       Calibration truth = cfg.truth;
@@ -70,6 +81,24 @@ void register_simulate(CLI::App& app, Action& action) {
       truth.extra["noise_model"] = to_json(cfg.noise);
       write_calibration(truth, dir + "truth.json");
       std::cout << "wrote " << dir << "{level.args, sightings.csv, verify.csv, truth.json}\n";
+      if (o->logs) {
+        DriveLogConfig d;
+        d.format = *o->logs == "nmea" ? InsLogFormat::nmea : InsLogFormat::novatel;
+        d.latency_s = o->latency_s;
+        d.seed = seed;
+        const std::string ins = dir + (*o->logs == "nmea" ? "drive_ins.nmea" : "drive_ins.log");
+        AtomicOutputFile ins_file(ins), tt_file(dir + "drive_turntable.csv");
+        const DriveLogCounts n =
+            write_drive_logs(d, cfg.truth.T_i_t, ins_file.stream(), tt_file.stream());
+        ins_file.commit();
+        tt_file.commit();
+        std::cout << fmt::format(
+            "wrote {} ({} lines, {} dropped, {} corrupt, {} in an outage) and "
+            "{}drive_turntable.csv "
+            "({} rows, {} cut short, {} unlocked); latency {} s\n",
+            ins, n.ins_lines, n.ins_dropped, n.ins_corrupt, n.ins_outage, dir, n.tt_rows,
+            n.tt_corrupt, n.tt_unlocked, d.latency_s);
+      }
       return 0;
     };
   });

@@ -1,5 +1,6 @@
 #include "tcal/novatel.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -73,12 +74,18 @@ ParseResult parse_line(std::string_view line) {
     line.remove_suffix(1);
   if (line.empty() || (line.front() != '#' && line.front() != '%'))
     return corrupt("?", "not a NovAtel ASCII log");
+  // The log name first, so that a truncated line is counted under it.
+  std::string type(line.substr(1, std::min(line.find_first_of(",;*"), line.size()) - 1));
+  for (const char c : type)
+    if (!((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'))) {
+      type = "?";
+      break;
+    }
   const std::size_t star = line.rfind('*');
-  if (star == std::string_view::npos) return corrupt("?", "no CRC");
+  if (star == std::string_view::npos) return corrupt(type, "no CRC");
   const std::string_view covered = line.substr(1, star - 1);
   for (const char c : covered)
-    if (c < 0x20 || c > 0x7e) return corrupt("?", "bad character");
-  const std::string type(covered.substr(0, covered.find(',')));
+    if (c < 0x20 || c > 0x7e) return corrupt(type, "bad character");
   const std::string_view crc_text = line.substr(star + 1);
   std::uint32_t crc = 0;
   if (crc_text.size() != 8) return corrupt(type, "no CRC");

@@ -83,6 +83,7 @@ TEST(Novatel, CorruptAndOther) {
   bad[100] = bad[100] == '1' ? '2' : '1';
   EXPECT_EQ(parse_line(bad).problem, "bad CRC");
   EXPECT_EQ(parse_line(std::string(kPublished1).substr(0, 120)).problem, "no CRC");
+  EXPECT_EQ(parse_line(std::string(kPublished1).substr(0, 120)).type, "INSPVAA");
   EXPECT_EQ(parse_line(framed('#',
                               "INSPVAA,COM1,0,31.0,FINESTEERING,1264,144088.000,02040000,5615,"
                               "1541;1264,144088.0,51.1,-114.0,401.1"))

@@ -284,6 +284,24 @@ case_output_to_a_pipe_keeps_the_pipe() {
   near "$(col got ins_heading_deg 1)" 1.5 1e-9
 }
 
+case_simulated_drive_logs_through_sightings() {
+  # Raw logs from the truth, without latency: the sightings' display values
+  # must match the known targets to the interpolation error.
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0
+  grep -q "drive_turntable.csv (6000 rows" out || fail "turntable rows"
+  expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv -o drive.csv
+  expect_err "(NovAtel OEM ASCII)"
+  expect_err "6000 rows read"
+  expect_exit 0 "$TCAL" display --calibration sim/truth.json drive.csv -o shown.csv
+  local worst
+  worst=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "error_deg") c = i; next }
+    { if ($c > m) m = $c } END { printf "%.9f", m }' shown.csv)
+  near "$worst" 0 2e-4
+  expect_exit 0 "$TCAL" simulate -o sim2 --logs nmea
+  expect_exit 0 "$TCAL" sightings --ins sim2/drive_ins.nmea --turntable sim2/drive_turntable.csv -o d2.csv
+  expect_err "PASHR: bad checksum"
+}
+
 case_sightings_bad_logs() {
   printf 'not a log at all\n' > junk.txt
   printf 'time_utc,encoder_az_deg,encoder_el_deg\n2027-01-01T00:00:00Z,0,0\n' > tt.csv
