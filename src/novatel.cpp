@@ -75,12 +75,11 @@ ParseResult parse_line(std::string_view line) {
   if (line.empty() || (line.front() != '#' && line.front() != '%'))
     return corrupt("?", "not a NovAtel ASCII log");
   // The log name first, so that a truncated line is counted under it.
-  std::string type(line.substr(1, std::min(line.find_first_of(",;*"), line.size()) - 1));
-  for (const char c : type)
-    if (!((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'))) {
-      type = "?";
-      break;
-    }
+  std::size_t end = 1;
+  bool name_ok = true;
+  for (; end < line.size() && line[end] != ',' && line[end] != ';' && line[end] != '*'; ++end)
+    name_ok &= (line[end] >= 'A' && line[end] <= 'Z') || (line[end] >= '0' && line[end] <= '9');
+  const std::string type = name_ok && end > 1 ? std::string(line.data() + 1, end - 1) : "?";
   const std::size_t star = line.rfind('*');
   if (star == std::string_view::npos) return corrupt(type, "no CRC");
   const std::string_view covered = line.substr(1, star - 1);
