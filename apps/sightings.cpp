@@ -19,7 +19,7 @@ namespace {
 struct SightingsOptions {
   std::string ins, turntable;
   std::optional<std::string> targets, output;
-  double max_gap_s = 0.1, max_position_gap_s = 1.0;
+  double max_gap_s = 0.1, max_position_gap_s = 1.0, rate_window_s = 0.0;
 };
 
 std::string kinds(const std::map<std::string, std::size_t>& m) {
@@ -78,7 +78,7 @@ int run(const SightingsOptions& o) {
       header.push_back(name);
     }
   }
-  const InsInterpolator interp(ins, o.max_gap_s, o.max_position_gap_s);
+  const InsInterpolator interp(ins, o.max_gap_s, o.max_position_gap_s, o.rate_window_s);
   Output out(o.output);
   CsvWriter writer(out.stream());
   writer.write_row(header);
@@ -218,6 +218,10 @@ void register_sightings(CLI::App& app, Action& action) {
   cmd->add_option("--max-position-gap", o->max_position_gap_s,
                   "longest INS position gap to interpolate across, s (default 1)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--rate-window", o->rate_window_s,
+                  "time span for the INS rates, s (default 0: the two bracketing samples; 0.1 "
+                  "suits NMEA angles written to 0.01 deg)")
+      ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("-o,--output", o->output, "output sightings CSV (default: standard output)");
   cmd->callback([o, &action] { action = [o] { return run(*o); }; });
 }

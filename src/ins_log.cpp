@@ -203,6 +203,8 @@ void read_csv(std::istream& in, InsLog& log) {
                    ph = r.optional_number(row, *hm);
         if (plat && plon && ph && std::abs(*plat) <= 90)
           log.position.push_back({*t, {*plat, *plon, *ph}});
+        else
+          ++log.ignored["CSV: row without a (valid) position"];
       }
     } catch (const InputError&) {
       ++log.corrupt["CSV: bad number"];
@@ -254,10 +256,12 @@ Attitude slerp_attitude(const Attitude& a, const Attitude& b, double f) {
           rad_to_deg(e.gamma_rad)};
 }
 
-InsInterpolator::InsInterpolator(const InsLog& log, double max_gap_s, double max_position_gap_s)
+InsInterpolator::InsInterpolator(const InsLog& log, double max_gap_s, double max_position_gap_s,
+                                 double rate_window_s)
     : log_(log),
       max_gap_ns_(std::llround(max_gap_s * 1e9)),
-      max_position_gap_ns_(std::llround(max_position_gap_s * 1e9)) {}
+      max_position_gap_ns_(std::llround(max_position_gap_s * 1e9)),
+      rate_half_window_ns_(std::llround(rate_window_s * 0.5e9)) {}
 
 namespace {
 // Index k with v[k].t ≤ t ≤ v[k+1].t; nullopt when t is outside.
@@ -285,11 +289,25 @@ InsQuery InsInterpolator::at(std::int64_t t) const {
   const double f = static_cast<double>(t - a.t_utc_ns) / static_cast<double>(dt_ns);
   const double dt = ns_to_s(dt_ns);
   q.state.attitude = slerp_attitude(a.attitude, b.attitude, f);
+  // Rates: from the bracketing samples, or widened to the samples at or
+  // beyond t ∓ window/2 (heading and roll unwrapped step by step). The
+  // window stops at a gap, so it never differences across one.
+  std::size_t ia = *k, ib = *k + 1;
+  const auto& v = log_.attitude;
+  while (ia > 0 && v[ia].t_utc_ns > t - rate_half_window_ns_ &&
+         v[ia].t_utc_ns - v[ia - 1].t_utc_ns <= max_gap_ns_)
+    --ia;
+  while (ib + 1 < v.size() && v[ib].t_utc_ns < t + rate_half_window_ns_ &&
+         v[ib + 1].t_utc_ns - v[ib].t_utc_ns <= max_gap_ns_)
+    ++ib;
+  Eigen::Vector3d change = Eigen::Vector3d::Zero();
+  for (std::size_t m = ia; m < ib; ++m)
+    change += Eigen::Vector3d(
+        azimuth_difference_deg(v[m + 1].attitude.heading_deg, v[m].attitude.heading_deg),
+        v[m + 1].attitude.pitch_deg - v[m].attitude.pitch_deg,
+        wrap_pm180_deg(v[m + 1].attitude.roll_deg - v[m].attitude.roll_deg));
   q.state.rate_deg_s =
-      Eigen::Vector3d(azimuth_difference_deg(b.attitude.heading_deg, a.attitude.heading_deg),
-                      b.attitude.pitch_deg - a.attitude.pitch_deg,
-                      wrap_pm180_deg(b.attitude.roll_deg - a.attitude.roll_deg)) /
-      dt;
+      ib - ia == 1 ? change / dt : change / ns_to_s(v[ib].t_utc_ns - v[ia].t_utc_ns);
   if (!log_.position.empty()) {
     const auto j = bracket(log_.position, t);
     if (!j) {

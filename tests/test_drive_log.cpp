@@ -35,7 +35,8 @@ struct Errors {
   double rate = 0;  ///< heading rate vs truth, deg/s
 };
 
-Errors run_pipeline(const DriveLogConfig& c, const std::string& name) {
+Errors run_pipeline(const DriveLogConfig& c, const std::string& name,
+                    const std::string& extra = "") {
   const fs::path dir =
       fs::temp_directory_path() / ("tcal_drive_" + name + std::to_string(::getpid()));
   fs::create_directories(dir);
@@ -52,7 +53,8 @@ Errors run_pipeline(const DriveLogConfig& c, const std::string& name) {
   EXPECT_EQ(log.corrupt_total(), counts.ins_corrupt);
   const std::string cmd = std::string(TCAL_CLI) + " sightings --ins " + (dir / "ins.log").string() +
                           " --turntable " + (dir / "tt.csv").string() + " -o " +
-                          (dir / "s.csv").string() + " 2> " + (dir / "err.txt").string();
+                          (dir / "s.csv").string() + " " + extra + " 2> " +
+                          (dir / "err.txt").string();
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::ifstream in(dir / "s.csv", std::ios::binary);
   CsvReader reader(in, "s.csv");
@@ -151,6 +153,11 @@ TEST(DriveLog, NmeaDriveThroughSightings) {
   EXPECT_LT(e.encoder, 1e-6);
   EXPECT_LT(e.pointing, 0.0087 + 0.02 + 1.5e-3);
   EXPECT_GT(e.pointing_no_latency, 0.1);
+  // Rates over 0.1 s: ≤ 0.01° / 0.1 s = 0.1°/s of quantization error, up to
+  // twice that where the window stops at the outage's edge.
+  const Errors w = run_pipeline(c, "nmea_window", "--rate-window 0.1");
+  EXPECT_LT(w.rate, 0.2 + 0.01);
+  EXPECT_LT(w.att_latency, 0.0087 + 0.002 + 1e-3);
   // With more decimals the NMEA path is as accurate as NovAtel's.
   c.nmea_angle_decimals = 6;
   const Errors f = run_pipeline(c, "nmea6");

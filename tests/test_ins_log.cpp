@@ -223,5 +223,38 @@ TEST(InsLog, InterpolatorRatesGapsAndPositions) {
   EXPECT_EQ(pgap.at(t0 + ns(1.05)).status, InsLookup::position_gap);
 }
 
+// Quantized angles (NMEA $PASHR's 0.01°): adjacent-sample rates carry up to
+// 0.01°/Δt of error, a window of w up to 0.01°/w; exact data stays exact.
+TEST(InsLog, RateWindow) {
+  InsLog log;
+  const std::int64_t t0 = 1'800'000'000 * kNsPerS;
+  for (int k = 0; k < 300; ++k) {
+    const double h = 7.0 * k * 0.01 + 0.3 * std::sin(k * 0.01);
+    log.attitude.push_back({t0 + ns(k * 0.01), {std::round(h * 100) / 100, 0.0, 0.0}});
+  }
+  const InsInterpolator adjacent(log), windowed(log, 0.1, 1.0, 0.1);
+  double worst_adjacent = 0, worst_windowed = 0;
+  for (int j = 20; j < 280; ++j) {
+    const double t = j * 0.01 + 0.0037;
+    const double truth = 7.0 + 0.3 * std::cos(t);
+    worst_adjacent =
+        std::max(worst_adjacent, std::abs(adjacent.at(t0 + ns(t)).state.rate_deg_s[0] - truth));
+    worst_windowed =
+        std::max(worst_windowed, std::abs(windowed.at(t0 + ns(t)).state.rate_deg_s[0] - truth));
+  }
+  EXPECT_GT(worst_adjacent, 0.3);  // quantization shows
+  EXPECT_LT(worst_adjacent, 1.0 + 0.01);
+  EXPECT_LT(worst_windowed, 0.1 + 0.01);
+  // Exact samples of a constant rate: exact rates with or without a window,
+  // and a window stops at a gap instead of differencing across it.
+  InsLog lin;
+  for (int k = 0; k < 100; ++k)
+    if (k < 50 || k > 60) lin.attitude.push_back({t0 + ns(k * 0.01), {5.0 * k * 0.01, 0.0, 0.0}});
+  const InsInterpolator w(lin, 0.1, 1.0, 0.2);
+  EXPECT_NEAR(w.at(t0 + ns(0.305)).state.rate_deg_s[0], 5.0, 1e-9);
+  EXPECT_NEAR(w.at(t0 + ns(0.485)).state.rate_deg_s[0], 5.0, 1e-9);
+  EXPECT_EQ(w.at(t0 + ns(0.55)).status, InsLookup::attitude_gap);
+}
+
 }  // namespace
 }  // namespace tcal

@@ -92,15 +92,20 @@ struct InsQuery {
 /// sample interval, ≈ |ω̇| Δt² / 8 (1e-4° at 10°/s² and 10 ms).
 class InsInterpolator {
  public:
-  /// `log` must outlive the interpolator.
+  /// `log` must outlive the interpolator. `rate_window_s` = 0 takes the
+  /// rates from the two bracketing samples (SPEC 5.1); a wider window takes
+  /// them from the samples at or beyond t ∓ window/2 (stopping at gaps),
+  /// which divides the quantization noise of coarse logs by the number of
+  /// intervals (NMEA $PASHR's 0.01° at 100 Hz: ±1°/s from adjacent samples,
+  /// ±0.1°/s over 0.1 s) at the cost of a smoothing bias ≈ |ω⃛| w²/24.
   explicit InsInterpolator(const InsLog& log, double max_gap_s = 0.1,
-                           double max_position_gap_s = 1.0);
+                           double max_position_gap_s = 1.0, double rate_window_s = 0.0);
   /// The state at UTC time `t_utc_ns`.
   InsQuery at(std::int64_t t_utc_ns) const;
 
  private:
   const InsLog& log_;
-  std::int64_t max_gap_ns_, max_position_gap_ns_;
+  std::int64_t max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_;
 };
 
 /// SLERP between two attitudes at fraction `f` in [0, 1] (0 gives `a`):
