@@ -1,6 +1,9 @@
 // tcal simulate: a whole calibration campaign from a described truth, to files.
 #include <fmt/format.h>
 
+#include <optional>
+#include <vector>
+
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +15,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/error.hpp"
+#include "tcal/drive_log.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
@@ -39,6 +43,8 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<std::string> config;
     std::string out_dir;
     std::optional<unsigned> seed;
+    std::optional<std::string> logs;
+    double latency_s = 0.02;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -49,6 +55,13 @@ void register_simulate(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output-dir", o->out_dir, "folder to write the campaign into")->required();
   cmd->add_option("--seed", o->seed, "random seed (overrides the config's)")
       ->check(whole_in(0, std::numeric_limits<std::uint32_t>::max()));
+  cmd->add_option("--logs", o->logs,
+                  "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
+                  "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
+      ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_option("--latency", o->latency_s,
+                  "with --logs: INS time minus turntable time, s (default 0.02)")
+      ->check(finite_in(-1.0, 1.0));
   cmd->callback([o, &action] {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
@@ -84,8 +97,30 @@ void register_simulate(CLI::App& app, Action& action) {
                                    {"note", "the truth the campaign was simulated from"}};
       truth.extra["noise_model"] = to_json(cfg.noise);
       truth_file.stream() << calibration_to_json(truth);
-      commit_all({&level, &sightings, &verify, &truth_file});
+      // The raw logs, when asked for, join the same all-or-nothing commit.
+      std::optional<OutputFile> ins_file, tt_file;
+      std::optional<DriveLogCounts> n;
+      DriveLogConfig d;
+      const std::string ins = dir + (o->logs == "nmea" ? "drive_ins.nmea" : "drive_ins.log");
+      std::vector<OutputFile*> files = {&level, &sightings, &verify, &truth_file};
+      if (o->logs) {
+        d.format = *o->logs == "nmea" ? InsLogFormat::nmea : InsLogFormat::novatel;
+        d.latency_s = o->latency_s;
+        d.seed = seed;
+        ins_file.emplace(ins);
+        tt_file.emplace(dir + "drive_turntable.csv");
+        n = write_drive_logs(d, cfg.truth.T_i_t, ins_file->stream(), tt_file->stream());
+        files.push_back(&*ins_file);
+        files.push_back(&*tt_file);
+      }
+      commit_all(files);
       std::cout << "wrote " << dir << "{level.args, sightings.csv, verify.csv, truth.json}\n";
+      if (n)
+        std::cout << fmt::format(
+            "wrote {} ({} lines, {} dropped, {} corrupt, {} in an outage) and "
+            "{}drive_turntable.csv ({} rows, {} cut short, {} unlocked); latency {} s\n",
+            ins, n->ins_lines, n->ins_dropped, n->ins_corrupt, n->ins_outage, dir, n->tt_rows,
+            n->tt_corrupt, n->tt_unlocked, d.latency_s);
       return 0;
     };
   });

@@ -29,6 +29,8 @@ run() {  # run OUT: the case's command writing to OUT
     # INPUT holds the level flags, as simulate writes them to level.args.
     # shellcheck disable=SC2046
     level) "$TCAL" coarse $(cat "$input") -o "$1" ;;
+    sightings) "$TCAL" sightings --ins "$input" --turntable tt_good.csv -o "$1" ;;
+    sightings_tt) "$TCAL" sightings --ins ins_good.csv --turntable "$input" -o "$1" ;;
   esac
 }
 case $verb in
