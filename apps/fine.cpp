@@ -36,6 +36,11 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
                        *r.eq11_orthogonality_error);
   rep << fmt::format("  RMS residual {:.6f}°, reduced chi2 {:.3f}\n", r.rms_deg,
                      r.dof > 0 ? r.chi2 / r.dof : 0.0);
+  rep << fmt::format("  noise ({}): INS heading {:.6f}°, pitch/roll {:.6f}°/{:.6f}°; tracking {:.6f}°, "
+                     "encoder {:.6f}° (given ×{:.3g} and ×{:.3g})\n",
+                     r.noise_method, r.noise_used.heading_deg, r.noise_used.pitch_deg,
+                     r.noise_used.roll_deg, r.noise_used.tracking_deg, r.noise_used.encoder_deg,
+                     std::sqrt(r.noise_factor[0]), std::sqrt(r.noise_factor[1]));
   rep << fmt::format("  predicted pointing accuracy of the calibration: {:.6f}° (1σ)\n",
                      r.predicted_pointing_sigma_deg);
   constexpr std::size_t kMaxRows = 40;
@@ -62,7 +67,7 @@ void register_fine(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, method = "ml", terms = "auto", format = "csv";
     std::optional<std::string> output, noise_file, coarse_file, residuals;
-    bool no_robust = false;
+    bool no_robust = false, given_noise = false;
     double refraction_k = 0.0;
     NoiseModel noise;
     std::optional<double> s_heading, s_pitch, s_roll, s_track, s_enc, s_target, s_pos;
@@ -86,6 +91,9 @@ void register_fine(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"ml", "svd", "paper"}))
       ->capture_default_str();
   cmd->add_flag("--no-robust", o->no_robust, "keep every sighting (no outlier exclusion)");
+  cmd->add_flag("--given-noise", o->given_noise,
+                "take the noise figures as given (default: they fix only the ratios within the "
+                "INS-attitude and line-of-sight groups, whose scales are estimated from the data)");
   cmd->add_option("--terms", o->terms,
                   "mount terms to fit: auto (when the data support them), none, all, or a list "
                   "such as IE,CA,TF,HASA (docs/mount-model.md)")
@@ -113,6 +121,7 @@ void register_fine(CLI::App& app, Action& action) {
       FineOptions fo;
       fo.method = parse_fine_method(o->method);
       fo.robust = !o->no_robust && fo.method != FineMethod::paper;
+      fo.estimate_noise = !o->given_noise;
       parse_term_selection(o->terms, fo.terms, fo.term_list, "--terms");
       if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
         throw InputError("--terms: mount terms are fitted by --method ml only");

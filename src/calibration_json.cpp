@@ -300,7 +300,13 @@ Calibration fine_calibration_file(const FineResult& r, const FineOptions& o,
                               {"matrix", matrix_json(ps.correlation(), 1.0)}};
   cal.extra["uncertainty"] = uncertainty_json(r);
   cal.extra["fit"] = fit_json(r, sightings);
-  cal.extra["noise_model"] = to_json(o.noise);
+  cal.extra["noise_model"] = to_json(r.noise_used);
+  cal.extra["noise_estimation"] = {
+      {"method", r.noise_method},
+      {"given", to_json(r.noise_given)},
+      {"variance_factors", {{"ins_attitude", r.noise_factor[0]}, {"line_of_sight", r.noise_factor[1]}}},
+      {"redundancy", {{"ins_attitude", r.noise_redundancy[0]}, {"line_of_sight", r.noise_redundancy[1]}}}};
+  (void)o;
   if (r.fixed_mount) {
     const TpointAxis t = tpoint_equivalent(cal.T_i_t);
     cal.extra["tpoint_equivalent"] = {{"IA_deg", t.IA_deg}, {"AN_deg", t.AN_deg}, {"AW_deg", t.AW_deg}};

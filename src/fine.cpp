@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <random>
 #include <sstream>
 
 #include "fine_problem.hpp"
@@ -76,6 +77,32 @@ Eigen::Matrix3d eq11_matrix(const std::array<Eigen::Vector3d, 3>& t,
 
 namespace {
 
+/// Covariance of eq. 11's rotation (as the manifold tangent, fine_problem.hpp)
+/// by sampling: each sighting's measured LOS is moved by a draw of its
+/// residual covariance (the noise model propagated, Σ_k = W_k⁻¹ W_k⁻ᵀ) and
+/// eq. 11 with its nearest rotation is solved again; 4000 seeded draws give
+/// the σ to ≈1 %.
+Eigen::MatrixXd eq11_covariance(const std::vector<Obs>& obs, const Params& p, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g;
+  const Mat3 R0 = p.R();
+  constexpr int kDraws = 4000;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  std::array<Vec3, 3> t, i;
+  for (int k = 0; k < 3; ++k) i[k] = obs[k].u_i;
+  for (int d = 0; d < kDraws; ++d) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2d z(g(rng), g(rng));
+      const Eigen::Vector2d delta = obs[k].W.inverse() * z;  // covariance W⁻¹W⁻ᵀ = Σ
+      t[k] = (obs[k].measured(p.terms).w - obs[k].E.transpose() * delta).normalized();
+    }
+    const Eigen::AngleAxisd aa(nearest_rotation(eq11_matrix(t, i)) * R0.transpose());
+    const Vec3 rot = aa.angle() * aa.axis() / kTangentToRotation;
+    C += rot * rot.transpose();
+  }
+  return C / kDraws;
+}
+
 /// Eq. 11 on exactly three sightings, written out as its nearest rotation.
 FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResult out) {
   if (obs.size() != 3)
@@ -93,14 +120,18 @@ FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResul
   f.p.terms = opt.mount_seed.term_rad;
   f.p.set_R(nearest_rotation(M));
   f.inlier.assign(3, true);
-  update_whitening(obs, f.p, opt.noise);
+  update_whitening(obs, f.p, opt.noise, f.scale);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
   fill_residuals(out, obs, f);
   out.dof = 3;
   out.robust = false;
   out.status = {true, 0, "closed form (eq. 11), no iterations"};
-  out.parameters = parameter_set(f.p, f.fitted, Eigen::MatrixXd());
+  out.noise_method = "given (eq. 11 has no redundancy to estimate it)";
+  out.noise_given = out.noise_used = opt.noise;
+  f.cov = eq11_covariance(obs, f.p, opt.seed);
+  f.cov_ok = true;
+  fill_uncertainty(out, obs, f);
   return out;
 }
 
@@ -120,6 +151,23 @@ TermMask initial_terms(const std::vector<Obs>& obs, const FineOptions& opt, bool
           "elevation or azimuth (TX needs |E| ≥ 5.7°)",
           mount_term_name(static_cast<MountTerm>(t)), kMaxTermBasis));
   return m;
+}
+
+void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
+  out.noise_given = opt.noise;
+  out.noise_method = opt.estimate_noise ? f.noise_method : "given (as asked)";
+  out.noise_factor = f.scale.theta;
+  out.noise_redundancy = f.noise_redundancy;
+  const double si = std::sqrt(f.scale.theta[kInsGroup]), sl = std::sqrt(f.scale.theta[kLosGroup]);
+  NoiseModel& u = out.noise_used;
+  u = opt.noise;
+  u.heading_deg *= si;
+  u.pitch_deg *= si;
+  u.roll_deg *= si;
+  u.tracking_deg *= sl;
+  u.encoder_deg *= sl;
+  u.target_angle_deg *= sl;
+  u.position_m *= sl;
 }
 
 }  // namespace
@@ -142,13 +190,14 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
   Fit f = run_fit(obs, opt, initial_terms(obs, opt, ml), ml);
   if (opt.terms == TermSelection::automatic && ml)
     f = select_terms(obs, opt, std::move(f), out.term_selection_log);
+  refuse_hopeless(obs, f);
   out.terms_fitted = f.fitted;
   out.status = f.status;
+  report_noise(out, opt, f);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
   fill_residuals(out, obs, f);
   out.dof = static_cast<int>(2 * out.used) - 3 - count_fitted(f.fitted);
-  if (out.used < 2) throw ModelError("fewer than two sightings pass the residual test");
   fill_uncertainty(out, obs, f);
   fit_warnings(out);
   return out;

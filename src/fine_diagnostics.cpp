@@ -45,8 +45,31 @@ Geometry geometry_of(const std::vector<Obs>& obs) {
 
 }  // namespace
 
+/// Largest angle between the sightings' encoder directions (2-approximation).
+double encoder_spread_deg(const std::vector<Obs>& obs) {
+  auto dir = [](const Obs& o) { return direction_from_azel_rad(o.az, o.el); };
+  auto farthest = [&](const Vec3& from) {
+    double best = -1;
+    Vec3 arg = from;
+    for (const auto& o : obs) {
+      const double a = angle_between_deg(from, dir(o));
+      if (a > best) best = a, arg = dir(o);
+    }
+    return std::pair{best, arg};
+  };
+  const auto [d1, far1] = farthest(dir(obs.front()));
+  return std::max(d1, farthest(far1).first);
+}
+
 void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warnings) {
   const Geometry g = geometry_of(obs);
+  const double enc = encoder_spread_deg(obs);
+  if (enc < 0.1 && g.max_separation_deg >= 0.1)
+    throw ModelError(fmt::format(
+        "the turntable never moved: every encoder reading lies within {:.4f}° while the targets "
+        "span {:.2f}° in the INS frame; no rotation maps the one onto the other (check the "
+        "encoder columns)",
+        enc, g.max_separation_deg));
   if (g.max_separation_deg < 0.1)
     throw ModelError(fmt::format(
         "fewer than two distinct directions: all sightings lie within {:.4f}° of each other in "
@@ -61,6 +84,43 @@ void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warni
   if (g.attitude_spread_deg < 0.01)
     warnings.push_back(
         "all sightings at one vehicle attitude: INS attitude errors are not averaged out");
+}
+
+void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f) {
+  const std::size_t n = obs.size();
+  const std::size_t used = std::count(f.inlier.begin(), f.inlier.end(), true);
+  const int u = 3 + count_fitted(f.fitted);
+  if (2 * std::max(used, f.consensus) < n + 1 && n > 2)
+    throw ModelError(fmt::format(
+        "no consensus: the best rotation explains only {} of the {} sightings ({} after the "
+        "fit); a calibration needs most sightings to agree (wrong targets, a clock offset or "
+        "mixed-up columns?)",
+        f.consensus, n, used));
+  if (static_cast<int>(2 * used) - u < 1)
+    throw ModelError(fmt::format(
+        "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
+        "add sightings",
+        u, 2 * used, used));
+  // Information matrix of the fitted parameters, scaled to unit diagonal:
+  // a near-zero eigenvalue is a combination the sightings do not determine.
+  const auto free = free_parameters(f.fitted);
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!f.inlier[k]) continue;
+    const Eigen::MatrixXd A = obs[k].W * residual_jacobian(obs[k], f.p, f.fitted);
+    N += A.transpose() * A;
+  }
+  const Eigen::VectorXd d = N.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd Nc = d.asDiagonal() * N * d.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nc);
+  if (es.eigenvalues()[0] > 1e-9 && N.diagonal().minCoeff() > 0) return;
+  std::string names;
+  const Eigen::VectorXd v = es.eigenvectors().col(0);
+  for (int j = 0; j < u; ++j)
+    if (std::abs(v[j]) > 0.2 || N(j, j) <= 0) names += (names.empty() ? "" : ", ") + free[j].name;
+  throw ModelError("the sightings do not determine " + names +
+                   " (rank-deficient design): spread the targets in azimuth and elevation, or "
+                   "fit fewer terms");
 }
 
 void fit_warnings(FineResult& out) {

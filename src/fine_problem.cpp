@@ -135,32 +135,42 @@ double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
 
 namespace {
 
-/// Σ of the residual under the noise model: each error source moves the
-/// predicted LOS by R·∂u_i (INS attitude, target) or the measured one by
-/// ∂w (encoders), projected on the tangent basis; the tracker adds σ²·I.
-Eigen::Matrix2d residual_covariance(const Obs& o, const Mat3& R, const Terms& terms,
-                                    const NoiseModel& nm) {
-  Eigen::Matrix2d S = Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
+/// Σ of the residual under the noise model, by group: each error source
+/// moves the predicted LOS by R·∂u_i (INS attitude, target) or the measured
+/// one by ∂w (encoders), projected on the tangent basis; the tracker adds σ²·I.
+std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const Mat3& R,
+                                                            const Terms& terms,
+                                                            const NoiseModel& nm) {
+  std::array<Eigen::Matrix2d, kNoiseGroups> Q{Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
   const Eigen::Matrix<double, 2, 5> J = o.E * R * o.G;
   const double sigma[5] = {deg_to_rad(nm.heading_deg), deg_to_rad(nm.pitch_deg),
                            deg_to_rad(nm.roll_deg), o.sigma_target, o.sigma_target};
-  for (int j = 0; j < 5; ++j) S += (J.col(j) * J.col(j).transpose()) * (sigma[j] * sigma[j]);
+  for (int j = 0; j < 5; ++j)
+    Q[j < 3 ? kInsGroup : kLosGroup] += (J.col(j) * J.col(j).transpose()) * (sigma[j] * sigma[j]);
+  Q[kLosGroup] += Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
   const Eigen::Matrix2d Jw = o.E * o.measured(terms).dw;
-  S += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
-  return S;
+  Q[kLosGroup] += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
+  return Q;
 }
 
 }  // namespace
 
-void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm) {
-  const Mat3 R = p.R();
+void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale) {
   for (auto& o : obs) {
-    const Eigen::Matrix2d S = residual_covariance(o, R, p.terms, nm);
+    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+    for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q[g];
     const Eigen::LLT<Eigen::Matrix2d> llt(S);
     if (llt.info() != Eigen::Success || !(S.determinant() > 0))
       throw ModelError("the noise model gives a zero variance; make some noise figure positive");
     o.W = llt.matrixL().solve(Eigen::Matrix2d::Identity());
   }
+}
+
+void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
+                      const NoiseScale& scale) {
+  const Mat3 R = p.R();
+  for (auto& o : obs) o.Q = group_covariances(o, R, p.terms, nm);
+  rescale_whitening(obs, scale);
 }
 
 namespace {

@@ -28,6 +28,17 @@ using Mat3 = Eigen::Matrix3d;
 using Terms = std::array<double, kMountTermCount>;
 using TermMask = std::array<bool, kMountTermCount>;
 
+/// Groups of the noise model whose scale the fit estimates (variance
+/// components): the INS attitude (heading, pitch, roll) and the line of
+/// sight (tracker, encoders, target angles or positions). Within a group
+/// the given figures fix the ratios; between groups only the data do.
+enum NoiseGroup { kInsGroup = 0, kLosGroup = 1 };
+inline constexpr int kNoiseGroups = 2;
+/// Variance factors of the groups: Σ_k = Σ_g θ_g Q_{k,g}, Q at the given noise.
+struct NoiseScale {
+  std::array<double, kNoiseGroups> theta{1.0, 1.0};
+};
+
 /// One sighting prepared for the fit.
 struct Obs {
   const Sighting* s = nullptr;
@@ -38,6 +49,8 @@ struct Obs {
   double az = 0, el = 0;          // encoder readings, rad
   Eigen::Matrix<double, 2, 3> E;  // rows: tangent basis (az, el) at the measured LOS
   double sigma_target = 0;        // rad, each axis on the sky
+  /// Residual covariance of each noise group at the given figures.
+  std::array<Eigen::Matrix2d, kNoiseGroups> Q{Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
   Eigen::Matrix2d W = Eigen::Matrix2d::Identity();  // whitening: W Σ Wᵀ = I
 
   /// The measured LOS under `terms` and its derivatives in encoder az, el,
@@ -101,8 +114,12 @@ void residual_t(const Obs& o, const T* q, const T* terms, T* r) {
 Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms);
 /// Squared Mahalanobis length of the residual under the current whitening.
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms);
-/// Recomputes each sighting's whitening from the noise model at `p`.
-void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm);
+/// Recomputes each sighting's group covariances at `p` from the noise model
+/// and its whitening under the variance factors `scale`.
+void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
+                      const NoiseScale& scale);
+/// Whitening only, from the stored group covariances (after a new scale).
+void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale);
 
 /// ∂residual/∂(fitted parameters) of one sighting (2 × free count, radians),
 /// by automatic differentiation, the rotation through the manifold tangent.
@@ -131,13 +148,32 @@ struct Fit {
   double capped_chi2 = 0;  // Σ min(d², cut) over all: comparable across fits
   Eigen::MatrixXd cov;     // free_parameters(fitted) order, internal units
   bool cov_ok = false;
+  NoiseScale scale;        // the variance factors the fit used
+  std::string noise_method = "given";
+  std::array<double, kNoiseGroups> noise_redundancy{0.0, 0.0};
+  std::size_t consensus = 0;  // sightings the robust start found consistent
 };
+
+/// How the noise scale was found (fine_noise.cpp).
+struct NoiseEstimate {
+  NoiseScale scale;
+  std::string method;  // "variance components", "common factor", "given"
+  std::array<double, kNoiseGroups> redundancy{0.0, 0.0};
+};
+/// Estimates the variance factors from the inliers of `f` at its parameters
+/// (Förstner's iterative variance-component estimation; a common factor
+/// when a group's redundancy is too small to tell it from the other; the
+/// given noise when the whole redundancy is).
+NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f);
+/// Robust common factor from the median normalised residual (χ²₂'s median
+/// is 2 ln 2), for the start before any sighting is excluded.
+NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale s);
 
 /// Robust or plain fit (robust_fit.cpp). Without `warm`, starts from the
 /// weighted SVD (or the consensus start when robust); with `warm`, from that
 /// fit's parameters.
 Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const TermMask& fitted, bool ml,
-            const Fit* warm = nullptr);
+            const Fit* warm = nullptr, bool estimate_scale = true);
 
 /// Whether the data can carry term `t`: its basis stays within
 /// ±kMaxTermBasis at every sighting (fine_terms.cpp).
@@ -155,6 +191,10 @@ void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f
 void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warnings);
 /// Warnings after the fit: correlations, weak rotation, χ² against the noise.
 void fit_warnings(FineResult& out);
+/// Refuses (tcal::ModelError) a fit no calibration can come from: a
+/// consensus of less than half the sightings, no redundancy, or parameters
+/// the sightings do not determine (fine_diagnostics.cpp).
+void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f);
 
 /// Residual table and summary of `f` into `out`.
 void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f);

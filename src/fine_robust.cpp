@@ -11,12 +11,22 @@
 namespace tcal::fine_detail {
 namespace {
 
+/// Median of the normalised squared residuals over every `stride`-th sighting.
+double median_d2(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms,
+                 std::size_t stride, std::vector<double>& buf) {
+  buf.clear();
+  for (std::size_t k = 0; k < obs.size(); k += stride) buf.push_back(normalized2(obs[k], R, terms));
+  auto mid = buf.begin() + static_cast<std::ptrdiff_t>(buf.size() / 2);
+  std::nth_element(buf.begin(), mid, buf.end());
+  return *mid;
+}
+
 /// Start of the robust fit: the pair of sightings whose two-direction SVD
-/// rotation explains the most sightings (all pairs up to 60 sightings, else
-/// 400 seeded random pairs; each candidate scored on at most 2000 sightings
-/// spread evenly over the data, which keeps the start O(N)).
-Params consensus_start(const std::vector<Obs>& obs, const Params& seed, double chi2_cut,
-                       unsigned rng_seed) {
+/// rotation has the least median residual (least median of squares: it
+/// needs no noise scale, and holds while more than half of the sightings
+/// are good). All pairs up to 60 sightings, else 400 seeded random pairs;
+/// each scored on at most 2000 sightings spread evenly over the data.
+Params consensus_start(const std::vector<Obs>& obs, const Params& seed, unsigned rng_seed) {
   const std::size_t n = obs.size();
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   if (n <= 60) {
@@ -32,26 +42,19 @@ Params consensus_start(const std::vector<Obs>& obs, const Params& seed, double c
   }
   constexpr std::size_t kScored = 2000;
   const std::size_t stride = std::max<std::size_t>(1, n / kScored);
+  std::vector<double> buf;
   Params best = seed;
-  std::size_t best_count = 0;
-  double best_cost = INFINITY;
+  double best_median = median_d2(obs, seed.R(), seed.terms, stride, buf);
   for (const auto& [a, b] : pairs) {
     if (obs[a].u_i.cross(obs[b].u_i).norm() < deg_to_rad(1.0)) continue;  // too parallel
     bool ok = false;
     const Mat3 R = weighted_svd_rotation(obs, {a, b}, seed.terms, &ok);
     if (!ok) continue;
-    std::size_t count = 0;
-    double cost = 0;
-    for (std::size_t k = 0; k < n; k += stride) {
-      const double d2 = normalized2(obs[k], R, seed.terms);
-      if (d2 < chi2_cut) ++count;
-      cost += std::min(d2, chi2_cut);
-    }
-    if (count > best_count || (count == best_count && cost < best_cost)) {
+    const double m = median_d2(obs, R, seed.terms, stride, buf);
+    if (m < best_median) {
       best = seed;
       best.set_R(R);
-      best_count = count;
-      best_cost = cost;
+      best_median = m;
     }
   }
   return best;
@@ -64,21 +67,22 @@ std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double c
   return c;
 }
 
-/// The plain start: weighted SVD over all, replaced by the consensus when
-/// robust and the consensus explains more sightings.
-Params cold_start(std::vector<Obs>& obs, const FineOptions& opt) {
+/// The start: weighted SVD over all, then (robust) the least-median
+/// consensus, and with self-calibration the median-based noise scale.
+Params cold_start(std::vector<Obs>& obs, const FineOptions& opt, Fit& f) {
   Params p;
   p.terms = opt.mount_seed.term_rad;
-  update_whitening(obs, p, opt.noise);
+  update_whitening(obs, p, opt.noise, f.scale);
   std::vector<std::size_t> all(obs.size());
   std::iota(all.begin(), all.end(), 0);
   p.set_R(weighted_svd_rotation(obs, all, p.terms));
-  update_whitening(obs, p, opt.noise);
-  if (opt.robust) {
-    const Params cons = consensus_start(obs, p, opt.outlier_chi2, opt.seed);
-    if (count_inliers(obs, cons, opt.outlier_chi2) > count_inliers(obs, p, opt.outlier_chi2))
-      p = cons;
+  update_whitening(obs, p, opt.noise, f.scale);
+  if (opt.robust) p = consensus_start(obs, p, opt.seed);
+  if (opt.robust && opt.estimate_noise) {
+    f.scale = median_scale(obs, p, f.scale);
+    update_whitening(obs, p, opt.noise, f.scale);
   }
+  f.consensus = opt.robust ? count_inliers(obs, p, opt.outlier_chi2) : obs.size();
   return p;
 }
 
@@ -88,24 +92,39 @@ void add_iterations(SolverStatus& total, const SolverStatus& s) {
   if (!s.message.empty()) total.message = s.message;
 }
 
-/// Rounds of fitting and exclusion until the inlier set settles.
-void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, Fit& f) {
+/// Rounds of fitting, exclusion and (with `estimate`) noise estimation
+/// until the inlier set and the scale settle.
+void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
   const std::size_t n = obs.size();
-  for (int round = 0; round < 8; ++round) {
-    update_whitening(obs, f.p, opt.noise);
+  for (int round = 0; round < 12; ++round) {
+    update_whitening(obs, f.p, opt.noise, f.scale);
     if (ml) {
       add_iterations(f.status, solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr));
     } else {
       f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
     }
-    if (!opt.robust) break;
+    bool scale_moved = false;
+    if (estimate) {
+      update_whitening(obs, f.p, opt.noise, f.scale);
+      const NoiseScale before = f.scale;
+      const NoiseEstimate e = estimate_noise(obs, f);
+      f.scale = e.scale;
+      f.noise_method = e.method;
+      f.noise_redundancy = e.redundancy;
+      for (int g = 0; g < kNoiseGroups; ++g)
+        scale_moved |= std::abs(std::log(f.scale.theta[g] / before.theta[g])) > 0.01;
+    }
+    if (!opt.robust) {
+      if (!scale_moved) break;
+      continue;
+    }
     std::vector<bool> next(n);
     std::size_t kept = 0;
     const Mat3 R = f.p.R();
     for (std::size_t k = 0; k < n; ++k)
       kept += next[k] = normalized2(obs[k], R, f.p.terms) < opt.outlier_chi2;
     if (kept < 2) break;  // the noise model is far too tight: keep everyone
-    if (next == f.inlier && round > 0) break;
+    if (next == f.inlier && round > 0 && !scale_moved) break;
     f.inlier = next;
   }
 }
@@ -113,20 +132,28 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, Fit& 
 }  // namespace
 
 Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const TermMask& fitted, bool ml,
-            const Fit* warm) {
+            const Fit* warm, bool estimate_scale) {
   const std::size_t n = obs.size();
   Fit f;
   f.fitted = fitted;
   // With `warm`, parameters only: the warm fit's inlier set was judged
   // without the candidate term, which makes good sightings look like
   // outliers; the Cauchy loss of the first round re-judges every sighting.
-  f.p = warm ? warm->p : cold_start(obs, opt);
+  if (warm) {
+    f.p = warm->p;
+    f.scale = warm->scale;
+    f.noise_method = warm->noise_method;
+    f.noise_redundancy = warm->noise_redundancy;
+    f.consensus = warm->consensus;
+  } else {
+    f.p = cold_start(obs, opt, f);
+  }
   f.inlier.assign(n, true);
   f.status = {true, 0, ""};
-  robust_rounds(obs, opt, ml, f);
+  robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f);
   SolverStatus total = f.status;
   if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
-  update_whitening(obs, f.p, opt.noise);
+  update_whitening(obs, f.p, opt.noise, f.scale);
   const SolverStatus last = solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml);
   if (ml) add_iterations(total, last);
   f.status = total;

@@ -2,7 +2,9 @@
 // selection by the Bayesian information criterion and significance.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "fine_problem.hpp"
 
@@ -11,8 +13,29 @@ namespace {
 
 /// Offered to the selection: not yet fitted, and a basis that stays bounded
 /// on these sightings (mount_model.hpp, kMaxTermBasis).
-bool offered(const std::vector<Obs>& obs, const TermMask& fitted, int t) {
-  return !fitted[t] && term_supported(obs, static_cast<MountTerm>(t));
+bool offered(const std::vector<Obs>& obs, const TermMask& fitted, int t, TermFamily family) {
+  const MountTermDef& d = kMountTermTable[t];
+  if (fitted[t] || d.family != family) return false;
+  for (int u = 0; u < kMountTermCount; ++u)  // an alternative law of a mechanism already fitted
+    if (fitted[u] && *d.mechanism && std::string_view(d.mechanism) == kMountTermTable[u].mechanism)
+      return false;
+  return term_supported(obs, static_cast<MountTerm>(t));
+}
+
+/// |value|/σ a term must reach: 3σ for one test, raised for the number of
+/// candidates of its family tested at each step (Bonferroni: the chance
+/// that any of m null terms passes stays that of one 3σ test, 0.27 %).
+double significance_bar(TermFamily family) {
+  int m = 0;
+  for (const auto& d : kMountTermTable) m += d.family == family;
+  const double p = 0.0026997960632601866 / std::max(m, 1);  // two-sided, per candidate
+  // Two-sided normal quantile by bisection on erfc (p ≥ 1e-6 here).
+  double lo = 0, hi = 10;
+  for (int k = 0; k < 100; ++k) {
+    const double mid = (lo + hi) / 2;
+    (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+  }
+  return std::max(3.0, lo);
 }
 
 struct Candidate {
@@ -21,26 +44,55 @@ struct Candidate {
   double bic = 0;
 };
 
-/// Tries each offered term on top of `f`; the best one that lowers the BIC
-/// and is significant (|value − seed| > 3σ), if any.
+/// Largest |correlation| of the fitted parameter at `pos` with any other
+/// fitted parameter of `x`, and that parameter's name.
+std::pair<double, std::string> worst_correlation(const Fit& x, int pos) {
+  const auto free = free_parameters(x.fitted);
+  double worst = 0;
+  std::string with;
+  for (int j = 0; j < x.cov.rows(); ++j) {
+    if (j == pos) continue;
+    const double d = std::sqrt(x.cov(pos, pos) * x.cov(j, j));
+    const double c = d > 0 ? std::abs(x.cov(pos, j)) / d : 0.0;
+    if (c > worst) worst = c, with = free[j].name;
+  }
+  return {worst, with};
+}
+
+/// Two parameters this correlated cannot be told apart by the data.
+constexpr double kDegenerate = 0.995;
+/// A later term of the table must beat an earlier one by this much BIC to
+/// be preferred (the table lists the physically expected terms first: IE
+/// before TF, which look alike near the horizon).
+constexpr double kPreferEarlier = 2.0;
+
+/// Tries each offered term on top of `f`; the best one that lowers the BIC,
+/// is significant (|value − seed| > 3σ) and is not degenerate with a
+/// parameter already fitted, if any.
 Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit& f,
-                        double current_bic, double log_n, std::vector<std::string>& log) {
+                        double current_bic, double log_n, TermFamily family,
+                        std::vector<std::string>& log) {
   Candidate best;
   best.bic = current_bic;
   for (int t = 0; t < kMountTermCount; ++t) {
-    if (!offered(obs, f.fitted, t)) continue;
+    if (!offered(obs, f.fitted, t, family)) continue;
     TermMask trial = f.fitted;
     trial[t] = true;
-    Fit x = run_fit(obs, opt, trial, true, &f);
+    Fit x = run_fit(obs, opt, trial, true, &f, /*estimate_scale=*/false);
     const double b = x.capped_chi2 + (3 + count_fitted(trial)) * log_n;
+    const char* name = mount_term_name(static_cast<MountTerm>(t));
     const auto free = free_parameters(trial);
     int pos = 0;
-    while (free[pos].name != mount_term_name(static_cast<MountTerm>(t))) ++pos;
+    while (free[pos].name != name) ++pos;
     const double sigma = x.cov_ok ? std::sqrt(std::max(x.cov(pos, pos), 0.0)) : INFINITY;
     const double z = std::abs(x.p.terms[t] - opt.mount_seed.term_rad[t]) / sigma;
-    log.push_back(fmt::format("+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}",
-                              mount_term_name(static_cast<MountTerm>(t)), x.capped_chi2, b, z));
-    if (b < best.bic && z > 3.0) best = {t, std::move(x), b};
+    const auto [corr, with] = x.cov_ok ? worst_correlation(x, pos) : std::pair{1.0, std::string("?")};
+    log.push_back(fmt::format("+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}, max |corr| {:.3f}{}",
+                              name, x.capped_chi2, b, z, corr,
+                              corr > kDegenerate ? " (degenerate with " + with + ": not fitted)" : ""));
+    if (corr > kDegenerate) continue;
+    const double bar = best.term < 0 ? best.bic : best.bic - kPreferEarlier;
+    if (b < bar && z > significance_bar(family)) best = {t, std::move(x), b};
   }
   return best;
 }
@@ -63,11 +115,14 @@ Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit f,
   const double log_n = std::log(2.0 * static_cast<double>(obs.size()));
   double bic = f.capped_chi2 + (3 + count_fitted(f.fitted)) * log_n;
   log.push_back(fmt::format("none: chi2 {:.2f}, BIC {:.2f}", f.capped_chi2, bic));
-  while (true) {
-    Candidate c = best_addition(obs, opt, f, bic, log_n, log);
+  // Physical terms first; the harmonics only for what they leave.
+  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
+    Candidate c = best_addition(obs, opt, f, bic, log_n, family, log);
     if (c.term < 0) break;
-    f = std::move(c.fit);
-    bic = c.bic;
+    // The noise scale was held while candidates competed; with the term
+    // accepted, it is estimated again (the residuals shrank).
+    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true) : std::move(c.fit);
+    bic = f.capped_chi2 + (3 + count_fitted(f.fitted)) * log_n;
   }
   return f;
 }

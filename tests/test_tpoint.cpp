@@ -55,6 +55,7 @@ FineOptions tpoint_like() {
   o.noise.encoder_deg = o.noise.target_angle_deg = o.noise.position_m = 0;
   o.noise.tracking_deg = 1.0 * kArcsecDeg;
   o.robust = false;
+  o.estimate_noise = false;
   o.terms = TermSelection::list;
   for (MountTerm t : {MountTerm::IE, MountTerm::CA, MountTerm::NPAE, MountTerm::TF})
     o.term_list[static_cast<int>(t)] = true;

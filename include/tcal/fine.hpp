@@ -53,6 +53,10 @@ struct FineOptions {
   /// that are), e.g. IE from a coarse calibration.
   MountModel mount_seed;
   unsigned seed = 1;  ///< for the consensus sampling of large data sets
+  /// Estimate the noise scale from the data (variance components of the
+  /// INS-attitude and line-of-sight groups; `noise` then fixes only the
+  /// ratios within a group). Off: `noise` is taken as given.
+  bool estimate_noise = true;
 };
 
 struct SightingResidual {
@@ -94,6 +98,12 @@ struct FineResult {
   /// Every INS attitude 0 (a fixed mount, e.g. a telescope): T_i_t is then
   /// T_n_t and its TPOINT equivalents IA, AN, AW mean something.
   bool fixed_mount = false;
+  /// The noise figures given, those the fit used (estimated unless given
+  /// was asked for or the redundancy was too small), and how.
+  NoiseModel noise_given, noise_used;
+  std::string noise_method = "given";
+  std::array<double, 2> noise_factor{1.0, 1.0};      ///< variance factors: INS, LOS
+  std::array<double, 2> noise_redundancy{0.0, 0.0};  ///< their redundancies
 
   /// Covariance of the small rotation δθ of T_i_t (rad², frame t).
   Eigen::Matrix3d rotation_covariance() const;

@@ -68,9 +68,17 @@ enum class TermRole { el_index, collimation, npae, az_shift, el_shift };
 /// index-corrected elevation E0 (k = the term's harmonic order).
 enum class TermBasis { none, sin_kA, cos_kA, sin_kE, cos_kE, cot_E };
 
+/// Physical terms describe a known mechanism; harmonics are empirical and
+/// the automatic selection offers them only once no physical term helps.
+enum class TermFamily { physical, harmonic };
+
 struct MountTermDef {
   MountTerm id;
   const char* name;  ///< TPOINT's name
+  TermFamily family;
+  /// Terms with the same non-empty mechanism are alternative laws of one
+  /// effect (TF and TX: tube flexure); at most one of them is fitted.
+  const char* mechanism;
   TermRole role;
   TermBasis basis;
   int k;             ///< harmonic order

@@ -1,0 +1,173 @@
+// The noise scale of the fine calibration, estimated from the data: the
+// user's noise figures fix only the ratios within each group (INS attitude,
+// line of sight); the fit finds each group's variance factor by Förstner's
+// iterative variance-component estimation (fine_problem.hpp).
+//
+// With residuals v_k, weights P_k = Σ_k⁻¹, Σ_k = Σ_g θ_g Q_{k,g}, the design
+// A_k = ∂r_k/∂x and N = Σ A_kᵀ P_k A_k, one step is
+//   θ_g ← θ_g · (Σ_k v_kᵀ P_k Σ_{k,g} P_k v_k) / r_g,
+//   r_g = Σ_k tr(P_k Σ_{k,g}) − tr(N⁻¹ A_kᵀ P_k Σ_{k,g} P_k A_k),
+// r_g being the group's share of the redundancy (Σ_g r_g = 2n − u). It is
+// the REML estimate at its fixed point.
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "fine_problem.hpp"
+
+namespace tcal::fine_detail {
+namespace {
+
+/// A group must carry this much redundancy to be told from the other.
+constexpr double kMinGroupRedundancy = 8.0;
+/// Below this total redundancy the given figures are kept.
+constexpr double kMinRedundancy = 6.0;
+/// A factor never falls below this share of the other group's variance:
+/// keeps Σ_k positive definite when a group's true noise is nil.
+constexpr double kFloor = 1e-6;
+/// The estimate stays within 1e-5 … 1e5 of the given σ (factors 1e-10 …
+/// 1e10): noise-free simulated data must not drive the weights to infinity.
+constexpr double kMinFactor = 1e-10, kMaxFactor = 1e10;
+
+void clamp(NoiseScale& s) {
+  for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
+}
+
+struct Design {
+  std::vector<std::size_t> idx;       // inliers
+  std::vector<Eigen::MatrixXd> A;     // 2 × u per inlier
+  std::vector<Eigen::Vector2d> v;     // residuals per inlier
+};
+
+Design design_of(const std::vector<Obs>& obs, const Fit& f) {
+  Design d;
+  const Mat3 R = f.p.R();
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!f.inlier[k]) continue;
+    d.idx.push_back(k);
+    d.A.push_back(residual_jacobian(obs[k], f.p, f.fitted));
+    d.v.push_back(residual_of(obs[k], R, f.p.terms));
+  }
+  return d;
+}
+
+/// One Förstner step at the scale `s`; returns the new factors and the
+/// groups' redundancies. `ok` false when N is singular.
+NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseScale& s,
+                    std::array<double, kNoiseGroups>& red, bool& ok) {
+  const int u = static_cast<int>(d.A.front().cols());
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
+  std::vector<Eigen::Matrix2d> P(d.idx.size());
+  for (std::size_t j = 0; j < d.idx.size(); ++j) {
+    const Obs& o = obs[d.idx[j]];
+    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+    for (int g = 0; g < kNoiseGroups; ++g) S += s.theta[g] * o.Q[g];
+    P[j] = S.inverse();
+    N += d.A[j].transpose() * P[j] * d.A[j];
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+  ok = ldlt.info() == Eigen::Success && ldlt.isPositive();
+  NoiseScale next = s;
+  if (!ok) return next;
+  const Eigen::MatrixXd Ninv = ldlt.solve(Eigen::MatrixXd::Identity(u, u));
+  for (int g = 0; g < kNoiseGroups; ++g) {
+    double num = 0, r = 0;
+    for (std::size_t j = 0; j < d.idx.size(); ++j) {
+      const Eigen::Matrix2d Sg = s.theta[g] * obs[d.idx[j]].Q[g];
+      const Eigen::Matrix2d PSP = P[j] * Sg * P[j];
+      num += d.v[j].dot(PSP * d.v[j]);
+      r += (P[j] * Sg).trace() - (Ninv * d.A[j].transpose() * PSP * d.A[j]).trace();
+    }
+    red[g] = r;
+    if (r > 0 && s.theta[g] > 0) next.theta[g] = s.theta[g] * num / r;
+  }
+  return next;
+}
+
+double group_variance(const std::vector<Obs>& obs, const Design& d, int g) {
+  double t = 0;
+  for (std::size_t k : d.idx) t += obs[k].Q[g].trace();
+  return t;
+}
+
+/// The common factor: χ²/dof of the inliers at the scale `s`.
+NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const NoiseScale& s,
+                         int u) {
+  double chi2 = 0;
+  for (std::size_t j = 0; j < d.idx.size(); ++j) {
+    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v[j];
+    chi2 += w.squaredNorm();
+  }
+  const double dof = 2.0 * static_cast<double>(d.idx.size()) - u;
+  NoiseScale out = s;
+  if (dof > 0 && chi2 > 0)
+    for (double& t : out.theta) t *= chi2 / dof;
+  clamp(out);
+  return out;
+}
+
+}  // namespace
+
+NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale s) {
+  std::vector<double> d2;
+  d2.reserve(obs.size());
+  const Mat3 R = p.R();
+  for (const auto& o : obs) d2.push_back(normalized2(o, R, p.terms));
+  auto mid = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2);
+  std::nth_element(d2.begin(), mid, d2.end());
+  const double f = *mid / (2.0 * std::log(2.0));
+  if (f > 0 && std::isfinite(f))
+    for (double& t : s.theta) t *= f;
+  clamp(s);
+  return s;
+}
+
+NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f) {
+  NoiseEstimate e;
+  e.scale = f.scale;
+  const Design d = design_of(obs, f);
+  if (d.idx.empty()) return e;
+  const int u = static_cast<int>(d.A.front().cols());
+  const double redundancy = 2.0 * static_cast<double>(d.idx.size()) - u;
+  if (redundancy < kMinRedundancy) {
+    e.method = "given (too little redundancy to estimate the noise)";
+    return e;
+  }
+  // Groups that the noise model leaves empty are not estimated.
+  bool both = group_variance(obs, d, kInsGroup) > 0 && group_variance(obs, d, kLosGroup) > 0;
+  NoiseScale s = f.scale;
+  std::array<double, kNoiseGroups> red{0, 0};
+  bool ok = both;
+  // Separable groups: at the given ratios each must carry its share of the
+  // redundancy. Later a group may legitimately shrink towards nil (a
+  // perfect INS on a fixed mount), and its share with it.
+  if (ok) {
+    vce_step(obs, d, NoiseScale{}, red, ok);
+    ok = ok && red[kInsGroup] >= kMinGroupRedundancy && red[kLosGroup] >= kMinGroupRedundancy;
+  }
+  for (int it = 0; it < 50 && ok; ++it) {
+    NoiseScale next = vce_step(obs, d, s, red, ok);
+    if (!ok) break;
+    const double top = std::max(next.theta[0], next.theta[1]);
+    for (double& t : next.theta) t = std::max(t, kFloor * top);
+    clamp(next);
+    double change = 0;
+    for (int g = 0; g < kNoiseGroups; ++g)
+      change = std::max(change, std::abs(std::log(next.theta[g] / s.theta[g])));
+    s = next;
+    if (change < 1e-4) break;
+  }
+  if (ok) {
+    e.scale = s;
+    e.method = "variance components";
+    e.redundancy = red;
+  } else {
+    e.scale = common_factor(obs, d, f.scale, u);
+    e.method = "common factor";
+    e.redundancy = {redundancy, redundancy};
+  }
+  rescale_whitening(obs, e.scale);
+  return e;
+}
+
+}  // namespace tcal::fine_detail
