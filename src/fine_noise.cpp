@@ -19,7 +19,7 @@ namespace tcal::fine_detail {
 namespace {
 
 /// A group must carry this much redundancy to be told from the other.
-constexpr double kMinGroupRedundancy = 8.0;
+constexpr double kMinGroupRedundancy = 20.0;
 /// Below this total redundancy the given figures are kept.
 constexpr double kMinRedundancy = 6.0;
 /// A factor never falls below this share of the other group's variance:

@@ -66,11 +66,31 @@ constexpr double kDegenerate = 0.995;
 /// before TF, which look alike near the horizon).
 constexpr double kPreferEarlier = 2.0;
 
+/// BIC of a fit with k fitted parameters over n_obs numbers. With the noise
+/// scale estimated, the scale is a parameter too and the criterion is the
+/// profile likelihood's, n ln χ² + k ln n (a common factor of the weights
+/// drops out); with the noise as given, χ² + k ln n.
+double bic_of(const Fit& x, const FineOptions& opt, double n_obs) {
+  const double k = 3 + count_fitted(x.fitted);
+  const double fit_term = opt.estimate_noise ? n_obs * std::log(std::max(x.capped_chi2, 1e-300))
+                                             : x.capped_chi2;
+  return fit_term + k * std::log(n_obs);
+}
+
+/// The candidate's |value|/σ with its own noise scale when the scale is
+/// estimated: the current scale holds the misfit the term removes.
+double z_of(const Fit& x, const FineOptions& opt, double n_obs, double value, double sigma) {
+  double z = std::abs(value) / sigma;
+  const double dof = n_obs - 3 - count_fitted(x.fitted);
+  if (opt.estimate_noise && dof > 0 && x.capped_chi2 > 0) z /= std::sqrt(x.capped_chi2 / dof);
+  return z;
+}
+
 /// Tries each offered term on top of `f`; the best one that lowers the BIC,
 /// is significant (|value − seed| > 3σ) and is not degenerate with a
 /// parameter already fitted, if any.
 Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit& f,
-                        double current_bic, double log_n, TermFamily family,
+                        double current_bic, double n_obs, TermFamily family,
                         std::vector<std::string>& log) {
   Candidate best;
   best.bic = current_bic;
@@ -79,13 +99,13 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
     TermMask trial = f.fitted;
     trial[t] = true;
     Fit x = run_fit(obs, opt, trial, true, &f, /*estimate_scale=*/false);
-    const double b = x.capped_chi2 + (3 + count_fitted(trial)) * log_n;
+    const double b = bic_of(x, opt, n_obs);
     const char* name = mount_term_name(static_cast<MountTerm>(t));
     const auto free = free_parameters(trial);
     int pos = 0;
     while (free[pos].name != name) ++pos;
     const double sigma = x.cov_ok ? std::sqrt(std::max(x.cov(pos, pos), 0.0)) : INFINITY;
-    const double z = std::abs(x.p.terms[t] - opt.mount_seed.term_rad[t]) / sigma;
+    const double z = z_of(x, opt, n_obs, x.p.terms[t] - opt.mount_seed.term_rad[t], sigma);
     const auto [corr, with] = x.cov_ok ? worst_correlation(x, pos) : std::pair{1.0, std::string("?")};
     log.push_back(fmt::format("+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}, max |corr| {:.3f}{}",
                               name, x.capped_chi2, b, z, corr,
@@ -112,17 +132,17 @@ Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit f,
   // The χ² is capped per sighting at the outlier cut and summed over all
   // sightings, so fits that exclude different sightings compare fairly
   // (unmodelled terms make good sightings look like outliers).
-  const double log_n = std::log(2.0 * static_cast<double>(obs.size()));
-  double bic = f.capped_chi2 + (3 + count_fitted(f.fitted)) * log_n;
+  const double n_obs = 2.0 * static_cast<double>(obs.size());
+  double bic = bic_of(f, opt, n_obs);
   log.push_back(fmt::format("none: chi2 {:.2f}, BIC {:.2f}", f.capped_chi2, bic));
   // Physical terms first; the harmonics only for what they leave.
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
-    Candidate c = best_addition(obs, opt, f, bic, log_n, family, log);
+    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, log);
     if (c.term < 0) break;
     // The noise scale was held while candidates competed; with the term
     // accepted, it is estimated again (the residuals shrank).
     f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true) : std::move(c.fit);
-    bic = f.capped_chi2 + (3 + count_fitted(f.fitted)) * log_n;
+    bic = bic_of(f, opt, n_obs);
   }
   return f;
 }
