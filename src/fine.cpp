@@ -190,7 +190,7 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
   Fit f = run_fit(obs, opt, initial_terms(obs, opt, ml), ml);
   if (opt.terms == TermSelection::automatic && ml)
     f = select_terms(obs, opt, std::move(f), out.term_selection_log);
-  refuse_hopeless(obs, f);
+  refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted;
   out.status = f.status;
   report_noise(out, opt, f);

@@ -86,7 +86,7 @@ void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warni
         "all sightings at one vehicle attitude: INS attitude errors are not averaged out");
 }
 
-void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f) {
+void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given) {
   const std::size_t n = obs.size();
   const std::size_t used = std::count(f.inlier.begin(), f.inlier.end(), true);
   const int u = 3 + count_fitted(f.fitted);
@@ -94,8 +94,9 @@ void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f) {
     throw ModelError(fmt::format(
         "no consensus: the best rotation explains only {} of the {} sightings ({} after the "
         "fit); a calibration needs most sightings to agree (wrong targets, a clock offset or "
-        "mixed-up columns?)",
-        f.consensus, n, used));
+        "mixed-up columns?{})",
+        f.consensus, n, used,
+        noise_given ? " With --given-noise, noise figures far too small do this too" : ""));
   if (static_cast<int>(2 * used) - u < 1)
     throw ModelError(fmt::format(
         "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "

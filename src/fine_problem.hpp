@@ -194,7 +194,7 @@ void fit_warnings(FineResult& out);
 /// Refuses (tcal::ModelError) a fit no calibration can come from: a
 /// consensus of less than half the sightings, no redundancy, or parameters
 /// the sightings do not determine (fine_diagnostics.cpp).
-void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f);
+void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given);
 
 /// Residual table and summary of `f` into `out`.
 void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f);
