@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <numeric>
 #include <random>
 #include <sstream>
 
@@ -187,7 +188,27 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
   if (opt.method == FineMethod::paper) return paper_method(obs, opt, std::move(out));
 
   const bool ml = opt.method == FineMethod::ml;
-  Fit f = run_fit(obs, opt, initial_terms(obs, opt, ml), ml);
+  const TermMask requested = initial_terms(obs, opt, ml);
+  const int u = 3 + count_fitted(requested);
+  if (static_cast<int>(2 * obs.size()) - u < 1)
+    throw ModelError(fmt::format(
+        "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
+        "add sightings",
+        u, 2 * obs.size(), obs.size()));
+  if (count_fitted(requested) > 0) {
+    // Before any solve: a requested term the design cannot separate would
+    // let the fit wander along the degenerate direction (CA against the
+    // azimuth index at the horizon, say).
+    Params start;
+    start.terms = opt.mount_seed.term_rad;
+    update_whitening(obs, start, opt.noise, NoiseScale{});
+    std::vector<std::size_t> all(obs.size());
+    std::iota(all.begin(), all.end(), 0);
+    start.set_R(weighted_svd_rotation(obs, all, start.terms));
+    update_whitening(obs, start, opt.noise, NoiseScale{});
+    check_identifiable(obs, start, requested, {});
+  }
+  Fit f = run_fit(obs, opt, requested, ml);
   if (opt.terms == TermSelection::automatic && ml)
     f = select_terms(obs, opt, std::move(f), out.term_selection_log);
   refuse_hopeless(obs, f, !opt.estimate_noise);

@@ -86,8 +86,29 @@ void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warni
         "all sightings at one vehicle attitude: INS attitude errors are not averaged out");
 }
 
+namespace {
+double rms_residual_rad(const std::vector<Obs>& obs, const Fit& f) {
+  const Mat3 R = f.p.R();
+  double s = 0;
+  std::size_t c = 0;
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (f.inlier[k]) s += residual_of(obs[k], R, f.p.terms).squaredNorm(), ++c;
+  return c ? std::sqrt(s / c) : 0.0;
+}
+}  // namespace
+
 void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given) {
   const std::size_t n = obs.size();
+  // Self-calibration can explain anything as noise: residuals this far
+  // beyond the figures given are not a noisy calibration but none.
+  constexpr double kMaxFactor = 30.0;
+  const double worst = std::sqrt(std::max(f.scale.theta[kInsGroup], f.scale.theta[kLosGroup]));
+  if (worst > kMaxFactor)
+    throw ModelError(fmt::format(
+        "the sightings agree with no rotation: their residuals are {:.0f}× the noise figures "
+        "(RMS {:.3f}°); pure noise, wrong targets or mixed-up columns? If the sensors really "
+        "are that noisy, give their figures (--noise, --sigma-*)",
+        worst, rad_to_deg(rms_residual_rad(obs, f))));
   const std::size_t used = std::count(f.inlier.begin(), f.inlier.end(), true);
   const int u = 3 + count_fitted(f.fitted);
   if (2 * std::max(used, f.consensus) < n + 1 && n > 2)
@@ -102,23 +123,32 @@ void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given
         "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
         "add sightings",
         u, 2 * used, used));
+  check_identifiable(obs, f.p, f.fitted, f.inlier);
+}
+
+void check_identifiable(const std::vector<Obs>& obs, const Params& p, const TermMask& fitted,
+                        const std::vector<bool>& inlier) {
   // Information matrix of the fitted parameters, scaled to unit diagonal:
   // a near-zero eigenvalue is a combination the sightings do not determine.
-  const auto free = free_parameters(f.fitted);
+  const auto free = free_parameters(fitted);
+  const int u = static_cast<int>(free.size());
   Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!f.inlier[k]) continue;
-    const Eigen::MatrixXd A = obs[k].W * residual_jacobian(obs[k], f.p, f.fitted);
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!inlier.empty() && !inlier[k]) continue;
+    const Eigen::MatrixXd A = obs[k].W * residual_jacobian(obs[k], p, fitted);
     N += A.transpose() * A;
   }
+  const double top = N.diagonal().maxCoeff();
   const Eigen::VectorXd d = N.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd Nc = d.asDiagonal() * N * d.asDiagonal();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nc);
-  if (es.eigenvalues()[0] > 1e-9 && N.diagonal().minCoeff() > 0) return;
+  const bool empty_row = (N.diagonal().array() <= 1e-14 * top).any();
+  if (es.eigenvalues()[0] > 1e-8 && !empty_row) return;
   std::string names;
   const Eigen::VectorXd v = es.eigenvectors().col(0);
   for (int j = 0; j < u; ++j)
-    if (std::abs(v[j]) > 0.2 || N(j, j) <= 0) names += (names.empty() ? "" : ", ") + free[j].name;
+    if ((!empty_row && std::abs(v[j]) > 0.2) || N(j, j) <= 1e-14 * top)
+      names += (names.empty() ? "" : ", ") + free[j].name;
   throw ModelError("the sightings do not determine " + names +
                    " (rank-deficient design): spread the targets in azimuth and elevation, or "
                    "fit fewer terms");

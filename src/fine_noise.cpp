@@ -79,8 +79,9 @@ NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseSca
       r += (P[j] * Sg).trace() - (Ninv * d.A[j].transpose() * PSP * d.A[j]).trace();
     }
     red[g] = r;
-    if (r > 0 && s.theta[g] > 0) next.theta[g] = s.theta[g] * num / r;
+    if (r > 0 && s.theta[g] > 0 && num > 0) next.theta[g] = s.theta[g] * num / r;
   }
+  for (double t : next.theta) ok = ok && std::isfinite(t) && t > 0;
   return next;
 }
 
@@ -116,7 +117,7 @@ NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale
   auto mid = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2);
   std::nth_element(d2.begin(), mid, d2.end());
   const double f = *mid / (2.0 * std::log(2.0));
-  if (f > 0 && std::isfinite(f))
+  if (f > 0 && std::isfinite(f))  // an exact fit (noise-free data) keeps the given scale
     for (double& t : s.theta) t *= f;
   clamp(s);
   return s;

@@ -195,6 +195,10 @@ void fit_warnings(FineResult& out);
 /// consensus of less than half the sightings, no redundancy, or parameters
 /// the sightings do not determine (fine_diagnostics.cpp).
 void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given);
+/// Refuses (tcal::ModelError) fitted parameters that the sightings (the
+/// inliers, or all when `inlier` is empty) do not determine at `p`.
+void check_identifiable(const std::vector<Obs>& obs, const Params& p, const TermMask& fitted,
+                        const std::vector<bool>& inlier);
 
 /// Residual table and summary of `f` into `out`.
 void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f);

@@ -4,13 +4,18 @@
 
 namespace tcal {
 namespace detail {
-// A zero term contributes nothing, so plain doubles skip its trig; a Jet
-// must not, since its derivative with respect to the term is the basis.
+// A term that is zero and carries no derivative contributes nothing, so its
+// basis is not evaluated (TX's cot E is infinite at the horizon: 0 · ∞ would
+// be NaN). A Jet (value .a, derivatives .v) of a *fitted* term that happens
+// to be zero does carry a derivative — the basis — and is evaluated.
 template <typename T>
-bool is_plain_zero(const T&) {
-  return false;
+bool is_plain_zero(const T& c) {
+  if constexpr (requires { c.a; c.v; }) {
+    return c.a == 0.0 && c.v.isZero();
+  } else {
+    return c == 0.0;
+  }
 }
-inline bool is_plain_zero(const double& c) { return c == 0.0; }
 }  // namespace detail
 
 template <typename T>
