@@ -16,6 +16,7 @@ option(TCAL_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GeographicLib REQUIRED)
+find_package(ERFA REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
@@ -49,7 +50,7 @@ target_include_directories(tcal PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(tcal
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE GeographicLib::GeographicLib Ceres::ceres fmt::fmt Threads::Threads
+  PRIVATE GeographicLib::GeographicLib ERFA::erfa Ceres::ceres fmt::fmt Threads::Threads
           $<BUILD_INTERFACE:tcal_warnings>)
 set_target_properties(tcal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -76,6 +77,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tcalConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tcalConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/tcalConfigVersion.cmake
               cmake/FindGeographicLib.cmake
+              cmake/FindERFA.cmake
         DESTINATION ${TCAL_CMAKE_DIR})
 
 if(TCAL_BUILD_TESTS)

@@ -9,6 +9,7 @@ target_link_libraries(tcal_tests PRIVATE tcal GTest::gtest GTest::gtest_main fmt
 target_compile_definitions(tcal_tests PRIVATE
   TCAL_CARTCONVERT="${CARTCONVERT}"
   TCAL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  TCAL_ASTROPY_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/astropy_reference.py"
   TCAL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
 gtest_discover_tests(tcal_tests DISCOVERY_TIMEOUT 60)
 
