@@ -35,14 +35,22 @@ double refraction_angle_rad(const GeodeticPosition& v, const GeodeticPosition& t
 
 TargetAngles target_angles(const GeodeticPosition& vehicle, const GeodeticPosition& target,
                            double refraction_k) {
+  return target_angles(vehicle, Eigen::Vector3d::Zero(), target, refraction_k);
+}
+
+TargetAngles target_angles(const GeodeticPosition& vehicle, const Eigen::Vector3d& offset_n,
+                           const GeodeticPosition& target, double refraction_k) {
   validate_position(vehicle, "vehicle position");
   validate_position(target, "target position");
+  if (!offset_n.allFinite()) throw InputError("the origin offset is not finite");
   const GeographicLib::LocalCartesian enu(vehicle.lat_deg, vehicle.lon_deg, vehicle.h_m);
   double x = 0, y = 0, z = 0;
   enu.Forward(target.lat_deg, target.lon_deg, target.h_m, x, y, z);
-  const Eigen::Vector3d v(x, y, z);
+  const Eigen::Vector3d v = Eigen::Vector3d(x, y, z) - offset_n;
   const double range = v.norm();
-  if (!(range > 1e-6)) throw InputError("target and vehicle positions coincide");
+  if (!(range > 1e-3))
+    throw InputError(offset_n.isZero() ? "target and vehicle positions coincide"
+                                       : "the target is at the turntable centre");
   TargetAngles out;
   const AzElDeg ae = azel_from_direction(v);
   out.az_deg = ae.az_deg;

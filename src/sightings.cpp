@@ -3,30 +3,63 @@
 #include <fstream>
 
 #include "tcal/error.hpp"
+#include "tcal/lever_arm.hpp"
 
 namespace tcal {
 namespace {
 constexpr const char* kPositionColumns[6] = {"vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
                                              "target_lat_deg",  "target_lon_deg",  "target_h_m"};
+
+std::string list_columns(const std::optional<std::size_t>* cols, int from, int to, bool missing) {
+  std::string out;
+  for (int k = from; k < to; ++k)
+    if (cols[k].has_value() != missing)
+      out += std::string(out.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
+  return out;
+}
+}  // namespace
+
+std::string dubious_time_warning(std::size_t rows) {
+  if (rows == 0) return {};
+  return "warning: " + std::to_string(rows) +
+         " celestial row(s) have a UTC outside the years ERFA's leap-second table is trusted "
+         "for; TT and UT1 may be off by the leap seconds it does not know";
 }
 
 SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req)
-    : r_(reader), req_(req) {
+    : r_(reader), req_(std::move(req)) {
   id_ = r_.find("id");
   heading_ = r_.find("ins_heading_deg");
   pitch_ = r_.find("ins_pitch_deg");
   roll_ = r_.find("ins_roll_deg");
   enc_az_ = r_.find("encoder_az_deg");
   enc_el_ = r_.find("encoder_el_deg");
-  tgt_az_ = r_.find("target_az_deg");
-  tgt_el_ = r_.find("target_el_deg");
+  if (req_.angle_targets) {
+    tgt_az_ = r_.find("target_az_deg");
+    tgt_el_ = r_.find("target_el_deg");
+  }
   for (int k = 0; k < 6; ++k) pos_[k] = r_.find(kPositionColumns[k]);
+  ra_ = r_.find("target_ra_deg");
+  dec_ = r_.find("target_dec_deg");
+  pm_ra_ = r_.find("target_pm_ra_mas_yr");
+  pm_dec_ = r_.find("target_pm_dec_mas_yr");
+  parallax_ = r_.find("target_parallax_mas");
+  epoch_ = r_.find("target_epoch");
+  body_ = r_.find("target_body");
+  time_ = r_.find("time_utc");
+  dut1_ = r_.find("dut1_s");
+  pressure_ = r_.find("pressure_hpa");
+  temperature_ = r_.find("temperature_c");
+  humidity_ = r_.find("relative_humidity");
+  wavelength_ = r_.find("wavelength_um");
 
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
-  for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
-                                  std::pair{pitch_, "ins_pitch_deg"},
-                                  std::pair{roll_, "ins_roll_deg"}})
-    if (!col) header_error(std::string("missing column '") + name + "'");
+  const bool has_attitude = heading_ || pitch_ || roll_;
+  if (req_.attitude || has_attitude)
+    for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
+                                    std::pair{pitch_, "ins_pitch_deg"},
+                                    std::pair{roll_, "ins_roll_deg"}})
+      if (!col) header_error(std::string("missing column '") + name + "'");
   if (enc_az_.has_value() != enc_el_.has_value())
     header_error(std::string("missing column '") +
                  (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") + "'");
@@ -34,17 +67,38 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   if (tgt_az_.has_value() != tgt_el_.has_value())
     header_error(std::string("missing column '") + (tgt_az_ ? "target_el_deg" : "target_az_deg") +
                  "'");
-  int npos = 0;
-  for (const auto& p : pos_) npos += p.has_value();
-  if (npos != 0 && npos != 6) {
-    std::string missing;
-    for (int k = 0; k < 6; ++k)
-      if (!pos_[k]) missing += std::string(missing.empty() ? "'" : ", '") + kPositionColumns[k] + "'";
+  // Position columns: the vehicle's three together, the target's three
+  // together and only with the vehicle's.
+  const int nveh = !!pos_[0] + !!pos_[1] + !!pos_[2], ntgt = !!pos_[3] + !!pos_[4] + !!pos_[5];
+  if ((nveh != 0 && nveh != 3) || (ntgt != 0 && ntgt != 3) || (ntgt == 3 && nveh == 0)) {
+    const std::string missing = list_columns(pos_, 0, ntgt == 0 ? 3 : 6, true);
     header_error("incomplete position columns: missing " + missing);
   }
+  if (ra_.has_value() != dec_.has_value())
+    header_error(std::string("missing column '") + (ra_ ? "target_dec_deg" : "target_ra_deg") +
+                 "'");
+  for (const auto& [col, name] :
+       {std::pair{pm_ra_, "target_pm_ra_mas_yr"}, std::pair{pm_dec_, "target_pm_dec_mas_yr"},
+        std::pair{parallax_, "target_parallax_mas"}, std::pair{epoch_, "target_epoch"}})
+    if (col && !ra_)
+      header_error(std::string("column '") + name + "' needs 'target_ra_deg', 'target_dec_deg'");
+  if (ra_ || body_) {
+    const char* what = ra_ ? "'target_ra_deg'" : "'target_body'";
+    if (!time_) header_error(std::string("celestial targets (") + what + ") need column 'time_utc'");
+    if (nveh != 3)
+      header_error(std::string("celestial targets (") + what +
+                   ") need the vehicle position columns 'vehicle_lat_deg', 'vehicle_lon_deg', "
+                   "'vehicle_h_m'");
+  }
+  if (!req_.lever_arm_i_m.isZero() && ntgt == 3 && !heading_ && !req_.fixed_attitude)
+    header_error(
+        "a lever arm needs the INS attitude: columns 'ins_heading_deg', 'ins_pitch_deg', "
+        "'ins_roll_deg' (or tcal target --attitude)");
   if (req_.target && !has_target())
     header_error(
-        "no target columns: give 'target_az_deg', 'target_el_deg' or the six position columns");
+        std::string("no target columns: give ") +
+        (req_.angle_targets ? "'target_az_deg', 'target_el_deg', " : "") +
+        "the six position columns, 'target_ra_deg', 'target_dec_deg' or 'target_body'");
 }
 
 Sighting SightingParser::parse(const CsvRow& row) const {
@@ -59,9 +113,13 @@ Sighting SightingParser::parse(const CsvRow& row) const {
                   format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
     return v;
   };
-  s.attitude.heading_deg = r_.number(row, *heading_);
-  s.attitude.pitch_deg = ranged(*pitch_, -90, 90);
-  s.attitude.roll_deg = ranged(*roll_, -180, 180);
+  if (heading_) {
+    s.attitude.heading_deg = r_.number(row, *heading_);
+    s.attitude.pitch_deg = ranged(*pitch_, -90, 90);
+    s.attitude.roll_deg = ranged(*roll_, -180, 180);
+  } else if (req_.fixed_attitude) {
+    s.attitude = *req_.fixed_attitude;
+  }
 
   auto pair_filled = [&](std::size_t a, std::size_t b, bool required, const char* what) {
     const bool fa = !row.fields[a].empty(), fb = !row.fields[b].empty();
@@ -72,38 +130,122 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   if (enc_az_ && pair_filled(*enc_az_, *enc_el_, req_.encoder, "encoder reading"))
     s.encoder = AzElDeg{ranged(*enc_az_, -360, 720), ranged(*enc_el_, -90, 90)};
 
-  bool have_target = false;
-  if (tgt_az_ && pair_filled(*tgt_az_, *tgt_el_, req_.target && !pos_[0], "target angle pair")) {
+  const bool other_targets = pos_[3] || ra_ || body_;
+  if (tgt_az_ &&
+      pair_filled(*tgt_az_, *tgt_el_, req_.target && !other_targets, "target angle pair")) {
     s.target_n = AzElDeg{ranged(*tgt_az_, -360, 720), ranged(*tgt_el_, -90, 90)};
-    have_target = true;
+    s.target_source = TargetSource::angles;
   }
-  if (pos_[0]) {
+  // The group's cells all filled (true), all empty (false), else an error.
+  auto group_filled = [&](int from, int to, const char* what) {
     int filled = 0;
-    for (const auto& p : pos_) filled += !row.fields[*p].empty();
-    if (filled != 0 && filled != 6) {
-      for (const auto& p : pos_)
-        if (row.fields[*p].empty()) r_.fail(row, *p, "position column is empty");
+    for (int k = from; k < to; ++k) filled += !row.fields[*pos_[k]].empty();
+    if (filled != 0 && filled != to - from)
+      for (int k = from; k < to; ++k)
+        if (row.fields[*pos_[k]].empty())
+          r_.fail(row, *pos_[k], std::string("the ") + what + " is incomplete");
+    return filled != 0;
+  };
+  const bool vehicle = pos_[0] && group_filled(0, 3, "vehicle position");
+  if (vehicle)
+    s.vehicle_position = GeodeticPosition{ranged(*pos_[0], -90, 90), ranged(*pos_[1], -540, 540),
+                                          ranged(*pos_[2], -1e7, 1e7)};
+  const bool target_pos = pos_[3] && group_filled(3, 6, "target position");
+  if (target_pos) {
+    if (!vehicle) r_.fail(row, *pos_[0], "the vehicle position is empty");
+    const GeodeticPosition tgt{ranged(*pos_[3], -90, 90), ranged(*pos_[4], -540, 540),
+                               ranged(*pos_[5], -1e7, 1e7)};
+    s.target_position = tgt;
+    TargetAngles ta;
+    try {
+      ta = target_angles_from_centre(*s.vehicle_position, s.attitude, req_.lever_arm_i_m, tgt,
+                                     req_.refraction_k);
+    } catch (const InputError& e) {
+      r_.fail(row, *pos_[3], e.what());
     }
-    if (filled == 0 && req_.target && !have_target)
-      r_.fail(row, *pos_[0], "the target position is empty");
-    if (filled == 6) {
-      const GeodeticPosition veh{ranged(*pos_[0], -90, 90), ranged(*pos_[1], -540, 540),
-                                 ranged(*pos_[2], -1e7, 1e7)};
-      const GeodeticPosition tgt{ranged(*pos_[3], -90, 90), ranged(*pos_[4], -540, 540),
-                                 ranged(*pos_[5], -1e7, 1e7)};
-      s.vehicle_position = veh;
-      s.target_position = tgt;
-      TargetAngles ta;
-      try {
-        ta = target_angles(veh, tgt, req_.refraction_k);
-      } catch (const InputError& e) {
-        r_.fail(row, *pos_[3], e.what());
-      }
-      s.range_m = ta.range_m;
-      if (!have_target) s.target_n = ta.azel();
+    s.range_m = ta.range_m;
+    if (!s.target_n) {
+      s.target_n = ta.azel();
+      s.target_source = TargetSource::positions;
     }
+  }
+  parse_celestial(row, s);
+  if (req_.target && !s.target_n) {
+    const std::size_t at = tgt_az_ ? *tgt_az_ : pos_[3] ? *pos_[3] : ra_ ? *ra_ : *body_;
+    r_.fail(row, at, pos_[3] && !tgt_az_ && !ra_ && !body_ ? "the target position is empty"
+                                                           : "the row gives no target");
   }
   return s;
+}
+
+void SightingParser::parse_celestial(const CsvRow& row, Sighting& s) const {
+  const bool star = ra_ && (!row.fields[*ra_].empty() || !row.fields[*dec_].empty());
+  if (star && (row.fields[*ra_].empty() || row.fields[*dec_].empty()))
+    r_.fail(row, row.fields[*ra_].empty() ? *ra_ : *dec_,
+            "half of the target RA/Dec pair is empty");
+  const bool body = body_ && row.fields[*body_].find_first_not_of(" \t") != std::string::npos;
+  if (!star && !body) return;
+  const std::size_t at = star ? *ra_ : *body_;
+  if (star && body) r_.fail(row, *body_, "both a star (target_ra_deg) and a body are given");
+  if (s.target_position)
+    r_.fail(row, at, "both a target position and a celestial target are given");
+  if (s.target_source == TargetSource::angles) return;  // angle columns first
+  if (!s.vehicle_position) r_.fail(row, *pos_[0], "a celestial target needs the vehicle position");
+  if (row.fields[*time_].empty()) r_.fail(row, *time_, "a celestial target needs 'time_utc'");
+
+  auto optional_in = [&](const std::optional<std::size_t>& col, double lo, double hi,
+                         double dflt) {
+    if (!col) return dflt;
+    const auto v = r_.optional_number(row, *col);
+    if (!v) return dflt;
+    if (*v < lo || *v > hi)
+      r_.fail(row, *col,
+              "column '" + r_.header()[*col] + "': " + format_fixed(*v, 6) + " is outside [" +
+                  format_fixed(lo, lo == 0.1 ? 1 : 0) + ", " + format_fixed(hi, 0) + "]");
+    return *v;
+  };
+  ObservingConditions c;
+  try {
+    c.utc = parse_utc(row.fields[*time_]);
+  } catch (const InputError& e) {
+    r_.fail(row, *time_, e.what());
+  }
+  c.site = *s.vehicle_position;
+  c.dut1_s = optional_in(dut1_, -1, 1, 0.0);
+  const Weather std_atm = standard_atmosphere(c.site.h_m);
+  c.weather.pressure_hpa = optional_in(pressure_, 0, 2000, std_atm.pressure_hpa);
+  c.weather.temperature_c = optional_in(temperature_, -100, 80, std_atm.temperature_c);
+  c.weather.relative_humidity = optional_in(humidity_, 0, 1, std_atm.relative_humidity);
+  c.wavelength_um = optional_in(wavelength_, 0.1, 1e6, req_.wavelength_um);
+  ObservedPlace o;
+  try {
+    if (star) {
+      Star st;
+      st.ra_deg = optional_in(ra_, -360, 720, 0.0);
+      st.dec_deg = optional_in(dec_, -90, 90, 0.0);
+      st.pm_ra_cosdec_mas_yr = optional_in(pm_ra_, -1e5, 1e5, 0.0);
+      st.pm_dec_mas_yr = optional_in(pm_dec_, -1e5, 1e5, 0.0);
+      st.parallax_mas = optional_in(parallax_, 0, 1000, 0.0);
+      st.epoch_jyear = optional_in(epoch_, 1000, 3000, 2000.0);
+      o = observe_star(st, c);
+      s.target_source = TargetSource::star;
+    } else {
+      Body b{};
+      try {
+        b = parse_body(row.fields[*body_]);
+      } catch (const InputError& e) {
+        r_.fail(row, *body_, e.what());
+      }
+      o = observe_body(b, c);
+      s.target_source = TargetSource::body;
+    }
+  } catch (const InputError& e) {
+    if (e.line() == 0) r_.fail(row, at, e.what());  // from celestial.cpp: locate it
+    throw;
+  }
+  s.target_n = o.azel();
+  s.time_dubious = o.dubious_year;
+  dubious_rows_ += o.dubious_year;
 }
 
 std::vector<Sighting> read_sightings(std::istream& in, const std::string& source,

@@ -7,6 +7,7 @@
 /// at the vehicle (geodetic → ECEF → ENU), so Earth curvature is exact; the
 /// three frame origins are one point (the paper's assumption, ≤ 21″ at 10 km).
 
+#include <Eigen/Core>
 #include <string>
 
 #include "tcal/direction.hpp"
@@ -39,6 +40,14 @@ void validate_position(const GeodeticPosition& p, const std::string& what);
 /// tcal::InputError.
 TargetAngles target_angles(const GeodeticPosition& vehicle, const GeodeticPosition& target,
                            double refraction_k = 0.0);
+
+/// As above, seen from the point `origin_offset_n_m` away from the vehicle
+/// (ENU components in frame n at the vehicle, metres), the angles still in
+/// frame n at the vehicle: the direction is `target − (vehicle + offset)` in
+/// that frame (lever_arm.hpp says why). Throws when the target is within
+/// 1 mm of that point.
+TargetAngles target_angles(const GeodeticPosition& vehicle, const Eigen::Vector3d& origin_offset_n_m,
+                           const GeodeticPosition& target, double refraction_k = 0.0);
 
 /// Terrestrial refraction angle (radians) for the two positions and `k`.
 double refraction_angle_rad(const GeodeticPosition& vehicle, const GeodeticPosition& target,

@@ -1,0 +1,166 @@
+#include "tcal/sightings.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "tcal/angle.hpp"
+#include "tcal/error.hpp"
+#include "tcal/lever_arm.hpp"
+
+using namespace tcal;
+
+namespace {
+const std::string kHeader =
+    "id,time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"
+    "vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m,target_ra_deg,target_dec_deg,"
+    "target_pm_ra_mas_yr,target_parallax_mas,target_epoch,target_body,pressure_hpa,"
+    "temperature_c,relative_humidity,wavelength_um,dut1_s\n";
+
+std::vector<Sighting> read(const std::string& text, SightingRequirements req = {false, true, 0}) {
+  std::istringstream in(text);
+  return read_sightings(in, "c.csv", req);
+}
+std::string error_of(const std::string& text, SightingRequirements req = {false, true, 0}) {
+  try {
+    read(text, req);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+ObservingConditions at(const char* time, GeodeticPosition site) {
+  ObservingConditions c;
+  c.utc = parse_utc(time);
+  c.site = site;
+  c.weather = standard_atmosphere(site.h_m);
+  return c;
+}
+}  // namespace
+
+TEST(Sightings, StarsBodiesPositionsAndAnglesShareAFile) {
+  const auto s = read(
+      kHeader +
+      // a star with everything given
+      "vega,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,200.94,130.23,"
+      "2000,,950,12,0.4,1.5,0.3\n"
+      // a star with no weather: the standard atmosphere at 300 m, 4 µm
+      "vega0,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,,,,,\n"
+      // pressure 0: no refraction
+      "vega_geo,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,0,,,,\n"
+      // a body
+      "moon,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,,,,,,Moon,,,,,\n"
+      // a surveyed target
+      "mast,,10,0,0,45,7,300,45.01,7,350,,,,,,,,,,,\n");
+  ASSERT_EQ(s.size(), 5u);
+  const GeodeticPosition site{45, 7, 300};
+  ObservingConditions c = at("2024-08-01T21:00:00Z", site);
+  c.weather = {950, 12, 0.4};
+  c.wavelength_um = 1.5;
+  c.dut1_s = 0.3;
+  Star vega{279.23473479, 38.78368896, 200.94, 0, 130.23, 2000};
+  const ObservedPlace v = observe_star(vega, c);
+  EXPECT_EQ(s[0].target_source, TargetSource::star);
+  EXPECT_NEAR(s[0].target_n->az_deg, v.az_deg, 1e-12);
+  EXPECT_NEAR(s[0].target_n->el_deg, v.el_deg, 1e-12);
+  EXPECT_FALSE(s[0].range_m.has_value());
+  vega = {279.23473479, 38.78368896};
+  const ObservedPlace v0 = observe_star(vega, at("2024-08-01T21:00:00Z", site));
+  EXPECT_NEAR(s[1].target_n->el_deg, v0.el_deg, 1e-12);
+  ObservingConditions geo = at("2024-08-01T21:00:00Z", site);
+  geo.weather.pressure_hpa = 0;
+  const ObservedPlace vg = observe_star(vega, geo);
+  EXPECT_NEAR(s[2].target_n->el_deg, vg.el_deg, 1e-12);
+  EXPECT_GT(s[1].target_n->el_deg - s[2].target_n->el_deg, 5.0 / 3600);  // refraction at 82°
+  EXPECT_EQ(s[3].target_source, TargetSource::body);
+  EXPECT_NEAR(s[3].target_n->az_deg,
+              observe_body(Body::moon, at("2024-08-01T21:00:00Z", site)).az_deg, 1e-12);
+  EXPECT_EQ(s[4].target_source, TargetSource::positions);
+  EXPECT_NEAR(*s[4].range_m, 1112.0, 2.0);
+}
+
+TEST(Sightings, WavelengthFromTheRequirementsUnlessACellGivesIt) {
+  const std::string text = kHeader +
+                           "a,2024-08-01T21:00:00Z,0,0,0,45,7,0,,,,279.2347,38.7837,,,,,,,,,\n"
+                           "b,2024-08-01T21:00:00Z,0,0,0,45,7,0,,,,279.2347,38.7837,,,,,,,,0.5,\n";
+  SightingRequirements req{false, true, 0};
+  req.wavelength_um = 0.5;
+  const auto s = read(text, req);
+  EXPECT_NEAR(s[0].target_n->el_deg, s[1].target_n->el_deg, 1e-12);
+  const auto d = read(text);  // default 4 µm: less refraction than at 0.5 µm
+  EXPECT_LT(d[0].target_n->el_deg, d[1].target_n->el_deg - 0.05 / 3600);
+}
+
+TEST(Sightings, AngleColumnsComeFirst) {
+  const auto s = read(
+      "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"
+      "vehicle_h_m,target_az_deg,target_el_deg,target_body\n"
+      "2024-08-01T21:00:00Z,0,0,0,45,7,0,12,34,sun\n2024-08-01T21:00:00Z,0,0,0,45,7,0,,,sun\n");
+  EXPECT_EQ(s[0].target_source, TargetSource::angles);
+  EXPECT_EQ(s[0].target_n->az_deg, 12.0);
+  EXPECT_EQ(s[1].target_source, TargetSource::body);
+  EXPECT_LT(s[1].target_n->el_deg, 0.0);  // 23:00 local summer time: the Sun is down
+}
+
+TEST(Sightings, LeverArmIsAppliedToPositionTargets) {
+  const std::string text =
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,"
+      "target_lat_deg,target_lon_deg,target_h_m\n33,2,-3,45,7,100,45.003,7.002,110\n";
+  SightingRequirements req{false, true, 0.13};
+  req.lever_arm_i_m = {0.5, 1.8, 0.9};
+  const auto s = read(text, req);
+  const TargetAngles t = target_angles_from_centre({45, 7, 100}, {33, 2, -3}, {0.5, 1.8, 0.9},
+                                                   {45.003, 7.002, 110}, 0.13);
+  EXPECT_NEAR(s[0].target_n->az_deg, t.az_deg, 1e-12);
+  EXPECT_NEAR(s[0].target_n->el_deg, t.el_deg, 1e-12);
+  EXPECT_NEAR(*s[0].range_m, t.range_m, 1e-9);
+  const auto plain = read(text, {false, true, 0.13});
+  EXPECT_GT(std::abs(plain[0].target_n->az_deg - t.az_deg), 0.01);
+}
+
+TEST(Sightings, CelestialErrorsNameLineAndColumn) {
+  const std::string veh = "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,"
+                          "vehicle_lon_deg,vehicle_h_m";
+  EXPECT_EQ(error_of(veh + ",target_body\n0,0,0,45,7,0,sun\n"),
+            "c.csv:1: celestial targets ('target_body') need column 'time_utc'");
+  EXPECT_EQ(error_of("time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_ra_deg,"
+                     "target_dec_deg\n2024-01-01T00:00Z,0,0,0,1,2\n"),
+            "c.csv:1: celestial targets ('target_ra_deg') need the vehicle position columns "
+            "'vehicle_lat_deg', 'vehicle_lon_deg', 'vehicle_h_m'");
+  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg\n0,0,0,45,7,0,2024-01-01T00:00Z,1\n"),
+            "c.csv:1: missing column 'target_dec_deg'");
+  EXPECT_EQ(error_of(veh + ",time_utc,target_body,target_epoch\n0,0,0,45,7,0,2024-01-01T00:00Z,sun,2000\n"),
+            "c.csv:1: column 'target_epoch' needs 'target_ra_deg', 'target_dec_deg'");
+  const std::string h = veh + ",time_utc,target_body,relative_humidity\n";
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,,sun,\n"), "c.csv:2:14: a celestial target needs 'time_utc'");
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01 25:00,sun,\n").rfind("c.csv:2:14: time '2024-01-01 25:00': bad hour", 0), 0u);
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00Z,pluto,\n").rfind("c.csv:2:32: unknown body 'pluto'", 0), 0u);
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00Z,sun,50\n"),
+            "c.csv:2:36: column 'relative_humidity': 50.000000 is outside [0, 1]");
+  EXPECT_EQ(error_of(h + "0,0,0,,,,2024-01-01T01:00Z,sun,\n"),
+            "c.csv:2:7: a celestial target needs the vehicle position");
+  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg,target_body\n"
+                           "0,0,0,45,7,0,2024-01-01T01:00Z,1,2,sun\n"),
+            "c.csv:2:36: both a star (target_ra_deg) and a body are given");
+  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,1,\n"),
+            "c.csv:2:34: half of the target RA/Dec pair is empty");
+  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,,\n"),
+            "c.csv:2:32: the row gives no target");
+}
+
+TEST(Sightings, DubiousYearsAreCounted) {
+  std::istringstream in(
+      "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"
+      "vehicle_h_m,target_body\n2024-01-01T00:00Z,0,0,0,45,7,0,moon\n2045-01-01T00:00Z,0,0,0,45,"
+      "7,0,moon\n");
+  CsvReader r(in, "d.csv");
+  SightingParser p(r, {false, true, 0});
+  CsvRow row;
+  std::vector<Sighting> s;
+  while (r.next(row)) s.push_back(p.parse(row));
+  EXPECT_FALSE(s[0].time_dubious);
+  EXPECT_TRUE(s[1].time_dubious);
+  EXPECT_EQ(p.dubious_time_rows(), 1u);
+  EXPECT_NE(dubious_time_warning(1).find("leap-second"), std::string::npos);
+  EXPECT_TRUE(dubious_time_warning(0).empty());
+}
