@@ -1,6 +1,7 @@
 #pragma once
 // Shared plumbing of the tcal verbs: input files, CSV row filters, exit codes.
 #include <CLI/CLI.hpp>
+#include <Eigen/Core>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -50,12 +51,35 @@ void emit_calibration(const Calibration& cal, const std::optional<std::string>& 
 /// Adds `--refraction-k` to a verb.
 void add_refraction_option(CLI::App& cmd, double& k);
 
+/// Parses `n` comma-separated finite numbers ("X,Y,Z"); throws InputError
+/// naming `flag` and `expected` (e.g. "LAT,LON,H").
+std::vector<double> parse_numbers(const std::string& text, const std::string& flag, int n,
+                                  const std::string& expected);
+
+/// Adds `--lever-arm X,Y,Z` (the turntable centre relative to the vehicle
+/// position point, frame i, metres; SPEC 5.2) to a verb. `what_default`
+/// says in the help what applies without it.
+void add_lever_arm_option(CLI::App& cmd, std::optional<std::string>& text,
+                          const std::string& what_default);
+/// The lever arm of `--lever-arm` when given, else `fallback`; throws
+/// InputError naming the flag for bad values.
+Eigen::Vector3d lever_arm_from(const std::optional<std::string>& text,
+                               const Eigen::Vector3d& fallback);
+
+/// Adds `--wavelength-um` (refraction of stars and bodies, SPEC 5.3) to a verb.
+void add_wavelength_option(CLI::App& cmd, double& wavelength_um);
+
+/// Prints the dubious-UTC warning of sightings.hpp on standard error, if any.
+void warn_dubious_time(std::size_t rows);
+
 /// The options of the verbs that run a calibration over a CSV (guide,
-/// display): `--calibration`, the input CSV, `-o`, `--refraction-k`.
+/// display): `--calibration`, the input CSV, `-o`, `--refraction-k`,
+/// `--lever-arm`, `--wavelength-um`.
 struct CalibratedFilterOptions {
   std::string calibration, input;
-  std::optional<std::string> output;
+  std::optional<std::string> output, lever_arm;
   double refraction_k = 0.0;
+  double wavelength_um = 4.0;
 };
 void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,
                                    const std::string& input_name, const std::string& input_help);

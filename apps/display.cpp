@@ -19,12 +19,15 @@ void register_display(CLI::App& app, Action& action) {
   cmd->callback([o, &action] {
     action = [o] {
       const Calibration cal = read_calibration(o->calibration);
+      SightingRequirements req{true, false, o->refraction_k};
+      req.lever_arm_i_m = lever_arm_from(o->lever_arm, cal.lever_arm_i_m);
+      req.wavelength_um = o->wavelength_um;
       std::optional<SightingParser> parser;
       filter_csv(
           o->input, o->output,
           {"display_az_deg", "display_el_deg", "error_az_deg", "error_el_deg", "error_deg"},
           [&](CsvReader& r) {
-            parser.emplace(r, SightingRequirements{true, false, o->refraction_k});
+            parser.emplace(r, req);
           },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
@@ -38,6 +41,7 @@ void register_display(CLI::App& app, Action& action) {
               out[4] = format_fixed(e.total_deg);
             }
           });
+      warn_dubious_time(parser->dubious_time_rows());
       return 0;
     };
   });

@@ -17,11 +17,14 @@ void register_guide(CLI::App& app, Action& action) {
   cmd->callback([o, &action] {
     action = [o] {
       const Calibration cal = read_calibration(o->calibration);
+      SightingRequirements req{false, true, o->refraction_k};
+      req.lever_arm_i_m = lever_arm_from(o->lever_arm, cal.lever_arm_i_m);
+      req.wavelength_um = o->wavelength_um;
       std::optional<SightingParser> parser;
       filter_csv(
           o->input, o->output, {"command_az_deg", "command_el_deg"},
           [&](CsvReader& r) {
-            parser.emplace(r, SightingRequirements{false, true, o->refraction_k});
+            parser.emplace(r, req);
           },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
@@ -29,6 +32,7 @@ void register_guide(CLI::App& app, Action& action) {
             out[0] = format_fixed(cmd.az_deg);
             out[1] = format_fixed(cmd.el_deg);
           });
+      warn_dubious_time(parser->dubious_time_rows());
       return 0;
     };
   });

@@ -19,7 +19,8 @@ void register_verify(CLI::App& app, Action& action) {
     std::string calibration, input;
     std::optional<std::string> csv;
     std::optional<double> threshold;
-    double fov = 1.0, refraction_k = 0.0;
+    std::optional<std::string> lever_arm;
+    double fov = 1.0, refraction_k = 0.0, wavelength_um = kDefaultWavelengthUm;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -36,10 +37,18 @@ void register_verify(CLI::App& app, Action& action) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--csv", o->csv, "also write the table as CSV to this file");
   add_refraction_option(*cmd, o->refraction_k);
+  add_lever_arm_option(*cmd, o->lever_arm, "the calibration's lever_arm_i_m");
+  add_wavelength_option(*cmd, o->wavelength_um);
   cmd->callback([o, &action] {
     action = [o] {
       const Calibration cal = read_calibration(o->calibration);
-      const auto s = read_sightings(o->input, {true, true, o->refraction_k});
+      SightingRequirements req{true, true, o->refraction_k};
+      req.lever_arm_i_m = lever_arm_from(o->lever_arm, cal.lever_arm_i_m);
+      req.wavelength_um = o->wavelength_um;
+      const auto s = read_sightings(o->input, req);
+      std::size_t dubious = 0;
+      for (const auto& x : s) dubious += x.time_dubious;
+      warn_dubious_time(dubious);
       const double half = o->fov / 2, thr = o->threshold.value_or(half);
       std::optional<Output> csv_out;
       std::optional<CsvWriter> csv;

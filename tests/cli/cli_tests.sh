@@ -186,5 +186,89 @@ case_plot_verify_writes_png() {
   [ ! -e j.png ] || fail "output left behind"
 }
 
+case_target_celestial_matches_astropy() {
+  local T=2024-08-01T21:00:00Z
+  expect_exit 0 "$TCAL" target --at "$T" --from 45,7,300 --ra 279.23473479 --dec 38.78368896 \
+    --pm-ra 200.94 --pm-dec 286.23 --parallax 130.23 --pressure 950 --temperature 12 \
+    --humidity 0.4 --wavelength-um 1.5
+  head -1 out | grep -qx "target_az_deg,target_el_deg" || fail "header"
+  cp out star.csv
+  expect_exit 0 "$TCAL" target --at "$T" --from 45,7,300 --body jupiter --pressure 0
+  cp out jup.csv
+  if ! /usr/bin/python3 -c 'import astropy' 2>/dev/null; then
+    echo "skipped the astropy comparison: /usr/bin/python3 with astropy is absent"; return 0
+  fi
+  read -r az el < <(echo "star,$T,45,7,300,0,950,12,0.4,1.5,279.23473479,38.78368896,200.94,286.23,130.23,2000" |
+    /usr/bin/python3 "$TESTS/astropy_reference.py")
+  near "$(col star.csv target_az_deg 1)" "$az" 3e-6   # 0.01"
+  near "$(col star.csv target_el_deg 1)" "$el" 3e-6
+  read -r az el < <(echo "body,$T,45,7,300,0,0,10,0.5,4,jupiter" | /usr/bin/python3 "$TESTS/astropy_reference.py")
+  near "$(col jup.csv target_az_deg 1)" "$az" 3e-6
+  near "$(col jup.csv target_el_deg 1)" "$el" 3e-6
+}
+
+case_target_csv_with_celestial_columns() {
+  printf 'name,time_utc,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m,target_ra_deg,target_dec_deg,target_body,pressure_hpa\n' > c.csv
+  printf 'S,2024-08-01T21:00:00Z,45,7,300,,,,279.23473479,38.78368896,,\n' >> c.csv
+  printf 'M,2024-08-01T21:00:00Z,45,7,300,,,,,,moon,0\n' >> c.csv
+  printf 'P,,43.88,125.35,220,43.83,125.25,200,,,,\n' >> c.csv
+  expect_exit 0 "$TCAL" target c.csv -o r.csv
+  "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --ra 279.23473479 --dec 38.78368896 > s1.csv
+  "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --body moon --pressure 0 > m1.csv
+  "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 > p1.csv
+  [ "$(col r.csv target_el_deg 1)" = "$(col s1.csv target_el_deg 1)" ] || fail "star row"
+  [ "$(col r.csv target_az_deg 2)" = "$(col m1.csv target_az_deg 1)" ] || fail "body row"
+  [ "$(col r.csv range_m 3)" = "$(col p1.csv range_m 1)" ] || fail "position row"
+  [ -z "$(col r.csv range_m 1)" ] || fail "a star has no range"
+  [ "$(col r.csv name 2)" = M ] || fail "pass-through"
+  # The output is a valid input again: its target_* columns are recomputed, not read.
+  expect_exit 0 "$TCAL" target r.csv -o r2.csv
+  cmp -s r.csv r2.csv || fail "target on its own output"
+  # Bad cells name line and column.
+  printf 'time_utc,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_body\nnot-a-time,45,7,0,sun\n' > bad.csv
+  expect_exit 2 "$TCAL" target bad.csv -o x.csv
+  expect_err "bad.csv:2:1: time 'not-a-time'"
+  [ ! -e x.csv ] || fail "output left behind"
+  printf 'vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_body\n45,7,0,sun\n' > nt.csv
+  expect_exit 2 "$TCAL" target nt.csv
+  expect_err "nt.csv:1: celestial targets ('target_body') need column 'time_utc'"
+  expect_exit 2 "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --body pluto
+  expect_err "--body: unknown body 'pluto'"
+}
+
+case_lever_arm_in_every_verb() {
+  # A 2 m arm (forward, up) at a target 500 m away: the calibration's arm and
+  # --lever-arm give the same commands, and differ from no arm by ~0.2°.
+  ident_cal plain.json
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"lever_arm_i_m":[0.3,2.0,0.8]}' > arm.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\n350,1.5,-2,45,7,100,45.0005,7.006,120\n' > t.csv
+  expect_exit 0 "$TCAL" guide -c arm.json t.csv -o a.csv
+  expect_exit 0 "$TCAL" guide -c plain.json t.csv --lever-arm 0.3,2.0,0.8 -o f.csv
+  expect_exit 0 "$TCAL" guide -c plain.json t.csv -o p.csv
+  [ "$(col a.csv command_az_deg 1)" = "$(col f.csv command_az_deg 1)" ] || fail "flag vs calibration"
+  awk -v a="$(col a.csv command_az_deg 1)" -v b="$(col p.csv command_az_deg 1)" \
+    'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d > 0.1) }' || fail "the arm has no effect"
+  # --lever-arm overrides the calibration's (here: back to none).
+  expect_exit 0 "$TCAL" guide -c arm.json t.csv --lever-arm 0,0,0 -o z.csv
+  [ "$(col z.csv command_az_deg 1)" = "$(col p.csv command_az_deg 1)" ] || fail "override"
+  # tcal target with the attitude columns, and --attitude for --from/--to.
+  expect_exit 0 "$TCAL" target t.csv --lever-arm 0.3,2.0,0.8 -o tt.csv
+  expect_exit 0 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0.3,2.0,0.8 --attitude 350,1.5,-2
+  [ "$(col out target_az_deg 1)" = "$(col tt.csv target_az_deg 1)" ] || fail "--attitude vs columns"
+  # display and verify take it too: the encoder values guide computed with the
+  # arm verify to zero error with the arm, not without.
+  paste -d, t.csv <(cut -d, -f"$(head -1 a.csv | tr , '\n' | grep -n command_az_deg | cut -d: -f1)"- a.csv | sed '1s/command_az_deg,command_el_deg/encoder_az_deg,encoder_el_deg/') > s.csv
+  expect_exit 0 "$TCAL" display -c arm.json s.csv -o d.csv
+  near "$(col d.csv error_deg 1)" 0 1e-8
+  expect_exit 0 "$TCAL" display -c plain.json s.csv --lever-arm 0.3,2.0,0.8 -o d2.csv
+  near "$(col d2.csv error_deg 1)" 0 1e-8
+  expect_exit 0 "$TCAL" verify -c arm.json s.csv --fov 0.01
+  expect_exit 1 "$TCAL" verify -c plain.json s.csv --fov 0.01
+  expect_exit 2 "$TCAL" guide -c plain.json t.csv --lever-arm 1,2
+  expect_err "--lever-arm: expected X,Y,Z"
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0
+  expect_err "--lever-arm: needs the INS attitude"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
