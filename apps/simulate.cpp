@@ -17,16 +17,31 @@ namespace {
 void write_drive(const std::string& path, const SimulatedDrive& d) {
   AtomicOutputFile out(path);
   CsvWriter w(out.stream());
-  w.write_row({"id", "ins_heading_deg", "ins_pitch_deg", "ins_roll_deg", "encoder_az_deg",
-               "encoder_el_deg", "vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
-               "target_lat_deg", "target_lon_deg", "target_h_m"});
+  // Star drives carry the stars' observed angles (the sightings know no RA/Dec).
+  const bool stars = !d.sightings.empty() && !d.sightings.front().target_position;
+  std::vector<std::string> header{"id", "ins_heading_deg", "ins_pitch_deg", "ins_roll_deg",
+                                  "encoder_az_deg", "encoder_el_deg", "vehicle_lat_deg",
+                                  "vehicle_lon_deg", "vehicle_h_m"};
+  if (stars)
+    header.insert(header.end(), {"target_az_deg", "target_el_deg"});
+  else
+    header.insert(header.end(), {"target_lat_deg", "target_lon_deg", "target_h_m"});
+  w.write_row(header);
   for (const auto& s : d.sightings) {
-    const GeodeticPosition &v = *s.vehicle_position, &t = *s.target_position;
-    w.write_row({s.id, format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
-                 format_fixed(s.attitude.roll_deg, 6), format_fixed(s.encoder->az_deg, 6),
-                 format_fixed(s.encoder->el_deg, 6), format_fixed(v.lat_deg, 9),
-                 format_fixed(v.lon_deg, 9), format_fixed(v.h_m, 3), format_fixed(t.lat_deg, 9),
-                 format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
+    const GeodeticPosition& v = *s.vehicle_position;
+    std::vector<std::string> row{
+        s.id, format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
+        format_fixed(s.attitude.roll_deg, 6), format_fixed(s.encoder->az_deg, 6),
+        format_fixed(s.encoder->el_deg, 6), format_fixed(v.lat_deg, 9), format_fixed(v.lon_deg, 9),
+        format_fixed(v.h_m, 3)};
+    if (stars) {
+      row.insert(row.end(), {format_fixed(s.target_n->az_deg), format_fixed(s.target_n->el_deg)});
+    } else {
+      const GeodeticPosition& t = *s.target_position;
+      row.insert(row.end(),
+                 {format_fixed(t.lat_deg, 9), format_fixed(t.lon_deg, 9), format_fixed(t.h_m, 3)});
+    }
+    w.write_row(row);
   }
   out.commit();
 }

@@ -3,11 +3,13 @@
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 
+#include <cmath>
 #include <random>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
+#include "tcal/lever_arm.hpp"
 #include "tcal/simulate.hpp"
 
 namespace tcal {
@@ -45,23 +47,56 @@ SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
     return q;
   };
   SimulatedDrive d;
+  const Eigen::Vector3d& lever = cfg.truth.lever_arm_i_m;
+  const double t0 = cfg.stars.empty() ? 0.0 : [&] {
+    const UtcTime t = parse_utc(cfg.night_start_utc);
+    return t.jd1 + t.jd2;
+  }();
   for (int k = 0; k < count; ++k) {
     GeodeticPosition veh;
     const double x = cfg.vehicle_move_m * u(rng), y = cfg.vehicle_move_m * u(rng), z = 2.0 * u(rng);
     enu.Reverse(x, y, z, veh.lat_deg, veh.lon_deg, veh.h_m);
-    const GeodeticPosition& tg = targets[static_cast<std::size_t>(k) % targets.size()];
-    const TargetAngles ta = target_angles(veh, tg);
     TruePose pose;
     pose.attitude.heading_deg = wrap_0_360_deg(360.0 * k / count + 25.0 * u(rng));
     pose.attitude.pitch_deg = cfg.tilt_deg * u(rng);
     pose.attitude.roll_deg = cfg.tilt_deg * u(rng);
-    pose.target_n = ta.azel();
+    const GeodeticPosition& tg = targets[static_cast<std::size_t>(k) % targets.size()];
+    ObservingConditions sky;
+    const Star* star = nullptr;
+    if (cfg.stars.empty()) {
+      pose.target_n = target_angles_from_centre(veh, pose.attitude, lever, tg).azel();
+    } else {
+      // The quasi-JD's fraction never crosses a leap second here: campaigns
+      // last hours, and a leap second would only shift the time by 1 s.
+      const double jd = t0 + cfg.night_duration_s * k / count / 86400.0;
+      sky.utc = {std::floor(jd - 0.5) + 0.5, jd - (std::floor(jd - 0.5) + 0.5)};
+      sky.site = veh;
+      sky.weather = standard_atmosphere(veh.h_m);
+      for (std::size_t j = 0; j < cfg.stars.size() && !star; ++j) {
+        const Star& cand = cfg.stars[(k + j) % cfg.stars.size()];
+        const AzElDeg p = observe_star(cand, sky).azel();
+        if (p.el_deg >= cfg.min_star_el_deg) star = &cand, pose.target_n = p;
+      }
+      if (!star)
+        throw InputError("campaign: no star above " + format_fixed(cfg.min_star_el_deg, 1) +
+                         "° at sighting " + std::to_string(k + 1));
+    }
     Sighting s = simulate_sighting(cfg.truth, pose, sight_noise, rng, prefix + std::to_string(k + 1));
     s.vehicle_position = noisy(veh);
-    s.target_position = noisy(tg);
-    const TargetAngles measured = target_angles(*s.vehicle_position, *s.target_position);
-    s.target_n = measured.azel();
-    s.range_m = measured.range_m;
+    if (star) {
+      sky.site = *s.vehicle_position;
+      sky.weather = standard_atmosphere(sky.site.h_m);
+      s.target_n = observe_star(*star, sky).azel();
+      s.target_source = TargetSource::star;
+    } else {
+      s.target_position = noisy(tg);
+      // The sightings know the lever arm (a surveyed one), with the measured attitude.
+      const TargetAngles measured =
+          target_angles_from_centre(*s.vehicle_position, s.attitude, lever, *s.target_position);
+      s.target_n = measured.azel();
+      s.range_m = measured.range_m;
+      s.target_source = TargetSource::positions;
+    }
     d.sightings.push_back(std::move(s));
     d.true_targets.push_back(pose.target_n);
   }
@@ -78,6 +113,14 @@ CampaignConfig campaign_config_from_json(const json& j, const std::string& sourc
   c.truth.T_i_t = euler_to_matrix({deg_to_rad(num(t, "alpha_deg", -1.088, source)),
                                    deg_to_rad(num(t, "beta_deg", 0.186, source)),
                                    deg_to_rad(num(t, "gamma_deg", -0.051, source))});
+  if (t.contains("lever_arm_i_m")) {
+    const json& l = t["lever_arm_i_m"];
+    if (!l.is_array() || l.size() != 3 || !l[0].is_number() || !l[1].is_number() ||
+        !l[2].is_number())
+      throw InputError(source, 0, 0, "'truth.lever_arm_i_m' must be an array of 3 numbers");
+    c.truth.lever_arm_i_m = {l[0].get<double>(), l[1].get<double>(), l[2].get<double>()};
+    validate_lever_arm(c.truth.lever_arm_i_m, source + ": truth.lever_arm_i_m");
+  }
   const json tm = object_at(t, "mount", source);
   for (int k = 0; k < kMountTermCount; ++k) {
     const std::string key = std::string(mount_term_name(static_cast<MountTerm>(k))) + "_deg";
@@ -95,6 +138,28 @@ CampaignConfig campaign_config_from_json(const json& j, const std::string& sourc
     for (const auto& tj : j["targets"])
       c.targets.push_back({num(tj, "az_deg", 0, source), num(tj, "range_m", 10000, source),
                            num(tj, "dh_m", 0, source)});
+  }
+  if (j.contains("stars")) {
+    if (!j["stars"].is_array() || j["stars"].empty())
+      throw InputError(source, 0, 0, "'stars' must be a non-empty array");
+    for (const auto& sj : j["stars"]) {
+      if (!sj.is_object()) throw InputError(source, 0, 0, "'stars' must hold objects");
+      c.stars.push_back({num(sj, "ra_deg", 0, source), num(sj, "dec_deg", 0, source),
+                         num(sj, "pm_ra_mas_yr", 0, source), num(sj, "pm_dec_mas_yr", 0, source),
+                         num(sj, "parallax_mas", 0, source), num(sj, "epoch", 2000.0, source)});
+    }
+    if (j.contains("night_start_utc")) {
+      if (!j["night_start_utc"].is_string())
+        throw InputError(source, 0, 0, "'night_start_utc' must be an ISO 8601 string");
+      c.night_start_utc = j["night_start_utc"].get<std::string>();
+      try {
+        parse_utc(c.night_start_utc);
+      } catch (const InputError& e) {
+        throw InputError(source, 0, 0, std::string("'night_start_utc': ") + e.what());
+      }
+    }
+    c.night_duration_s = num(j, "night_duration_s", c.night_duration_s, source);
+    c.min_star_el_deg = num(j, "min_star_el_deg", c.min_star_el_deg, source);
   }
   c.sightings = static_cast<int>(num(j, "sightings", c.sightings, source));
   c.verification = static_cast<int>(num(j, "verification", c.verification, source));

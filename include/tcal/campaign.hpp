@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "tcal/calibration.hpp"
+#include "tcal/celestial.hpp"
 #include "tcal/coarse.hpp"
 #include "tcal/geodesy.hpp"
 #include "tcal/noise_model.hpp"
@@ -39,13 +40,24 @@ struct CampaignConfig {
   int verification = 20;
   double tilt_deg = 2.5;
   double vehicle_move_m = 300.0;
+  /// Stars as the targets (SPEC 5.3) instead of `targets` when non-empty:
+  /// sighting k at `night_start_utc` + k/count × `night_duration_s`, of the
+  /// first star (from k mod count) above `min_star_el_deg` from the vehicle.
+  /// Their n-frame angles are observed places with the standard atmosphere
+  /// (the same in truth and measurement: refraction errors not simulated).
+  std::vector<Star> stars;
+  std::string night_start_utc = "2026-04-12T12:00:00Z";
+  double night_duration_s = 4 * 3600.0;
+  double min_star_el_deg = 20.0;
   Attitude level_attitude{15.0, 0.12, -0.21};  ///< INS attitude indoors
   double level_encoder_el_deg = 0.0;
   ElectronicLevel level;
 };
 
 /// Reads a campaign description (every key optional, defaults above; the
-/// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°).
+/// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°,
+/// no lever arm). The truth's `lever_arm_i_m` is applied to the true target
+/// directions and, as a known lever arm, to the measured ones.
 /// Throws tcal::InputError naming `source` for keys of the wrong type.
 CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::string& source);
 /// The description in a JSON file, or every default when `path` is empty.
