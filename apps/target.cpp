@@ -51,12 +51,14 @@ void register_target(CLI::App& app, Action& action) {
   auto* at = cmd->add_option("--at", o->at, "time of a celestial sighting, ISO 8601 UTC");
   auto* ra = cmd->add_option("--ra", o->ra, "star's ICRS right ascension, deg");
   auto* dec = cmd->add_option("--dec", o->dec, "star's ICRS declination, deg");
-  auto* pm_ra = cmd->add_option("--pm-ra", o->pm_ra, "star's proper motion in RA (mu_a cos d), mas/yr");
+  auto* pm_ra =
+      cmd->add_option("--pm-ra", o->pm_ra, "star's proper motion in RA (mu_a cos d), mas/yr");
   auto* pm_dec = cmd->add_option("--pm-dec", o->pm_dec, "star's proper motion in Dec, mas/yr");
   auto* plx = cmd->add_option("--parallax", o->parallax, "star's parallax, mas (0: unknown)");
   auto* epoch = cmd->add_option("--epoch", o->epoch, "epoch of the star's position, Julian year")
                     ->capture_default_str();
-  auto* body = cmd->add_option("--body", o->body, "sun, moon, mercury, venus, mars, jupiter, saturn, uranus or neptune");
+  auto* body = cmd->add_option(
+      "--body", o->body, "sun, moon, mercury, venus, mars, jupiter, saturn, uranus or neptune");
   auto* pres = cmd->add_option("--pressure", o->pressure,
                                "pressure at the vehicle, hPa (default: standard atmosphere at its "
                                "height; 0 turns refraction off)");
@@ -64,7 +66,8 @@ void register_target(CLI::App& app, Action& action) {
                                "air temperature, deg C (default: standard atmosphere)");
   auto* hum = cmd->add_option("--humidity", o->humidity, "relative humidity 0-1 (default 0.5)")
                   ->check(CLI::Range(0.0, 1.0));
-  auto* dut1 = cmd->add_option("--dut1", o->dut1, "UT1 - UTC, seconds")->check(CLI::Range(-1.0, 1.0));
+  auto* dut1 =
+      cmd->add_option("--dut1", o->dut1, "UT1 - UTC, seconds")->check(CLI::Range(-1.0, 1.0));
   auto* in = cmd->add_option("POSITIONS.csv", o->input,
                              "CSV with vehicle and target positions or celestial target columns "
                              "('-' for standard input)");
@@ -72,8 +75,7 @@ void register_target(CLI::App& app, Action& action) {
       "--attitude", o->attitude,
       "INS attitude H,P,R (deg) for the lever arm: with --from/--to, or for a CSV without "
       "the ins_* attitude columns");
-  for (auto* opt : {from, to, at})
-    in->excludes(opt);
+  for (auto* opt : {from, to, at}) in->excludes(opt);
   to->needs(from);
   to->excludes(at);
   at->needs(from);

@@ -74,9 +74,9 @@ Context make_context(const ObservingConditions& c) {
   Context ctx;
   double eo = 0;
   const int st = eraApco13(c.utc.jd1, c.utc.jd2, c.dut1_s, deg_to_rad(c.site.lon_deg),
-                           deg_to_rad(c.site.lat_deg), c.site.h_m, 0.0, 0.0,
-                           c.weather.pressure_hpa, c.weather.temperature_c,
-                           c.weather.relative_humidity, c.wavelength_um, &ctx.astrom, &eo);
+                           deg_to_rad(c.site.lat_deg), c.site.h_m, 0.0, 0.0, c.weather.pressure_hpa,
+                           c.weather.temperature_c, c.weather.relative_humidity, c.wavelength_um,
+                           &ctx.astrom, &eo);
   if (st < 0) throw InputError("time outside what ERFA accepts (eraApco13: unacceptable date)");
   ctx.dubious_year = st == 1;
   double tai1 = 0, tai2 = 0;
@@ -86,7 +86,9 @@ Context make_context(const ObservingConditions& c) {
   return ctx;
 }
 
-Eigen::Vector3d vec(const double v[3]) { return {v[0], v[1], v[2]}; }
+Eigen::Vector3d vec(const double v[3]) {
+  return {v[0], v[1], v[2]};
+}
 
 /// BCRS position (au) of a body at TT = tt1 + tt2 − dt_days.
 Eigen::Vector3d body_bcrs_au(Body b, double tt1, double tt2, double dt_days) {
@@ -106,8 +108,9 @@ Eigen::Vector3d body_bcrs_au(Body b, double tt1, double tt2, double dt_days) {
     default: {
       const int np = b == Body::mercury ? 1
                      : b == Body::venus ? 2
-                     : b == Body::mars  ? 4
-                                        : 5 + (static_cast<int>(b) - static_cast<int>(Body::jupiter));
+                     : b == Body::mars
+                         ? 4
+                         : 5 + (static_cast<int>(b) - static_cast<int>(Body::jupiter));
       double pv[2][3];
       if (eraPlan94(tt1, t2, np, pv) < 0) throw InputError("ERFA's eraPlan94 refused the planet");
       // plan94 is referred to the mean equator and equinox of J2000 (the
@@ -174,13 +177,20 @@ UtcTime parse_utc(std::string_view text) {
   UtcTime t;
   const int st = eraDtf2d("UTC", year, month, day, hour, minute, sec, &t.jd1, &t.jd2);
   switch (st) {
-    case -1: bad_time(text, "bad year");
-    case -2: bad_time(text, "bad month");
-    case -3: bad_time(text, "bad day of the month");
-    case -4: bad_time(text, "bad hour");
-    case -5: bad_time(text, "bad minute");
-    case -6: bad_time(text, "bad second");
-    default: break;
+    case -1:
+      bad_time(text, "bad year");
+    case -2:
+      bad_time(text, "bad month");
+    case -3:
+      bad_time(text, "bad day of the month");
+    case -4:
+      bad_time(text, "bad hour");
+    case -5:
+      bad_time(text, "bad minute");
+    case -6:
+      bad_time(text, "bad second");
+    default:
+      break;
   }
   if (st >= 2) bad_time(text, "second 60 is only valid at the end of a day with a leap second");
   return t;
@@ -201,13 +211,13 @@ Weather standard_atmosphere(double h_m) {
 Body parse_body(std::string_view name) {
   std::string n(name);
   while (!n.empty() && (n.back() == ' ' || n.back() == '\t')) n.pop_back();
-  n.erase(0, n.find_first_not_of(" \t") == std::string::npos ? n.size()
-                                                              : n.find_first_not_of(" \t"));
+  n.erase(0,
+          n.find_first_not_of(" \t") == std::string::npos ? n.size() : n.find_first_not_of(" \t"));
   std::transform(n.begin(), n.end(), n.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  constexpr std::array<Body, 9> all{Body::sun,     Body::moon,   Body::mercury,
-                                    Body::venus,   Body::mars,   Body::jupiter,
-                                    Body::saturn,  Body::uranus, Body::neptune};
+  constexpr std::array<Body, 9> all{Body::sun,    Body::moon,   Body::mercury,
+                                    Body::venus,  Body::mars,   Body::jupiter,
+                                    Body::saturn, Body::uranus, Body::neptune};
   for (const Body b : all)
     if (n == to_string(b)) return b;
   throw InputError("unknown body " + quoted(name) +
@@ -216,15 +226,24 @@ Body parse_body(std::string_view name) {
 
 const char* to_string(Body b) {
   switch (b) {
-    case Body::sun: return "sun";
-    case Body::moon: return "moon";
-    case Body::mercury: return "mercury";
-    case Body::venus: return "venus";
-    case Body::mars: return "mars";
-    case Body::jupiter: return "jupiter";
-    case Body::saturn: return "saturn";
-    case Body::uranus: return "uranus";
-    case Body::neptune: return "neptune";
+    case Body::sun:
+      return "sun";
+    case Body::moon:
+      return "moon";
+    case Body::mercury:
+      return "mercury";
+    case Body::venus:
+      return "venus";
+    case Body::mars:
+      return "mars";
+    case Body::jupiter:
+      return "jupiter";
+    case Body::saturn:
+      return "saturn";
+    case Body::uranus:
+      return "uranus";
+    case Body::neptune:
+      return "neptune";
   }
   return "?";
 }
@@ -253,8 +272,8 @@ ObservedPlace observe_star(const Star& star, const ObservingConditions& c) {
     double e1 = 0, e2 = 0;
     eraEpj2jd(star.epoch_jyear, &e1, &e2);
     double r2 = 0, d2 = 0, pr2 = 0, pd2 = 0, px2 = 0, rv2 = 0;
-    const int st = eraPmsafe(rc, dc, pr, pd, px, rv, e1, e2, ERFA_DJ00, 0.0, &r2, &d2, &pr2, &pd2,
-                             &px2, &rv2);
+    const int st =
+        eraPmsafe(rc, dc, pr, pd, px, rv, e1, e2, ERFA_DJ00, 0.0, &r2, &d2, &pr2, &pd2, &px2, &rv2);
     if (st < 0 || (st & 2))
       throw InputError("the star's space motion cannot be propagated (eraPmsafe status " +
                        std::to_string(st) + ")");
@@ -264,11 +283,11 @@ ObservedPlace observe_star(const Star& star, const ObservingConditions& c) {
     px = px2;
   }
   double aob = 0, zob = 0, hob = 0, dob = 0, rob = 0, eo = 0;
-  const int st = eraAtco13(rc, dc, pr, pd, px, rv, c.utc.jd1, c.utc.jd2, c.dut1_s,
-                           deg_to_rad(c.site.lon_deg), deg_to_rad(c.site.lat_deg), c.site.h_m,
-                           0.0, 0.0, c.weather.pressure_hpa, c.weather.temperature_c,
-                           c.weather.relative_humidity, c.wavelength_um, &aob, &zob, &hob, &dob,
-                           &rob, &eo);
+  const int st =
+      eraAtco13(rc, dc, pr, pd, px, rv, c.utc.jd1, c.utc.jd2, c.dut1_s, deg_to_rad(c.site.lon_deg),
+                deg_to_rad(c.site.lat_deg), c.site.h_m, 0.0, 0.0, c.weather.pressure_hpa,
+                c.weather.temperature_c, c.weather.relative_humidity, c.wavelength_um, &aob, &zob,
+                &hob, &dob, &rob, &eo);
   if (st < 0) throw InputError("time outside what ERFA accepts (eraAtco13: unacceptable date)");
   ObservedPlace out;
   out.az_deg = wrap_0_360_deg(rad_to_deg(aob));

@@ -56,13 +56,13 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
   const bool has_attitude = heading_ || pitch_ || roll_;
   if (req_.attitude || has_attitude)
-    for (const auto& [col, name] : {std::pair{heading_, "ins_heading_deg"},
-                                    std::pair{pitch_, "ins_pitch_deg"},
-                                    std::pair{roll_, "ins_roll_deg"}})
+    for (const auto& [col, name] :
+         {std::pair{heading_, "ins_heading_deg"}, std::pair{pitch_, "ins_pitch_deg"},
+          std::pair{roll_, "ins_roll_deg"}})
       if (!col) header_error(std::string("missing column '") + name + "'");
   if (enc_az_.has_value() != enc_el_.has_value())
-    header_error(std::string("missing column '") +
-                 (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") + "'");
+    header_error(std::string("missing column '") + (enc_az_ ? "encoder_el_deg" : "encoder_az_deg") +
+                 "'");
   if (req_.encoder && !enc_az_) header_error("missing columns 'encoder_az_deg', 'encoder_el_deg'");
   if (tgt_az_.has_value() != tgt_el_.has_value())
     header_error(std::string("missing column '") + (tgt_az_ ? "target_el_deg" : "target_az_deg") +
@@ -84,7 +84,8 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
       header_error(std::string("column '") + name + "' needs 'target_ra_deg', 'target_dec_deg'");
   if (ra_ || body_) {
     const char* what = ra_ ? "'target_ra_deg'" : "'target_body'";
-    if (!time_) header_error(std::string("celestial targets (") + what + ") need column 'time_utc'");
+    if (!time_)
+      header_error(std::string("celestial targets (") + what + ") need column 'time_utc'");
     if (nveh != 3)
       header_error(std::string("celestial targets (") + what +
                    ") need the vehicle position columns 'vehicle_lat_deg', 'vehicle_lon_deg', "
@@ -95,10 +96,9 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
         "a lever arm needs the INS attitude: columns 'ins_heading_deg', 'ins_pitch_deg', "
         "'ins_roll_deg' (or tcal target --attitude)");
   if (req_.target && !has_target())
-    header_error(
-        std::string("no target columns: give ") +
-        (req_.angle_targets ? "'target_az_deg', 'target_el_deg', " : "") +
-        "the six position columns, 'target_ra_deg', 'target_dec_deg' or 'target_body'");
+    header_error(std::string("no target columns: give ") +
+                 (req_.angle_targets ? "'target_az_deg', 'target_el_deg', " : "") +
+                 "the six position columns, 'target_ra_deg', 'target_dec_deg' or 'target_body'");
 }
 
 Sighting SightingParser::parse(const CsvRow& row) const {
@@ -172,8 +172,9 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   parse_celestial(row, s);
   if (req_.target && !s.target_n) {
     const std::size_t at = tgt_az_ ? *tgt_az_ : pos_[3] ? *pos_[3] : ra_ ? *ra_ : *body_;
-    r_.fail(row, at, pos_[3] && !tgt_az_ && !ra_ && !body_ ? "the target position is empty"
-                                                           : "the row gives no target");
+    r_.fail(row, at,
+            pos_[3] && !tgt_az_ && !ra_ && !body_ ? "the target position is empty"
+                                                  : "the row gives no target");
   }
   return s;
 }
@@ -193,8 +194,7 @@ void SightingParser::parse_celestial(const CsvRow& row, Sighting& s) const {
   if (!s.vehicle_position) r_.fail(row, *pos_[0], "a celestial target needs the vehicle position");
   if (row.fields[*time_].empty()) r_.fail(row, *time_, "a celestial target needs 'time_utc'");
 
-  auto optional_in = [&](const std::optional<std::size_t>& col, double lo, double hi,
-                         double dflt) {
+  auto optional_in = [&](const std::optional<std::size_t>& col, double lo, double hi, double dflt) {
     if (!col) return dflt;
     const auto v = r_.optional_number(row, *col);
     if (!v) return dflt;

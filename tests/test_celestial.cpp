@@ -1,5 +1,3 @@
-#include "tcal/celestial.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +11,7 @@
 #include <vector>
 
 #include "tcal/angle.hpp"
+#include "tcal/celestial.hpp"
 #include "tcal/error.hpp"
 #include "test_support.hpp"
 
@@ -51,8 +50,7 @@ std::vector<AzElDeg> astropy_azel(const std::vector<Case>& cases) {
   char buf[512];
   while (std::fgets(buf, sizeof buf, p)) {
     AzElDeg a{NAN, NAN};
-    if (std::sscanf(buf, "%lf %lf", &a.az_deg, &a.el_deg) != 2)
-      ADD_FAILURE() << "astropy: " << buf;
+    if (std::sscanf(buf, "%lf %lf", &a.az_deg, &a.el_deg) != 2) ADD_FAILURE() << "astropy: " << buf;
     out.push_back(a);
   }
   pclose(p);
@@ -189,7 +187,7 @@ TEST(Celestial, StarsAgreeWithAstropy) {
   }
   // Stars with the largest space motions and parallaxes (Hipparcos values).
   const Star famous[] = {
-      {269.45207511, 4.69339088, -798.58, 10328.12, 548.31, 1991.25},  // Barnard's star
+      {269.45207511, 4.69339088, -798.58, 10328.12, 548.31, 1991.25},   // Barnard's star
       {101.28715533, -16.71611586, -546.01, -1223.07, 379.21, 2000.0},  // Sirius
       {316.72474900, 38.74941400, 4164.0, 3249.0, 286.0, 2000.0},       // 61 Cygni A
       {37.95456067, 89.26410897, 44.48, -11.85, 7.54, 2000.0},          // Polaris
@@ -319,9 +317,8 @@ TEST(Celestial, RefractionRaisesByAboutAnArcminuteAt45Degrees) {
   c.site = {30.0, 0.0, 0.0};
   const Star s{0.0, 0.0};
   for (int m = 0; m < 24 * 60; m += 2) {
-    c.utc = parse_utc("2024-06-01T" + std::string(m / 60 < 10 ? "0" : "") +
-                      std::to_string(m / 60) + ":" + (m % 60 < 10 ? "0" : "") +
-                      std::to_string(m % 60) + ":00Z");
+    c.utc = parse_utc("2024-06-01T" + std::string(m / 60 < 10 ? "0" : "") + std::to_string(m / 60) +
+                      ":" + (m % 60 < 10 ? "0" : "") + std::to_string(m % 60) + ":00Z");
     if (std::abs(observe_star(s, c).el_deg - 45.0) < 0.3) break;
   }
   const double geometric = observe_star(s, c).el_deg;

@@ -1,5 +1,3 @@
-#include "tcal/lever_arm.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +5,7 @@
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
+#include "tcal/lever_arm.hpp"
 #include "test_support.hpp"
 
 using namespace tcal;
@@ -15,8 +14,8 @@ namespace {
 /// Geocentric (ECEF) coordinates of `p` from GeographicLib's CartConvert.
 Eigen::Vector3d cartconvert_ecef(const GeodeticPosition& p) {
   char cmd[512];
-  std::snprintf(cmd, sizeof cmd, "echo '%.15g %.15g %.15g' | %s -p 9", p.lat_deg, p.lon_deg,
-                p.h_m, TCAL_CARTCONVERT);
+  std::snprintf(cmd, sizeof cmd, "echo '%.15g %.15g %.15g' | %s -p 9", p.lat_deg, p.lon_deg, p.h_m,
+                TCAL_CARTCONVERT);
   FILE* f = popen(cmd, "r");
   EXPECT_NE(f, nullptr);
   Eigen::Vector3d v = Eigen::Vector3d::Constant(NAN);
@@ -78,8 +77,8 @@ TEST(LeverArm, AgreesWithAnEcefDerivationFrom200m) {
     EXPECT_NEAR(t.range_m, d_enu.norm(), 1e-6);
     // The arm matters: without it the direction is off by about |arm|/range.
     const TargetAngles plain = target_angles(veh, tgt);
-    const double shift = angle_between_deg(direction_from_azel(plain.azel()),
-                                           direction_from_azel(t.azel()));
+    const double shift =
+        angle_between_deg(direction_from_azel(plain.azel()), direction_from_azel(t.azel()));
     EXPECT_GT(shift, 0.02 * rad_to_deg(lever.norm() / range));
   }
 }

@@ -1,5 +1,3 @@
-#include "tcal/sightings.hpp"
-
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -7,6 +5,7 @@
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/lever_arm.hpp"
+#include "tcal/sightings.hpp"
 
 using namespace tcal;
 
@@ -39,19 +38,19 @@ ObservingConditions at(const char* time, GeodeticPosition site) {
 }  // namespace
 
 TEST(Sightings, StarsBodiesPositionsAndAnglesShareAFile) {
-  const auto s = read(
-      kHeader +
-      // a star with everything given
-      "vega,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,200.94,130.23,"
-      "2000,,950,12,0.4,1.5,0.3\n"
-      // a star with no weather: the standard atmosphere at 300 m, 4 µm
-      "vega0,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,,,,,\n"
-      // pressure 0: no refraction
-      "vega_geo,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,0,,,,\n"
-      // a body
-      "moon,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,,,,,,Moon,,,,,\n"
-      // a surveyed target
-      "mast,,10,0,0,45,7,300,45.01,7,350,,,,,,,,,,,\n");
+  const auto s =
+      read(kHeader +
+           // a star with everything given
+           "vega,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,200.94,130.23,"
+           "2000,,950,12,0.4,1.5,0.3\n"
+           // a star with no weather: the standard atmosphere at 300 m, 4 µm
+           "vega0,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,,,,,\n"
+           // pressure 0: no refraction
+           "vega_geo,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,279.23473479,38.78368896,,,,,0,,,,\n"
+           // a body
+           "moon,2024-08-01T21:00:00Z,10,0,0,45,7,300,,,,,,,,,Moon,,,,,\n"
+           // a surveyed target
+           "mast,,10,0,0,45,7,300,45.01,7,350,,,,,,,,,,,\n");
   ASSERT_EQ(s.size(), 5u);
   const GeodeticPosition site{45, 7, 300};
   ObservingConditions c = at("2024-08-01T21:00:00Z", site);
@@ -119,8 +118,9 @@ TEST(Sightings, LeverArmIsAppliedToPositionTargets) {
 }
 
 TEST(Sightings, CelestialErrorsNameLineAndColumn) {
-  const std::string veh = "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,"
-                          "vehicle_lon_deg,vehicle_h_m";
+  const std::string veh =
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,"
+      "vehicle_lon_deg,vehicle_h_m";
   EXPECT_EQ(error_of(veh + ",target_body\n0,0,0,45,7,0,sun\n"),
             "c.csv:1: celestial targets ('target_body') need column 'time_utc'");
   EXPECT_EQ(error_of("time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_ra_deg,"
@@ -129,12 +129,19 @@ TEST(Sightings, CelestialErrorsNameLineAndColumn) {
             "'vehicle_lat_deg', 'vehicle_lon_deg', 'vehicle_h_m'");
   EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg\n0,0,0,45,7,0,2024-01-01T00:00Z,1\n"),
             "c.csv:1: missing column 'target_dec_deg'");
-  EXPECT_EQ(error_of(veh + ",time_utc,target_body,target_epoch\n0,0,0,45,7,0,2024-01-01T00:00Z,sun,2000\n"),
-            "c.csv:1: column 'target_epoch' needs 'target_ra_deg', 'target_dec_deg'");
+  EXPECT_EQ(
+      error_of(veh +
+               ",time_utc,target_body,target_epoch\n0,0,0,45,7,0,2024-01-01T00:00Z,sun,2000\n"),
+      "c.csv:1: column 'target_epoch' needs 'target_ra_deg', 'target_dec_deg'");
   const std::string h = veh + ",time_utc,target_body,relative_humidity\n";
-  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,,sun,\n"), "c.csv:2:14: a celestial target needs 'time_utc'");
-  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01 25:00,sun,\n").rfind("c.csv:2:14: time '2024-01-01 25:00': bad hour", 0), 0u);
-  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00Z,pluto,\n").rfind("c.csv:2:32: unknown body 'pluto'", 0), 0u);
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,,sun,\n"),
+            "c.csv:2:14: a celestial target needs 'time_utc'");
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01 25:00,sun,\n")
+                .rfind("c.csv:2:14: time '2024-01-01 25:00': bad hour", 0),
+            0u);
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00Z,pluto,\n")
+                .rfind("c.csv:2:32: unknown body 'pluto'", 0),
+            0u);
   EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00Z,sun,50\n"),
             "c.csv:2:36: column 'relative_humidity': 50.000000 is outside [0, 1]");
   EXPECT_EQ(error_of(h + "0,0,0,,,,2024-01-01T01:00Z,sun,\n"),
@@ -142,10 +149,12 @@ TEST(Sightings, CelestialErrorsNameLineAndColumn) {
   EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg,target_body\n"
                            "0,0,0,45,7,0,2024-01-01T01:00Z,1,2,sun\n"),
             "c.csv:2:36: both a star (target_ra_deg) and a body are given");
-  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,1,\n"),
-            "c.csv:2:34: half of the target RA/Dec pair is empty");
-  EXPECT_EQ(error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,,\n"),
-            "c.csv:2:32: the row gives no target");
+  EXPECT_EQ(
+      error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,1,\n"),
+      "c.csv:2:34: half of the target RA/Dec pair is empty");
+  EXPECT_EQ(
+      error_of(veh + ",time_utc,target_ra_deg,target_dec_deg\n0,0,0,45,7,0,2024-01-01T01:00Z,,\n"),
+      "c.csv:2:32: the row gives no target");
 }
 
 TEST(Sightings, DubiousYearsAreCounted) {

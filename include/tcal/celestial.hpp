@@ -79,8 +79,8 @@ struct Star {
   double dec_deg = 0.0;
   double pm_ra_cosdec_mas_yr = 0.0;  ///< μα cos δ
   double pm_dec_mas_yr = 0.0;
-  double parallax_mas = 0.0;         ///< ≥ 0; 0 = unknown (far away)
-  double epoch_jyear = 2000.0;       ///< epoch of the position (Gaia DR3: 2016.0)
+  double parallax_mas = 0.0;    ///< ≥ 0; 0 = unknown (far away)
+  double epoch_jyear = 2000.0;  ///< epoch of the position (Gaia DR3: 2016.0)
 };
 
 /// The solar-system bodies ERFA has ephemerides for.
