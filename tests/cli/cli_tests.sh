@@ -270,5 +270,34 @@ case_lever_arm_in_every_verb() {
   expect_err "--lever-arm: needs the INS attitude"
 }
 
+case_stars_through_guide_display_and_simulate() {
+  # guide on star rows, the commands as encoder readings, display: zero error.
+  cat > cal.json <<'J'
+{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[0.99980379,0.01900001,-0.00563539],[-0.01898740,0.99980934,0.00227101],[0.00567753,-0.00216355,0.99998154]]}
+J
+  /usr/bin/python3 - <<'P'
+import json, numpy as np
+c = json.load(open("cal.json")); m = np.array(c["T_i_t"]); u, s, vt = np.linalg.svd(m)
+c["T_i_t"] = (u @ vt).tolist(); json.dump(c, open("cal.json", "w"))
+P
+  printf 'id,time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_ra_deg,target_dec_deg,target_body\n' > s.csv
+  printf 'vega,2024-08-01T21:00:00Z,10,1,-1,45,7,300,279.23473479,38.78368896,\n' >> s.csv
+  printf 'jup,2024-08-02T03:00:00Z,200,-1,2,45,7,300,,,jupiter\n' >> s.csv
+  expect_exit 0 "$TCAL" guide -c cal.json s.csv -o g.csv
+  awk -F, 'NR == 1 { sub(/command_az_deg,command_el_deg/, "encoder_az_deg,encoder_el_deg") } { print }' g.csv > e.csv
+  expect_exit 0 "$TCAL" display -c cal.json e.csv -o d.csv
+  for r in 1 2; do near "$(col d.csv error_deg "$r")" 0 1e-8; done
+  # A simulated night on stars verifies with its truth.
+  cat > night.json <<'J'
+{"seed": 3, "sightings": 16, "verification": 10,
+ "stars": [{"ra_deg": 213.9153, "dec_deg": 19.1824}, {"ra_deg": 279.2347, "dec_deg": 38.7837},
+           {"ra_deg": 79.1723, "dec_deg": 45.9980}, {"ra_deg": 165.9320, "dec_deg": 61.7510}],
+ "night_start_utc": "2026-04-12T12:00:00Z", "night_duration_s": 21600}
+J
+  expect_exit 0 "$TCAL" simulate --config night.json -o sim
+  head -1 sim/sightings.csv | grep -q "target_az_deg,target_el_deg" || fail "star drive columns"
+  expect_exit 0 "$TCAL" verify -c sim/truth.json sim/verify.csv --fov 1
+}
+
 "case_$case_name"
 echo "ok: $case_name"
