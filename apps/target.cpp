@@ -49,21 +49,29 @@ void register_target(CLI::App& app, Action& action) {
   auto* from = cmd->add_option("--from", o->from, "vehicle LAT,LON,H (deg, deg, m ellipsoidal)");
   auto* to = cmd->add_option("--to", o->to, "target LAT,LON,H (deg, deg, m ellipsoidal)");
   auto* at = cmd->add_option("--at", o->at, "time of a celestial sighting, ISO 8601 UTC");
-  auto* ra = cmd->add_option("--ra", o->ra, "star's ICRS right ascension, deg");
-  auto* dec = cmd->add_option("--dec", o->dec, "star's ICRS declination, deg");
+  auto* ra = cmd->add_option("--ra", o->ra, "star's ICRS right ascension, deg")
+                 ->check(CLI::Range(-360.0, 720.0));
+  auto* dec = cmd->add_option("--dec", o->dec, "star's ICRS declination, deg")
+                  ->check(CLI::Range(-90.0, 90.0));
   auto* pm_ra =
-      cmd->add_option("--pm-ra", o->pm_ra, "star's proper motion in RA (mu_a cos d), mas/yr");
-  auto* pm_dec = cmd->add_option("--pm-dec", o->pm_dec, "star's proper motion in Dec, mas/yr");
-  auto* plx = cmd->add_option("--parallax", o->parallax, "star's parallax, mas (0: unknown)");
+      cmd->add_option("--pm-ra", o->pm_ra, "star's proper motion in RA (mu_a cos d), mas/yr")
+          ->check(CLI::Range(-1e5, 1e5));
+  auto* pm_dec = cmd->add_option("--pm-dec", o->pm_dec, "star's proper motion in Dec, mas/yr")
+                     ->check(CLI::Range(-1e5, 1e5));
+  auto* plx = cmd->add_option("--parallax", o->parallax, "star's parallax, mas (0: unknown)")
+                  ->check(CLI::Range(0.0, 1000.0));
   auto* epoch = cmd->add_option("--epoch", o->epoch, "epoch of the star's position, Julian year")
+                    ->check(CLI::Range(1000.0, 3000.0))
                     ->capture_default_str();
   auto* body = cmd->add_option(
       "--body", o->body, "sun, moon, mercury, venus, mars, jupiter, saturn, uranus or neptune");
   auto* pres = cmd->add_option("--pressure", o->pressure,
                                "pressure at the vehicle, hPa (default: standard atmosphere at its "
-                               "height; 0 turns refraction off)");
+                               "height; 0 turns refraction off)")
+                   ->check(CLI::Range(0.0, 2000.0));
   auto* temp = cmd->add_option("--temperature", o->temperature,
-                               "air temperature, deg C (default: standard atmosphere)");
+                               "air temperature, deg C (default: standard atmosphere)")
+                   ->check(CLI::Range(-100.0, 80.0));
   auto* hum = cmd->add_option("--humidity", o->humidity, "relative humidity 0-1 (default 0.5)")
                   ->check(CLI::Range(0.0, 1.0));
   auto* dut1 =

@@ -8,6 +8,7 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
@@ -44,10 +45,16 @@ bool digits(std::string_view s, std::size_t& pos, std::size_t n, int& out) {
   return true;
 }
 
+std::string shortest(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
 void check_range(double v, double lo, double hi, const char* what) {
   if (!std::isfinite(v) || v < lo || v > hi)
-    throw InputError(std::string(what) + " must be within [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "], got " + std::to_string(v));
+    throw InputError(std::string(what) + " must be within [" + shortest(lo) + ", " +
+                     shortest(hi) + "], got " + shortest(v));
 }
 
 void validate(const ObservingConditions& c) {
