@@ -110,7 +110,10 @@ struct ObservedPlace {
 /// Accuracy: that of the IAU 2006/2000A models and the catalogue; the
 /// refraction model agrees with ray tracing to 62 mas worst case at zenith
 /// distances ≤ 75° (ERFA's eraRefco notes), the real atmosphere much less so.
-/// Agreement with astropy: see tests/test_celestial.cpp and docs.
+/// Agreement with astropy 5.2's AltAz (tests/test_celestial.cpp): ≤ 0.0009″
+/// with parallax, with or without refraction; ≤ 0.005″ for stars without a
+/// parallax but with proper motions of arcseconds per year (astropy gives
+/// them eraPmsafe's made-up distance; docs/night-calibration.md).
 ObservedPlace observe_star(const Star& star, const ObservingConditions& c);
 
 /// Observed place of the Sun, the Moon or a planet, topocentric, built as
@@ -123,8 +126,12 @@ ObservedPlace observe_star(const Star& star, const ObservingConditions& c);
 /// motion 0, refraction). Ephemerides: `eraEpv00` (Earth, Sun), `eraMoon98`
 /// (Moon, geocentric GCRS), `eraPlan94` (planets, heliocentric, mean J2000
 /// frame, rotated to ICRS by the frame bias of `eraBp06`), all evaluated in
-/// TT as `eraApco13` does. Accuracy is the ephemerides': Sun ≈ 0.01″, Moon
-/// 2.9″ RMS / 18″ worst (Meeus), planets 1–80″ (plan94 notes).
+/// TT as `eraApco13` does (TDB − TT ≤ 1.7 ms: ≤ 1 mas for the Moon).
+/// Accuracy is the ephemerides': Sun ≈ 0.01″, Moon 2.9″ RMS / 18″ worst
+/// (Meeus), planets 1–80″ (plan94 notes). Agreement with astropy's
+/// get_body + AltAz (the same ephemerides): ≤ 0.0009″ for the Moon and the
+/// planets (with the frame bias applied on both sides), ≤ 0.02″ for the Sun,
+/// whose own light astropy deflects by the Sun and tcal does not.
 ObservedPlace observe_body(Body body, const ObservingConditions& c);
 
 }  // namespace tcal
