@@ -1,6 +1,7 @@
 #include "cli_common.hpp"
 
-#include <cmath>
+#include <fmt/format.h>
+
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -9,15 +10,15 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/celestial.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
+#include "tcal/number.hpp"
 #include "tcal/sightings.hpp"
 
 namespace tcal::cli {
 
 std::unique_ptr<std::istream> open_input(const std::string& path) {
-  auto f = std::make_unique<std::ifstream>(path, std::ios::binary);
-  if (!*f) throw InputError(path, 0, 0, "cannot open file");
-  return f;
+  return std::make_unique<std::ifstream>(open_input_file(path));
 }
 
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
@@ -51,7 +52,17 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
   std::vector<std::string> values(added.size()), fields;
   while (reader.next(row)) {
     std::fill(values.begin(), values.end(), std::string());
-    compute(row, values);
+    // A model that fails on one row (an unreachable direction) or an error
+    // raised without a place is located at that row: a stream of a million
+    // rows must say which one.
+    try {
+      compute(row, values);
+    } catch (const ModelError& e) {
+      throw ModelError(fmt::format("{}:{}: {}", reader.source(), row.line, e.what()));
+    } catch (const InputError& e) {
+      if (e.line() != 0) throw;
+      throw InputError(reader.source(), row.line, 0, e.what());
+    }
     fields = std::move(row.fields);
     fields.resize(header.size());
     for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);
@@ -62,11 +73,55 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
   out.commit();
 }
 
+namespace {
+
+std::string bound(double v) {
+  return fmt::format("{:g}", v);
+}
+
+CLI::Validator number_check(double lo, double hi, bool open_low) {
+  const std::string range = fmt::format("{}{}, {}]", open_low ? "(" : "[", bound(lo), bound(hi));
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const ParsedNumber p = parse_number(text);
+        if (p.status != NumberStatus::ok) return "'" + text + "' " + describe(p.status);
+        if (p.value < lo || p.value > hi || (open_low && p.value == lo))
+          return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "NUMBER in " + range);
+}
+
+}  // namespace
+
+CLI::Validator finite_in(double lo, double hi) {
+  return number_check(lo, hi, false);
+}
+
+CLI::Validator positive_up_to(double hi) {
+  return number_check(0.0, hi, true);
+}
+
+CLI::Validator whole_in(std::int64_t lo, std::int64_t hi) {
+  const std::string range = fmt::format("[{}, {}]", lo, hi);
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        const ParsedInteger p = parse_integer(text);
+        if (p.status != NumberStatus::ok)
+          return "'" + text + "' " +
+                 (p.status == NumberStatus::not_a_number ? std::string("is not a whole number")
+                                                         : describe(p.status));
+        if (p.value < lo || p.value > hi) return "'" + text + "' is outside " + range;
+        return {};
+      },
+      "INTEGER in " + range);
+}
+
 void add_refraction_option(CLI::App& cmd, double& k) {
   cmd.add_option("--refraction-k", k,
                  "terrestrial refraction coefficient for targets given by positions "
                  "(0 = off, ~0.13 by day)")
-      ->check(CLI::Range(-1.0, 1.0));
+      ->check(finite_in(-1.0, 1.0));
 }
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag, int n,
@@ -74,20 +129,17 @@ std::vector<double> parse_numbers(const std::string& text, const std::string& fl
   std::vector<double> v;
   std::istringstream ss(text);
   std::string part;
-  const std::string usage = flag + ": expected " + expected + " (" + std::to_string(n) +
-                            " numbers separated by commas)";
+  const std::string usage =
+      flag + ": expected " + expected + " (" + std::to_string(n) + " numbers separated by commas)";
   while (std::getline(ss, part, ',')) {
     if (static_cast<int>(v.size()) == n) throw InputError(usage);
-    std::size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || part.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(x))
-      throw InputError(flag + ": '" + part + "' is not a number");
-    v.push_back(x);
+    // The one number syntax of tcal/number.hpp, no blanks: "1, 2,3",
+    // "0x1,2,3" and "1,2,3," are refused.
+    const ParsedNumber p = parse_number(part);
+    if (p.status == NumberStatus::empty) throw InputError(usage);
+    if (p.status != NumberStatus::ok)
+      throw InputError(flag + ": '" + part + "' " + describe(p.status));
+    v.push_back(p.value);
   }
   if (static_cast<int>(v.size()) != n || (!text.empty() && text.back() == ','))
     throw InputError(usage);
@@ -115,7 +167,7 @@ void add_wavelength_option(CLI::App& cmd, double& wavelength_um) {
   cmd.add_option("--wavelength-um", wavelength_um,
                  "wavelength for the refraction of stars and bodies, micrometres (a "
                  "wavelength_um cell wins; >= 100 selects ERFA's radio model)")
-      ->check(CLI::Range(0.1, 1e6))
+      ->check(finite_in(0.1, 1e6))
       ->capture_default_str();
 }
 
@@ -124,17 +176,14 @@ void warn_dubious_time(std::size_t rows) {
 }
 
 std::ostream& report_stream(const std::optional<std::string>& output) {
-  return output ? std::cout : std::cerr;
+  return output && *output != "-" ? std::cout : std::cerr;
 }
 
 void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
                       std::ostream& report) {
-  if (output) {
-    write_calibration(cal, *output);
-    report << "wrote " << *output << "\n";
-  } else {
-    std::cout << calibration_to_json(cal);
-  }
+  // One path for every destination ("-", a device, a file): OutputFile.
+  write_file_atomically(output.value_or("-"), calibration_to_json(cal));
+  if (output && *output != "-") report << "wrote " << *output << "\n";
 }
 
 void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,

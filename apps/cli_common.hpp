@@ -2,6 +2,7 @@
 // Shared plumbing of the tcal verbs: input files, CSV row filters, exit codes.
 #include <CLI/CLI.hpp>
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -27,6 +28,7 @@ void register_target(CLI::App& app, Action& action);
 void register_verify(CLI::App& app, Action& action);
 void register_simulate(CLI::App& app, Action& action);
 void register_study(CLI::App& app, Action& action);
+void register_sightings(CLI::App& app, Action& action);
 
 /// Opens a file for reading; throws InputError.
 std::unique_ptr<std::istream> open_input(const std::string& path);
@@ -48,11 +50,23 @@ std::ostream& report_stream(const std::optional<std::string>& output);
 void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
                       std::ostream& report);
 
+/// CLI11 checks for every numeric flag. The text must be a decimal number
+/// (tcal/number.hpp: no hex, no "1e", no trailing junk), finite (NaN and
+/// inf refused, which CLI::Range lets through) and in range; CLI11 prefixes
+/// the message with the flag ("--fov: ..."), and the command line exits 2.
+/// A number in [lo, hi].
+CLI::Validator finite_in(double lo, double hi);
+/// A number in (0, hi].
+CLI::Validator positive_up_to(double hi);
+/// A decimal integer in [lo, hi] ("2.5", "1e3", "0x10" refused).
+CLI::Validator whole_in(std::int64_t lo, std::int64_t hi);
+
 /// Adds `--refraction-k` to a verb.
 void add_refraction_option(CLI::App& cmd, double& k);
 
-/// Parses `n` comma-separated finite numbers ("X,Y,Z"); throws InputError
-/// naming `flag` and `expected` (e.g. "LAT,LON,H").
+/// Parses `n` comma-separated finite numbers ("X,Y,Z", each in the syntax of
+/// tcal/number.hpp, no blanks); throws InputError naming
+/// `flag` and `expected` (e.g. "LAT,LON,H").
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag, int n,
                                   const std::string& expected);
 

@@ -26,32 +26,34 @@ void register_coarse(CLI::App& app, Action& action) {
       "coarse",
       "coarse calibration (elevation zero, ΔP, ΔR) from electronic-level readings; SPEC section 2");
   cmd->add_option("--level-az0", o->az0, "level reading at azimuth 0, elevation near zero")
-      ->required();
+      ->required()->check(finite_in(-1e6, 1e6));
   cmd->add_option("--level-az180", o->az180, "level reading at azimuth 180, same elevation")
-      ->required();
+      ->required()->check(finite_in(-1e6, 1e6));
   cmd->add_option("--level-az90", o->az90, "level reading at azimuth 90, elevation at true zero")
-      ->required();
-  cmd->add_option("--ins-pitch", o->ins_pitch, "INS pitch during the session, deg")->required();
-  cmd->add_option("--ins-roll", o->ins_roll, "INS roll during the session, deg")->required();
+      ->required()->check(finite_in(-1e6, 1e6));
+  cmd->add_option("--ins-pitch", o->ins_pitch, "INS pitch during the session, deg")->required()
+      ->check(finite_in(-90, 90));
+  cmd->add_option("--ins-roll", o->ins_roll, "INS roll during the session, deg")->required()
+      ->check(finite_in(-90, 90));
   cmd->add_option("--encoder-el", o->encoder_el,
                   "elevation encoder reading at the first two readings, deg")
-      ->capture_default_str();
+      ->capture_default_str()->check(finite_in(-90, 90));
   cmd->add_option("--level-unit", o->unit, "unit of the readings")
       ->check(CLI::IsMember({"deg", "arcsec", "digits"}))
       ->capture_default_str();
   cmd->add_option("--level-digit", o->level.digit_mm_per_m, "one level digit in mm/m")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(100))
       ->capture_default_str();
   cmd->add_option("--level-range", o->level.range_digits, "level display range, ± digits")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(1e6))
       ->capture_default_str();
   cmd->add_option("--heading-tolerance", o->heading_tol,
                   "mounting tolerance of the INS heading against the turntable, deg (sets the "
                   "azimuth search band)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_in(0, 180))
       ->capture_default_str();
   cmd->add_option("--fov", o->fov, "tracker field of view, deg")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_up_to(180))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output,
                   "calibration JSON (default: standard output, report on standard error)");
@@ -66,39 +68,11 @@ void register_coarse(CLI::App& app, Action& action) {
       in.ins_roll_deg = o->ins_roll;
       in.encoder_el_deg = o->encoder_el;
       const CoarseResult r = coarse_calibrate(in);
-      Calibration cal = coarse_calibration(r);
-
-      // Quantisation of a reading is uniform over one digit: σ = q/√12. The
-      // elevation of a horizontal LOS at turntable azimuth A moves by
-      // δα₀ + δP cos A − δR sin A; with δα₀, δP ~ σ/√2 and δR ~ σ the worst
-      // azimuth gives σ·√1.5, and the bound q/2 + q/2 = q.
+      const Calibration cal =
+          coarse_calibration_file(r, in, {o->level, o->unit, o->heading_tol, o->fov}, {"coarse", "", "", ""});
+      const CoarseAccuracy acc = coarse_accuracy(o->level, o->heading_tol, o->fov);
       const double q = o->level.resolution_deg();
-      const double el_sigma = q / std::sqrt(12.0) * std::sqrt(1.5);
-      const double az_band = o->heading_tol + o->fov / 2;
-      nlohmann::json co = {
-          {"alpha0_deg", r.alpha0_deg},
-          {"pitch_t_deg", r.pitch_t_deg},
-          {"roll_t_deg", r.roll_t_deg},
-          {"elevation_index_deg", r.elevation_index_deg},
-          {"encoder_el_deg", o->encoder_el},
-          {"ins_pitch_deg", o->ins_pitch},
-          {"ins_roll_deg", o->ins_roll},
-          {"level_readings_deg", {in.readings.az0_deg, in.readings.az180_deg,
-                                  in.readings.az90_deg}},
-          {"level_unit", o->unit},
-          {"level_digit_mm_per_m", o->level.digit_mm_per_m},
-          {"level_resolution_deg", q},
-          {"small_angle",
-           {{"alpha0_deg", r.alpha0_small_deg},
-            {"pitch_t_deg", r.pitch_t_small_deg},
-            {"roll_t_deg", r.roll_t_small_deg}}},
-          {"heading_calibrated", false},
-          {"azimuth_search_band_deg", az_band},
-          {"elevation_sigma_deg", el_sigma},
-          {"elevation_max_error_deg", q}};
-      cal.extra["coarse"] = co;
-      cal.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
-                                 {"command", "coarse"}};
+      const double el_sigma = acc.elevation_sigma_deg, az_band = acc.azimuth_search_band_deg;
 
       std::ostream& report = report_stream(o->output);
       report << fmt::format(

@@ -1,21 +1,26 @@
 // tcal simulate: a whole calibration campaign from a described truth, to files.
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
+#include <optional>
+#include <vector>
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
+#include "tcal/drive_log.hpp"
+#include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
 namespace {
 
-void write_drive(const std::string& path, const SimulatedDrive& d) {
-  AtomicOutputFile out(path);
+void write_drive(OutputFile& out, const SimulatedDrive& d) {
   CsvWriter w(out.stream());
   // Star drives carry the stars' observed angles (the sightings know no RA/Dec).
   const bool stars = !d.sightings.empty() && !d.sightings.front().target_position;
@@ -43,7 +48,6 @@ void write_drive(const std::string& path, const SimulatedDrive& d) {
     }
     w.write_row(row);
   }
-  out.commit();
 }
 
 }  // namespace
@@ -53,6 +57,8 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<std::string> config;
     std::string out_dir;
     std::optional<unsigned> seed;
+    std::optional<std::string> logs;
+    double latency_s = 0.02;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -61,30 +67,74 @@ void register_simulate(CLI::App& app, Action& action) {
       "from a config JSON (docs/simulate.md)");
   cmd->add_option("--config", o->config, "campaign description (defaults for every key)");
   cmd->add_option("-o,--output-dir", o->out_dir, "folder to write the campaign into")->required();
-  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)");
+  cmd->add_option("--seed", o->seed, "random seed (overrides the config's)")
+      ->check(whole_in(0, std::numeric_limits<std::uint32_t>::max()));
+  cmd->add_option("--logs", o->logs,
+                  "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
+                  "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
+      ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_option("--latency", o->latency_s,
+                  "with --logs: INS time minus turntable time, s (default 0.02)")
+      ->check(finite_in(-1.0, 1.0));
   cmd->callback([o, &action] {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
       const Campaign c = simulate_campaign(cfg, seed);
+      // Never write a campaign that tcal itself would refuse: the level
+      // session must fit the level's display range (coarse checks it).
+      try {
+        coarse_input(cfg, c);
+      } catch (const InputError& e) {
+        throw InputError(
+            o->config.value_or("defaults"), 0, 0,
+            std::string("the simulated level session does not fit the level: ") + e.what());
+      }
       std::filesystem::create_directories(o->out_dir);
       const std::string dir = o->out_dir + "/";
-      write_file_atomically(
-          dir + "level.args",
-          fmt::format("--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
-                      "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
-                      cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1],
-                      c.level_digits[2], c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg));
-      write_drive(dir + "sightings.csv", c.calibration);
-      write_drive(dir + "verify.csv", c.verification);
+      // All or nothing: the four files are written and fsynced as
+      // temporaries, and only when every one succeeded are they renamed over
+      // the old campaign (a failed write leaves the old files as they were).
+      OutputFile level(dir + "level.args"), sightings(dir + "sightings.csv"),
+          verify(dir + "verify.csv"), truth_file(dir + "truth.json");
+      level.stream() << fmt::format(
+          "--level-unit digits --level-digit {} --level-az0 {:.0f} --level-az180 {:.0f} "
+          "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}\n",
+          cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1], c.level_digits[2],
+          c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg);
+      write_drive(sightings, c.calibration);
+      write_drive(verify, c.verification);
       Calibration truth = cfg.truth;
       truth.extra["provenance"] = {{"tool", std::string("tcal ") + kVersion},
                                    {"command", "simulate"},
                                    {"seed", seed},
                                    {"note", "the truth the campaign was simulated from"}};
       truth.extra["noise_model"] = to_json(cfg.noise);
-      write_calibration(truth, dir + "truth.json");
+      truth_file.stream() << calibration_to_json(truth);
+      // The raw logs, when asked for, join the same all-or-nothing commit.
+      std::optional<OutputFile> ins_file, tt_file;
+      std::optional<DriveLogCounts> n;
+      DriveLogConfig d;
+      const std::string ins = dir + (o->logs == "nmea" ? "drive_ins.nmea" : "drive_ins.log");
+      std::vector<OutputFile*> files = {&level, &sightings, &verify, &truth_file};
+      if (o->logs) {
+        d.format = *o->logs == "nmea" ? InsLogFormat::nmea : InsLogFormat::novatel;
+        d.latency_s = o->latency_s;
+        d.seed = seed;
+        ins_file.emplace(ins);
+        tt_file.emplace(dir + "drive_turntable.csv");
+        n = write_drive_logs(d, cfg.truth.T_i_t, ins_file->stream(), tt_file->stream());
+        files.push_back(&*ins_file);
+        files.push_back(&*tt_file);
+      }
+      commit_all(files);
       std::cout << "wrote " << dir << "{level.args, sightings.csv, verify.csv, truth.json}\n";
+      if (n)
+        std::cout << fmt::format(
+            "wrote {} ({} lines, {} dropped, {} corrupt, {} in an outage) and "
+            "{}drive_turntable.csv ({} rows, {} cut short, {} unlocked); latency {} s\n",
+            ins, n->ins_lines, n->ins_dropped, n->ins_corrupt, n->ins_outage, dir, n->tt_rows,
+            n->tt_corrupt, n->tt_unlocked, d.latency_s);
       return 0;
     };
   });

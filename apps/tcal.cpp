@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli_common.hpp"
+#include "tcal/atomic_file.hpp"
 #include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
@@ -15,16 +16,23 @@ int main(int argc, char** argv) {
   for (auto reg : {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
                    tcal::cli::register_display, tcal::cli::register_target,
                    tcal::cli::register_verify, tcal::cli::register_simulate,
-                   tcal::cli::register_study})
+                   tcal::cli::register_study, tcal::cli::register_sightings})
     reg(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // A bad flag is bad input like a bad file: the same "tcal: error:" form.
+    std::cerr << "tcal: error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
   }
   try {
-    return action ? action() : 2;
+    if (!action) return 2;
+    const int rc = action();
+    // Whatever a verb printed must have reached standard output: a full disk
+    // or a closed pipe is a failure (exit 1), not a success.
+    tcal::flush_standard_output();
+    return rc;
   } catch (const tcal::InputError& e) {
     std::cerr << "tcal: error: " << e.what() << "\n";
     return 2;

@@ -1,14 +1,21 @@
 #include "tcal/sightings.hpp"
 
+#include <fmt/format.h>
+
+#include <cmath>
 #include <fstream>
+#include <iostream>
 
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
 
 namespace tcal {
 namespace {
 constexpr const char* kPositionColumns[6] = {"vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
                                              "target_lat_deg",  "target_lon_deg",  "target_h_m"};
+constexpr const char* kRateColumns[3] = {"ins_heading_rate_deg_s", "ins_pitch_rate_deg_s",
+                                         "ins_roll_rate_deg_s"};
 
 std::string list_columns(const std::optional<std::size_t>* cols, int from, int to, bool missing) {
   std::string out;
@@ -24,6 +31,13 @@ std::string dubious_time_warning(std::size_t rows) {
   return "warning: " + std::to_string(rows) +
          " celestial row(s) have a UTC outside the years ERFA's leap-second table is trusted "
          "for; TT and UT1 may be off by the leap seconds it does not know";
+}
+
+Attitude attitude_at(const Sighting& s, double latency_s) {
+  if (!s.ins_rate_deg_s) return s.attitude;
+  const Eigen::Vector3d& r = *s.ins_rate_deg_s;
+  return {s.attitude.heading_deg + r[0] * latency_s, s.attitude.pitch_deg + r[1] * latency_s,
+          s.attitude.roll_deg + r[2] * latency_s};
 }
 
 SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req)
@@ -52,6 +66,7 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   temperature_ = r_.find("temperature_c");
   humidity_ = r_.find("relative_humidity");
   wavelength_ = r_.find("wavelength_um");
+  for (int k = 0; k < 3; ++k) rate_[k] = r_.find(kRateColumns[k]);
 
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
   const bool has_attitude = heading_ || pitch_ || roll_;
@@ -91,6 +106,11 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
                    ") need the vehicle position columns 'vehicle_lat_deg', 'vehicle_lon_deg', "
                    "'vehicle_h_m'");
   }
+  const int nrate = rate_[0].has_value() + rate_[1].has_value() + rate_[2].has_value();
+  if (nrate != 0 && nrate != 3)
+    header_error(
+        "give all three rate columns 'ins_heading_rate_deg_s', 'ins_pitch_rate_deg_s', "
+        "'ins_roll_rate_deg_s' or none");
   if (!req_.lever_arm_i_m.isZero() && ntgt == 3 && !heading_ && !req_.fixed_attitude)
     header_error(
         "a lever arm needs the INS attitude: columns 'ins_heading_deg', 'ins_pitch_deg', "
@@ -109,18 +129,29 @@ Sighting SightingParser::parse(const CsvRow& row) const {
     const double v = r_.number(row, col);
     if (v < lo || v > hi)
       r_.fail(row, col,
-              "column '" + r_.header()[col] + "': " + format_fixed(v, 6) + " is outside [" +
-                  format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
+              "column '" + r_.header()[col] +
+                  "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
+                  " is outside [" + format_fixed(lo, 0) + ", " + format_fixed(hi, 0) + "]");
     return v;
   };
   if (heading_) {
-    s.attitude.heading_deg = r_.number(row, *heading_);
+    s.attitude.heading_deg = ranged(*heading_, -360, 720);  // like the azimuths
     s.attitude.pitch_deg = ranged(*pitch_, -90, 90);
     s.attitude.roll_deg = ranged(*roll_, -180, 180);
   } else if (req_.fixed_attitude) {
     s.attitude = *req_.fixed_attitude;
   }
 
+  if (rate_[0]) {
+    int filled = 0;
+    for (const auto& c : rate_) filled += !row.fields[*c].empty();
+    if (filled != 0 && filled != 3)
+      for (const auto& c : rate_)
+        if (row.fields[*c].empty()) r_.fail(row, *c, "rate column is empty");
+    if (filled == 3)
+      s.ins_rate_deg_s = Eigen::Vector3d(r_.number(row, *rate_[0]), r_.number(row, *rate_[1]),
+                                         r_.number(row, *rate_[2]));
+  }
   auto pair_filled = [&](std::size_t a, std::size_t b, bool required, const char* what) {
     const bool fa = !row.fields[a].empty(), fb = !row.fields[b].empty();
     if (fa != fb) r_.fail(row, fa ? b : a, std::string("half of the ") + what + " is empty");
@@ -149,12 +180,12 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   const bool vehicle = pos_[0] && group_filled(0, 3, "vehicle position");
   if (vehicle)
     s.vehicle_position = GeodeticPosition{ranged(*pos_[0], -90, 90), ranged(*pos_[1], -540, 540),
-                                          ranged(*pos_[2], -1e7, 1e7)};
+                                          ranged(*pos_[2], kMinHeightM, kMaxHeightM)};
   const bool target_pos = pos_[3] && group_filled(3, 6, "target position");
   if (target_pos) {
     if (!vehicle) r_.fail(row, *pos_[0], "the vehicle position is empty");
     const GeodeticPosition tgt{ranged(*pos_[3], -90, 90), ranged(*pos_[4], -540, 540),
-                               ranged(*pos_[5], -1e7, 1e7)};
+                               ranged(*pos_[5], kMinHeightM, kMaxHeightM)};
     s.target_position = tgt;
     TargetAngles ta;
     try {
@@ -200,8 +231,10 @@ void SightingParser::parse_celestial(const CsvRow& row, Sighting& s) const {
     if (!v) return dflt;
     if (*v < lo || *v > hi)
       r_.fail(row, *col,
-              "column '" + r_.header()[*col] + "': " + format_fixed(*v, 6) + " is outside [" +
-                  format_fixed(lo, lo == 0.1 ? 1 : 0) + ", " + format_fixed(hi, 0) + "]");
+              "column '" + r_.header()[*col] +
+                  "': " + (std::abs(*v) < 1e9 ? format_fixed(*v, 6) : fmt::format("{:g}", *v)) +
+                  " is outside [" + format_fixed(lo, lo == 0.1 ? 1 : 0) + ", " +
+                  format_fixed(hi, 0) + "]");
     return *v;
   };
   ObservingConditions c;
@@ -260,8 +293,8 @@ std::vector<Sighting> read_sightings(std::istream& in, const std::string& source
 }
 
 std::vector<Sighting> read_sightings(const std::string& path, SightingRequirements req) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, "cannot open file");
+  if (path == "-") return read_sightings(std::cin, "<stdin>", req);
+  std::ifstream in = open_input_file(path);
   return read_sightings(in, path, req);
 }
 

@@ -10,7 +10,11 @@ target_compile_definitions(tcal_tests PRIVATE
   TCAL_CARTCONVERT="${CARTCONVERT}"
   TCAL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   TCAL_ASTROPY_REFERENCE="${CMAKE_CURRENT_SOURCE_DIR}/astropy_reference.py"
-  TCAL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples")
+  TCAL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples"
+  TCAL_SHARED_EXTERNAL="${PROJECT_SOURCE_DIR}/../shared/external"
+  TCAL_CLI="$<TARGET_FILE:tcal_cli>")
+# test_drive_log runs `tcal sightings` end to end.
+add_dependencies(tcal_tests tcal_cli)
 gtest_discover_tests(tcal_tests DISCOVERY_TIMEOUT 60)
 
 # Command-line tests: each case of cli/cli_tests.sh is one CTest test.
@@ -20,6 +24,8 @@ foreach(line ${TCAL_CLI_LINES})
   add_test(NAME cli.${case}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.sh ${case} $<TARGET_FILE:tcal_cli>
                    ${CMAKE_CURRENT_SOURCE_DIR} ${CARTCONVERT})
+  # A case that cannot run here (no mount namespace) exits 77: skipped.
+  set_tests_properties(cli.${case} PROPERTIES SKIP_RETURN_CODE 77)
 endforeach()
 
 # The installed package works for a consumer project via find_package(tcal).

@@ -1,3 +1,5 @@
+// Sightings CSV: celestial, position and angle targets, the lever arm (sightings.hpp,
+// SPEC 5.2, 5.3), the rate columns and attitude_at (SPEC 5.1).
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -173,3 +175,69 @@ TEST(Sightings, DubiousYearsAreCounted) {
   EXPECT_NE(dubious_time_warning(1).find("leap-second"), std::string::npos);
   EXPECT_TRUE(dubious_time_warning(0).empty());
 }
+
+// Both sides of a sighting row at once: the rates (SPEC 5.1) beside a star,
+// and a lever-arm position target, in one file; celestial cells take the
+// strict number syntax (tcal/number.hpp) like the others.
+TEST(Sightings, RatesBesideCelestialAndLeverArmTargets) {
+  const std::string text =
+      "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,ins_heading_rate_deg_s,"
+      "ins_pitch_rate_deg_s,ins_roll_rate_deg_s,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,"
+      "target_lat_deg,target_lon_deg,target_h_m,target_ra_deg,target_dec_deg\n"
+      "2024-08-01T21:00:00Z,33,2,-3,5,-1,0.5,45,7,100,,,,279.23473479,38.78368896\n"
+      "2024-08-01T21:00:00Z,33,2,-3,,,,45,7,100,45.003,7.002,110,,\n";
+  SightingRequirements req{false, true, 0.0};
+  req.lever_arm_i_m = {0.5, 1.8, 0.9};
+  const auto s = read(text, req);
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].target_source, TargetSource::star);
+  ASSERT_TRUE(s[0].ins_rate_deg_s);
+  EXPECT_EQ(*s[0].ins_rate_deg_s, Eigen::Vector3d(5, -1, 0.5));
+  EXPECT_DOUBLE_EQ(attitude_at(s[0], 0.1).heading_deg, 33.5);
+  const ObservedPlace v =
+      observe_star({279.23473479, 38.78368896}, at("2024-08-01T21:00:00Z", {45, 7, 100}));
+  EXPECT_NEAR(s[0].target_n->el_deg, v.el_deg, 1e-12);
+  EXPECT_EQ(s[1].target_source, TargetSource::positions);
+  EXPECT_FALSE(s[1].ins_rate_deg_s);
+  const TargetAngles t =
+      target_angles_from_centre({45, 7, 100}, {33, 2, -3}, {0.5, 1.8, 0.9}, {45.003, 7.002, 110});
+  EXPECT_NEAR(s[1].target_n->az_deg, t.az_deg, 1e-12);
+  const std::string h =
+      "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"
+      "vehicle_h_m,target_ra_deg,target_dec_deg,pressure_hpa\n";
+  EXPECT_EQ(error_of(h + "2024-08-01T21:00:00Z,0,0,0,45,7,0,0x10,38,\n"),
+            "c.csv:2:35: column 'target_ra_deg': '0x10' is not a number");
+  EXPECT_EQ(error_of(h + "2024-08-01T21:00:00Z,0,0,0,45,7,0,279,38,nan\n"),
+            "c.csv:2:42: column 'pressure_hpa': 'nan' is not finite");
+  EXPECT_EQ(error_of(h + "2024-08-01T21:00:00Z,0,0,0,45,7,-7e6,279,38,\n"),
+            "c.csv:2:33: column 'vehicle_h_m': -7000000.000000 is outside [-12000, 10000000]");
+}
+
+namespace tcal {
+namespace {
+
+TEST(Sightings, RatesAndLatency) {
+  std::istringstream in(
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,ins_heading_rate_deg_s,ins_pitch_rate_deg_s,"
+      "ins_roll_rate_deg_s\n10,1,2,10,-0.5,0.25\n10,1,2,,,\n");
+  const auto s = read_sightings(in, "s.csv", {});
+  ASSERT_EQ(s.size(), 2u);
+  ASSERT_TRUE(s[0].ins_rate_deg_s);
+  EXPECT_FALSE(s[1].ins_rate_deg_s);
+  const Attitude a = attitude_at(s[0], 0.02);
+  EXPECT_DOUBLE_EQ(a.heading_deg, 10.2);
+  EXPECT_DOUBLE_EQ(a.pitch_deg, 0.99);
+  EXPECT_DOUBLE_EQ(a.roll_deg, 2.005);
+  EXPECT_DOUBLE_EQ(attitude_at(s[1], 0.02).heading_deg, 10.0);
+  std::istringstream two(
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,ins_heading_rate_deg_s,"
+      "ins_pitch_rate_deg_s\n1,2,3,4,5\n");
+  EXPECT_THROW((void)read_sightings(two, "t.csv", {}), InputError);
+  std::istringstream half(
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,ins_heading_rate_deg_s,"
+      "ins_pitch_rate_deg_s,ins_roll_rate_deg_s\n1,2,3,4,,6\n");
+  EXPECT_THROW((void)read_sightings(half, "h.csv", {}), InputError);
+}
+
+}  // namespace
+}  // namespace tcal

@@ -19,6 +19,7 @@
 #include "tcal/celestial.hpp"
 #include "tcal/coarse.hpp"
 #include "tcal/geodesy.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/noise_model.hpp"
 #include "tcal/sightings.hpp"
 
@@ -58,7 +59,16 @@ struct CampaignConfig {
 /// truth defaults to the paper-like α = −1.088°, β = 0.186°, γ = −0.051°,
 /// no lever arm). The truth's `lever_arm_i_m` is applied to the true target
 /// directions and, as a known lever arm, to the measured ones.
-/// Throws tcal::InputError naming `source` for keys of the wrong type.
+/// Throws tcal::InputError at the key (file:line:col when `in` knows the
+/// positions) for an unknown key (with the closest known one), a value of
+/// the wrong type (`seed`, `sightings`, `verification` are whole numbers) or
+/// out of range (seed 0..2^32−1, tilt_deg 0..90, level digit_mm_per_m > 0,
+/// mount terms within ±10°, lever arm at most 1000 m long, stars as
+/// observe_star() accepts them, night_start_utc an ISO 8601 UTC time,
+/// night_duration_s 0..10^6, min_star_el_deg ±90°, angles and positions as
+/// in the CSV inputs).
+CampaignConfig campaign_config_from_json(const nlohmann::json& j, const JsonChecker& in);
+/// As above, without positions (messages name `source` only).
 CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::string& source);
 /// The description in a JSON file, or every default when `path` is empty.
 CampaignConfig read_campaign_config(const std::optional<std::string>& path);

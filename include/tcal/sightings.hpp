@@ -28,6 +28,10 @@
 /// n-frame angles are the observed topocentric az/el (celestial.hpp); they
 /// have no range and the lever arm is not applied (infinite distance: ≤ 1 mas
 /// for the Moon with a 2 m arm).
+///
+/// Optional INS rate columns `ins_heading_rate_deg_s`, `ins_pitch_rate_deg_s`,
+/// `ins_roll_rate_deg_s` (all three or none, SPEC 5.1) fill
+/// Sighting::ins_rate_deg_s, which attitude_at() uses.
 
 #include <iosfwd>
 #include <optional>
@@ -48,17 +52,27 @@ namespace tcal {
 enum class TargetSource { none, angles, positions, star, body };
 
 struct Sighting {
-  std::string id;           ///< the `id` column, else the 1-based row number
-  std::size_t line = 0;     ///< line in the source file
+  std::string id;        ///< the `id` column, else the 1-based row number
+  std::size_t line = 0;  ///< line in the source file
   Attitude attitude;
   std::optional<AzElDeg> encoder;
   std::optional<AzElDeg> target_n;  ///< geographic angles of the target
   std::optional<GeodeticPosition> vehicle_position, target_position;
-  std::optional<double> range_m;    ///< when positions are given (from the turntable centre)
+  std::optional<double> range_m;  ///< when positions are given (from the turntable centre)
   TargetSource target_source = TargetSource::none;
   /// A celestial target at a UTC beyond ERFA's trusted leap-second years.
   bool time_dubious = false;
+  /// dH/dt, dP/dt, dR/dt in deg/s: the columns `ins_heading_rate_deg_s`,
+  /// `ins_pitch_rate_deg_s`, `ins_roll_rate_deg_s` (SPEC 5.1), when present.
+  std::optional<Eigen::Vector3d> ins_rate_deg_s;
 };
+
+/// The INS attitude at the turntable time of a sighting for a latency
+/// (INS time − turntable time of the same instant, SPEC 5.1): attitude +
+/// rate × latency, angle by angle (first order; the error is ½ |rate
+/// derivative| latency², 5e-5° at 10°/s² and 10 ms). Without rates the
+/// attitude is returned unchanged.
+Attitude attitude_at(const Sighting& s, double latency_s);
 
 struct SightingRequirements {
   bool encoder = false;  ///< encoder columns must exist and be filled in
@@ -106,6 +120,7 @@ class SightingParser {
   SightingRequirements req_;
   std::optional<std::size_t> id_, heading_, pitch_, roll_, enc_az_, enc_el_, tgt_az_, tgt_el_;
   std::optional<std::size_t> pos_[6];  ///< vehicle lat, lon, h, target lat, lon, h
+  std::optional<std::size_t> rate_[3];
   std::optional<std::size_t> ra_, dec_, pm_ra_, pm_dec_, parallax_, epoch_, body_, time_, dut1_,
       pressure_, temperature_, humidity_, wavelength_;
   mutable std::size_t dubious_rows_ = 0;
@@ -115,7 +130,8 @@ class SightingParser {
 /// UTC, else empty.
 std::string dubious_time_warning(std::size_t rows);
 
-/// Reads a whole sightings file (at least one row; throws otherwise).
+/// Reads a whole sightings file (at least one row; throws otherwise); "-" is
+/// standard input (named "<stdin>" in messages).
 std::vector<Sighting> read_sightings(const std::string& path, SightingRequirements req);
 std::vector<Sighting> read_sightings(std::istream& in, const std::string& source,
                                      SightingRequirements req);

@@ -31,7 +31,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -104,7 +104,7 @@ case_bad_csv_names_line_and_column() {
   expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
   expect_err "bad.csv:3:8: column 'encoder_az_deg': 'abc' is not a number"
   [ ! -e res.csv ] || fail "partial output left behind"
-  ls | grep -q tmp && fail "temporary file left behind"
+  ls -a | grep -q "^\.tcal-" && fail "temporary file left behind"
   echo precious > res.csv
   expect_exit 2 "$TCAL" display -c cal.json bad.csv -o res.csv
   [ "$(cat res.csv)" = precious ] || fail "existing output lost"
@@ -138,6 +138,47 @@ assert ang < 0.05, ang" || fail "fine far from truth"
   grep -q "result: FAIL" out || fail "tight threshold fails"
 }
 
+case_fine_file_is_small_residuals_go_to_csv() {
+  # 3000 sightings: the calibration file stays a few KB, the residuals CSV
+  # has one row per sighting with the columns of docs/calibration-format.md.
+  echo '{"seed": 7, "sightings": 3000, "verification": 5}' > big.json
+  expect_exit 0 "$TCAL" simulate --config big.json -o camp
+  expect_exit 0 "$TCAL" fine camp/sightings.csv -o fine.json --residuals res.csv --terms none
+  [ "$(wc -c < fine.json)" -lt 16000 ] || fail "calibration file grows with N: $(wc -c < fine.json) bytes"
+  [ "$(wc -l < res.csv)" -eq 3001 ] || fail "residual rows"
+  head -1 res.csv | grep -qx 'id,line,residual_az_deg,residual_el_deg,residual_deg,normalized,outlier' \
+    || fail "residual header"
+  /usr/bin/python3 - <<'PY' || fail "residuals CSV disagrees with the file's summary"
+import csv, json, math
+j = json.load(open('fine.json'))
+rows = list(csv.DictReader(open('res.csv')))
+used = [r for r in rows if r['outlier'] == '0']
+assert len(used) == j['fit']['used'], (len(used), j['fit']['used'])
+rms = math.sqrt(sum(float(r['residual_deg'])**2 for r in used) / len(used))
+assert abs(rms - j['fit']['rms_residual_deg']) < 1e-8, (rms, j['fit']['rms_residual_deg'])
+assert j['covariance']['parameters'] == ['rot_x', 'rot_y', 'rot_z'], j['covariance']['parameters']
+assert j['fit']['status']['converged'] is True
+PY
+}
+
+case_fine_reads_tpoint_data() {
+  local mmt="$TESTS/../../shared/external/mmt-2020-07-08/bino_20200708.dat"
+  [ -f "$mmt" ] || { echo "skipped: $mmt absent (../shared/external)"; return 0; }
+  expect_exit 0 "$TCAL" fine --format tpoint "$mmt" --terms IE,CA,NPAE,TF --no-robust -o mmt.json
+  /usr/bin/python3 - <<'PY' || fail "TPOINT's IE and TF not reproduced"
+import json
+j = json.load(open('mmt.json'))
+m = j['parameters']['mount']
+assert abs(m['IE']['value'] * 3600 + 51.8567) < 0.05, m['IE']
+assert abs(m['TF']['value'] * 3600 + 46.4529) < 0.05, m['TF']
+assert abs(j['tpoint_equivalent']['AN_deg'] * 3600 - 3.3511) < 0.05, j['tpoint_equivalent']
+PY
+  printf 'caption\nparams\n1 2 3\n' > bad.dat
+  expect_exit 2 "$TCAL" fine --format tpoint bad.dat -o x.json
+  expect_err "bad.dat:3:1:"
+  [ ! -e x.json ] || fail "output left behind"
+}
+
 case_fine_paper_method_needs_three() {
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --method paper -o p.json
   expect_err "exactly three sightings"
@@ -159,7 +200,7 @@ case_simulate_is_reproducible() {
   cmp -s a/sightings.csv c/sightings.csv && fail "another seed gives the same campaign"
   echo '{"sightings": "x"}' > bad.json
   expect_exit 2 "$TCAL" simulate --config bad.json -o d
-  expect_err "'sightings' must be a number"
+  expect_err "bad.json:1:2: 'sightings' must be a whole number"
 }
 
 case_study_compares_methods() {
@@ -298,6 +339,442 @@ J
   head -1 sim/sightings.csv | grep -q "target_az_deg,target_el_deg" || fail "star drive columns"
   expect_exit 0 "$TCAL" verify -c sim/truth.json sim/verify.csv --fov 1
 }
+
+
+# --- Output paths and failed writes (issue 11) -------------------------------
+COARSE_ARGS=(coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2)
+no_temporaries() { ! ls -a "${1:-.}" | grep -q '^\.tcal-' || fail "temporary file left behind in ${1:-.}"; }
+
+case_output_dash_is_standard_output() {
+  for cmd in "${COARSE_ARGS[*]}" "fine $EXAMPLES/sightings.csv"; do
+    # shellcheck disable=SC2086
+    expect_exit 0 "$TCAL" $cmd -o -
+    grep -q '"format": "tcal-calibration"' out || fail "$cmd -o -: JSON on standard output"
+    [ ! -e ./- ] || fail "$cmd -o - wrote a file named '-'"
+  done
+  expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o -
+  grep -q '^id,.*display_az_deg' out || fail "display -o -"
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - --csv - < "$EXAMPLES/verify.csv"
+  grep -q "result: PASS" out && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
+  expect_exit 0 "$TCAL" study -n 2 -j 1 -o -
+  grep -q '^campaign,seed,method' out || fail "study -o -"
+  [ ! -e ./- ] || fail "a file named '-'"
+}
+
+case_output_keeps_mode_follows_symlinks_long_names() {
+  echo old > keep.json && chmod 600 keep.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o keep.json
+  [ "$(stat -c %a keep.json)" = 600 ] || fail "mode of the replaced file lost: $(stat -c %a keep.json)"
+  grep -q '"kind": "coarse"' keep.json || fail "not replaced"
+  mkdir real && echo old > real/target.json && ln -s real/target.json link.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o link.json
+  [ -L link.json ] || fail "the symlink was replaced"
+  grep -q '"kind": "coarse"' real/target.json || fail "the symlink's target is stale"
+  ln -s real/new.json dangling.json
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o dangling.json
+  [ -L dangling.json ] && [ -s real/new.json ] || fail "a dangling symlink's target is created"
+  local long
+  long=$(printf 'n%.0s' $(seq 255))
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o "$long"
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o "$long"
+  [ -s "$long" ] || fail "a 255-byte name"
+  mkdir d
+  expect_exit 2 "$TCAL" "${COARSE_ARGS[@]}" -o d
+  expect_err "d: is a directory"
+  no_temporaries . && no_temporaries real
+}
+
+case_signals_remove_temporaries() {
+  ident_cal cal.json
+  for sig in TERM HUP INT; do
+    rm -f in.fifo && mkfifo in.fifo
+    echo precious > out.csv
+    # Job control on, so that the background job does not ignore SIGINT.
+    set -m
+    "$TCAL" display -c cal.json in.fifo -o out.csv 2>err &
+    local pid=$!
+    set +m
+    exec 3> in.fifo
+    printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n' >&3
+    for _ in $(seq 2000); do echo "10,0,0,5,1"; done >&3
+    local n=0
+    until ls -a | grep -q '^\.tcal-'; do
+      sleep 0.05; n=$((n + 1)); [ $n -lt 200 ] || fail "no temporary appeared"
+    done
+    kill -"$sig" "$pid"
+    set +e; wait "$pid"; local rc=$?; set -e
+    exec 3>&-
+    [ "$rc" -gt 128 ] || fail "SIG$sig: exit $rc, expected death by the signal"
+    no_temporaries .
+    [ "$(cat out.csv)" = precious ] || fail "SIG$sig: the old output changed"
+  done
+}
+
+# Runs the rest of a case inside a private mount namespace with its own tmpfs
+# /dev, so that device files are never written on the real /dev. Exits 77
+# (skipped) when namespaces are not permitted.
+in_private_dev() {
+  if ! unshare -m true 2>/dev/null; then
+    echo "SKIP: unshare -m is not permitted here; special files are tested only in a private mount namespace" >&2
+    exit 77
+  fi
+  cat > inner.sh <<'INNER'
+set -euo pipefail
+TCAL=$1 EXAMPLES=$2
+mount --make-rprivate /
+mount -t tmpfs none /dev
+mknod -m 666 /dev/null c 1 3
+mknod -m 666 /dev/full c 1 7
+mknod -m 666 /dev/zero c 1 5
+ln -s /proc/self/fd /dev/fd
+ln -s /proc/self/fd/1 /dev/stdout
+ln -s /proc/self/fd/2 /dev/stderr
+fail() { echo "FAIL: $*" >&2; exit 1; }
+expect_exit() {
+  local want=$1; shift
+  set +e; "$@" >out 2>err; local got=$?; set -e
+  [ "$got" -eq "$want" ] || { cat err >&2; fail "exit $got, expected $want: $*"; }
+}
+# expect_full CMD...: CMD with standard output on /dev/full fails with exit 1.
+expect_full() {
+  set +e; "$@" > /dev/full 2>err; local got=$?; set -e
+  [ "$got" -eq 1 ] || { cat err >&2; fail "exit $got on a full standard output, expected 1: $*"; }
+  grep -q "tcal: failure: .*failed" err || { cat err >&2; fail "no message: $*"; }
+}
+COARSE_ARGS=(coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2)
+INNER
+  cat >> inner.sh
+  unshare -m bash inner.sh "$TCAL" "$EXAMPLES"
+}
+
+case_output_special_files_in_private_dev() {
+  in_private_dev <<'INNER'
+for cmd in "coarse" "fine" "display" "target"; do
+  case $cmd in
+    coarse) expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o /dev/null ;;
+    fine) expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" -o /dev/null ;;
+    display) expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o /dev/null ;;
+    target) printf 'vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\n0,0,0,0,0.1,0\n' > p.csv
+            expect_exit 0 "$TCAL" target p.csv -o /dev/null ;;
+  esac
+  [ -c /dev/null ] || fail "$cmd -o /dev/null replaced the device"
+  ls -a /dev | grep -q '^\.tcal-' && fail "a temporary in /dev"
+done
+# /dev/stdout is the descriptor: appending through it appends.
+echo first > log
+"$TCAL" "${COARSE_ARGS[@]}" -o /dev/stdout >> log
+[ -L /dev/stdout ] || fail "/dev/stdout replaced"
+[ "$(head -1 log)" = first ] && grep -q '"kind": "coarse"' log || fail "-o /dev/stdout >> log"
+# A FIFO is written, not replaced.
+mkfifo f
+cat f > from_fifo &
+expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" -o f
+wait
+[ -p f ] || fail "the FIFO was replaced"
+grep -q '"kind": "coarse"' from_fifo || fail "nothing came through the FIFO"
+INNER
+}
+
+case_failed_writes_exit_1_in_private_dev() {
+  in_private_dev <<'INNER'
+expect_full "$TCAL" fine "$EXAMPLES/sightings.csv"
+expect_full "$TCAL" "${COARSE_ARGS[@]}"
+expect_full "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200
+expect_full "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv"
+expect_full "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv"
+expect_full "$TCAL" study -n 2 -j 1
+expect_full "$TCAL" simulate --config "$EXAMPLES/config.json" -o camp
+expect_exit 1 "$TCAL" fine "$EXAMPLES/sightings.csv" -o /dev/full
+expect_exit 1 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o /dev/full
+# A full disk: the old files stay, whole, and no temporary is left.
+mkdir small
+mount -t tmpfs -o size=64k none small
+expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o small/camp
+cp -r small/camp old
+echo precious > small/out.json
+cat /dev/zero > small/fill 2>/dev/null || true
+expect_exit 1 "$TCAL" fine "$EXAMPLES/sightings.csv" -o small/out.json
+grep -q "small/out.json: write failed: No space left on device" err || { cat err >&2; fail "message"; }
+[ "$(cat small/out.json)" = precious ] || fail "the old output was damaged"
+expect_exit 1 "$TCAL" simulate --config "$EXAMPLES/config.json" --seed 7 -o small/camp
+diff -r old small/camp > /dev/null || fail "simulate on a full disk changed the old campaign"
+ls -a small small/camp | grep -q '^\.tcal-' && fail "a temporary left on the full disk"
+umount small
+INNER
+}
+
+# --- Numeric flags (issue 11): finite, in range, decimal; the error names the flag.
+case_numeric_flags_are_checked() {
+  ident_cal cal.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n10,0,0,5,1\n' > enc.csv
+  local S="$EXAMPLES/sightings.csv" V="$EXAMPLES/verify.csv"
+  local STAR="target --at 2024-08-01T21:00:00Z --from 45,7,300"
+  local LOGS="--ins $TESTS/bad_inputs/ins_good.csv --turntable $TESTS/bad_inputs/tt_good.csv"
+  # Each line: FLAG then the command it is given to (FLAG VALUE appended).
+  local cases=(
+    "--level-az0|coarse --level-az180 0 --level-az90 0 --ins-pitch 0 --ins-roll 0"
+    "--level-az180|coarse --level-az0 0 --level-az90 0 --ins-pitch 0 --ins-roll 0"
+    "--level-az90|coarse --level-az0 0 --level-az180 0 --ins-pitch 0 --ins-roll 0"
+    "--ins-pitch|coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-roll 0"
+    "--ins-roll|coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-pitch 0"
+    "--encoder-el|${COARSE_ARGS[*]}"
+    "--level-digit|${COARSE_ARGS[*]}"
+    "--level-range|${COARSE_ARGS[*]}"
+    "--heading-tolerance|${COARSE_ARGS[*]}"
+    "--fov|${COARSE_ARGS[*]}"
+    "--sigma-heading|fine $S" "--sigma-pitch|fine $S" "--sigma-roll|fine $S"
+    "--sigma-tracking|fine $S" "--sigma-encoder|fine $S" "--sigma-target|fine $S"
+    "--sigma-position|fine $S" "--refraction-k|fine $S"
+    "--refraction-k|display -c cal.json enc.csv" "--refraction-k|guide -c cal.json enc.csv"
+    "--refraction-k|target --from 0,0,0 --to 0,0.1,0"
+    "--fov|verify -c cal.json $V" "--threshold|verify -c cal.json $V"
+    "--refraction-k|verify -c cal.json $V"
+    "--campaigns|study -j 1" "--threads|study -n 1" "--seed|study -n 1 -j 1" "--fov|study -n 1 -j 1"
+    "--seed|simulate -o sim"
+    # Issue 13: the star, weather, wavelength and lever-arm flags.
+    "--ra|$STAR --dec 38" "--dec|$STAR --ra 279" "--pm-ra|$STAR --ra 279 --dec 38"
+    "--pm-dec|$STAR --ra 279 --dec 38" "--parallax|$STAR --ra 279 --dec 38"
+    "--epoch|$STAR --ra 279 --dec 38" "--pressure|$STAR --body sun"
+    "--temperature|$STAR --body sun" "--humidity|$STAR --body sun" "--dut1|$STAR --body sun"
+    "--wavelength-um|$STAR --body sun" "--wavelength-um|display -c cal.json enc.csv"
+    "--wavelength-um|guide -c cal.json enc.csv"
+    "--lever-arm|guide -c cal.json enc.csv" "--lever-arm|display -c cal.json enc.csv"
+    "--lever-arm|verify -c cal.json $V"
+    "--lever-arm|target --from 0,0,0 --to 0,0.1,0 --attitude 0,0,0"
+    "--attitude|target --from 0,0,0 --to 0,0.1,0 --lever-arm 0,1,0"
+    "--max-gap|sightings $LOGS" "--max-position-gap|sightings $LOGS" "--rate-window|sightings $LOGS"
+  )
+  local entry flag cmd value
+  for entry in "${cases[@]}"; do
+    flag=${entry%%|*} cmd=${entry#*|}
+    for value in nan inf -inf 0x10 1e 1.5x +-1 1e999 99999999999; do
+      # shellcheck disable=SC2086
+      expect_exit 2 "$TCAL" $cmd "$flag" "$value"
+      grep -qF -- "$flag" err || { cat err >&2; fail "the error does not name $flag ($cmd $flag $value)"; }
+    done
+  done
+  [ ! -e sim ] || fail "simulate wrote something"
+  # Integers where integers are meant; in range.
+  for value in 2.5 1e3 -1 4294967296; do expect_exit 2 "$TCAL" simulate -o sim --seed "$value"; done
+  expect_exit 2 "$TCAL" study -n 2.5
+  expect_exit 2 "$TCAL" study -n 3 -j 1 --seed 4294967294
+  expect_err "--seed: 4294967294 + 3 campaigns passes the largest seed 4294967295"
+  # Out of range in the coarse's own terms.
+  expect_exit 2 "$TCAL" coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-pitch 95 --ins-roll 0
+  expect_err "--ins-pitch: '95' is outside [-90, 90]"
+  # Good values still pass.
+  expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" --encoder-el 0.5 --fov 2 --level-digit +0.02
+  expect_exit 0 "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 --refraction-k 0.13
+}
+
+case_target_positions_are_strict() {
+  for bad in 0x10,0,0 1,2,3, 1,2 1,2,3,4 ",1,2" "1, 2,3" 1,2,3e 91,0,0 0,0,-13000 0,0,2e7 nan,0,0; do
+    expect_exit 2 "$TCAL" target --from "$bad" --to 0,0.1,0
+    expect_err "--from"
+  done
+  expect_exit 2 "$TCAL" target --from 0,0,0 --to 1,2,3,
+  expect_err "--to: expected LAT,LON,H"
+  expect_exit 0 "$TCAL" target --from 0,0,-11000 --to +0,0.1,0
+}
+
+case_celestial_and_lever_flags_are_strict() {
+  # The star, weather and lever-arm flags take the strict numbers of the
+  # other flags: NaN, inf, hex and a bare exponent are refused by name.
+  local A=(target --at 2024-08-01T21:00:00Z --from 45,7,300 --ra 279.23473479 --dec 38.78368896)
+  for bad in "--pressure|nan|'nan' is not finite" "--temperature|inf|'inf' is not finite" \
+      "--humidity|0x1|'0x1' is not a number" "--dut1|1e|'1e' is not a number" \
+      "--wavelength-um|nan|'nan' is not finite" "--pm-ra|nan|'nan' is not finite" \
+      "--epoch|3001|'3001' is outside [1000, 3000]" "--lever-arm|0x1,0,0|'0x1' is not a number" \
+      "--lever-arm|nan,0,0|'nan' is not finite" "--lever-arm|1,2,3,|expected X,Y,Z"; do
+    IFS='|' read -r flag value message <<< "$bad"
+    expect_exit 2 "$TCAL" "${A[@]}" "$flag" "$value"
+    expect_err "$flag: $message"
+  done
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0 --attitude 350,nan,0
+  expect_err "--attitude: 'nan' is not finite"
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0 --attitude "350, 1,0"
+  expect_err "--attitude: ' 1' is not a number"
+  expect_exit 0 "$TCAL" "${A[@]}" --pressure 950 --temperature -5 --humidity 0.3 --dut1 -0.2 --epoch 2000
+}
+
+case_streaming_errors_are_located() {
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"IE_deg":-0.5}}' > ie.json
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,10\n2,0,0,0,10,89.9\n' > t.csv
+  expect_exit 2 "$TCAL" guide -c ie.json t.csv -o cmd.csv
+  expect_err "tcal: error: t.csv:3: the command elevation 90.400000° is outside [-90, 90]"
+  [ ! -e cmd.csv ] || fail "output left behind"
+  # The last reachable elevation still works.
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,89.5\n' > ok.csv
+  expect_exit 0 "$TCAL" guide -c ie.json ok.csv -o cmd.csv
+  near "$(col cmd.csv command_el_deg 1)" 90 1e-9
+}
+
+case_directory_inputs_and_stdin() {
+  mkdir d
+  ident_cal cal.json
+  expect_exit 2 "$TCAL" display -c cal.json d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" display -c d "$EXAMPLES/verify.csv"
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" fine d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" simulate --config d -o x
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --noise d
+  expect_err "tcal: error: d: is a directory"
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - < "$EXAMPLES/verify.csv"
+  grep -q "result: PASS" out || fail "verify reads standard input"
+}
+
+case_fine_hashes_what_it_reads() {
+  local want
+  want=$(sha256sum < "$EXAMPLES/sightings.csv" | cut -d' ' -f1)
+  sha() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['provenance']['input_sha256'])" "$1"; }
+  expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" -o a.json
+  [ "$(sha a.json)" = "$want" ] || fail "file hash"
+  # A process substitution and a FIFO can be read once only: no hang, same hash.
+  expect_exit 0 timeout 60 "$TCAL" fine <(cat "$EXAMPLES/sightings.csv") -o b.json
+  [ "$(sha b.json)" = "$want" ] || fail "hash of <(...)"
+  mkfifo f
+  cat "$EXAMPLES/sightings.csv" > f &
+  expect_exit 0 timeout 60 "$TCAL" fine f -o c.json
+  wait
+  [ "$(sha c.json)" = "$want" ] || fail "hash of a FIFO"
+  expect_exit 0 "$TCAL" fine - -o d.json < "$EXAMPLES/sightings.csv"
+  [ "$(sha d.json)" = "$want" ] || fail "hash of standard input"
+}
+
+# NMEA 0183 framing (NMEA 0183 §5.3): "$" body "*" XOR of the body's bytes in hex.
+nmea_line() {
+  local body=$1 x=0 i c
+  for ((i = 0; i < ${#body}; i++)); do
+    printf -v c '%d' "'${body:i:1}"
+    x=$((x ^ c))
+  done
+  printf '$%s*%02X\r\n' "$body" "$x"
+}
+
+case_sightings_from_csv_logs() {
+  cat > ins.csv <<'EOF2'
+time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m
+2027-01-01T00:00:00.00Z,10,1,2,43.88,125.35,200
+2027-01-01T00:00:00.05Z,11,1,2,43.88,125.35,200
+2027-01-01T00:00:00.10Z,12,1,2,43.88,125.35,200
+2027-01-01T00:00:00.30Z,13,1,2,43.88,125.35,200
+bad,13,1,2,43.88,125.35,200
+EOF2
+  cat > tt.csv <<'EOF2'
+time_utc,encoder_az_deg,encoder_el_deg,tracker_x_deg,tracker_y_deg,locked,target,note
+2027-01-01T00:00:00.025Z,10,5,0,0.5,1,T1,a
+2027-01-01T00:00:00.075Z,10,5,0,0,0,T1,b
+2027-01-01T00:00:00.200Z,10,5,0,0,1,T1,c
+2027-01-01T00:00:00.400Z,10,5,0,0,1,T1,d
+2027-01-01T00:00:00.080Z,10,5,0.1,0,1,T2,"e, quoted"
+2027-01-01T00:00:00.090Z,10,5,0.1
+EOF2
+  printf 'target,target_lat_deg,target_lon_deg,target_h_m\nT1,43.83,125.25,200\nT2,43.9,125.3,300\n' > targets.csv
+  expect_exit 0 "$TCAL" sightings --ins ins.csv --turntable tt.csv --targets targets.csv -o s.csv
+  expect_err "6 rows read, 4 locked, 2 written; dropped by gaps: 2 (attitude gap > 0.1 s: 1"
+  expect_err "outside the INS log: 1"
+  expect_err "corrupt lines: 1 CSV: bad time_utc"
+  expect_err "corrupt rows: 1 malformed row"
+  [ "$(grep -c . s.csv)" -eq 3 ] || fail "two sightings expected"
+  [ "$(col s.csv note 1)" = a ] || fail "input column carried"
+  grep -q '"e, quoted"' s.csv || fail "quoted input field carried"
+  near "$(col s.csv ins_heading_deg 1)" 10.5 1e-9
+  near "$(col s.csv ins_heading_rate_deg_s 1)" 20 1e-9
+  near "$(col s.csv encoder_el_deg 1)" 5.5 1e-9
+  near "$(col s.csv raw_encoder_el_deg 1)" 5 1e-9
+  # x = 0.1° right at E = 5°: A' = A + atan(tan x / cos E) to first order.
+  local want
+  want=$(awk 'BEGIN { d = atan2(1, 1) / 45; printf "%.9f", 10 + atan2(sin(0.1 * d), cos(0.1 * d) * cos(5 * d)) / d }')
+  near "$(col s.csv encoder_az_deg 2)" "$want" 1e-6
+  near "$(col s.csv target_h_m 1)" 200 1e-9  # row 2 has a quoted comma: col() would miscount
+  near "$(col s.csv vehicle_lat_deg 1)" 43.88 1e-9
+  # The output is a sightings file: display reads it.
+  ident_cal cal.json
+  expect_exit 0 "$TCAL" display --calibration cal.json s.csv -o d.csv
+  # Without --targets the named targets are an error, and nothing is written.
+  expect_exit 2 "$TCAL" sightings --ins ins.csv --turntable tt.csv -o t.csv
+  expect_err "tt.csv:1:"
+  expect_err "give --targets"
+  [ ! -e t.csv ] || fail "output left behind"
+}
+
+case_sightings_from_nmea() {
+  {
+    nmea_line "GPZDA,235959.90,31,12,2026,00,00"
+    local k tod
+    for k in 0 1 2 3 4; do
+      tod=$(awk -v k="$k" 'BEGIN { t = 86399.9 + 0.05 * k; if (t >= 86400) t -= 86400;
+        h = int(t / 3600); m = int((t - h * 3600) / 60); printf "%02d%02d%05.2f", h, m, t - h * 3600 - m * 60 }')
+      nmea_line "PASHR,$tod,$(awk -v k="$k" 'BEGIN { printf "%.2f", 359 + k }' | awk '{ v = $1; if (v >= 360) v -= 360; printf "%.2f", v }'),T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1"
+      [ "$k" -eq 2 ] && echo '$PASHR,000000.00,0.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1*00'
+      [ "$k" -eq 0 ] && nmea_line "GPGGA,$tod,4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,"
+      [ "$k" -eq 4 ] && nmea_line "GPGGA,$tod,4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,"
+    done
+  } > drive.nmea
+  printf 'time_utc,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n2026-12-31T23:59:59.975Z,0,0,0,0\n2027-01-01T00:00:00.075Z,0,0,0,0\n' > tt.csv
+  expect_exit 0 "$TCAL" sightings --ins drive.nmea --turntable tt.csv -o s.csv
+  expect_err "(NMEA 0183)"
+  expect_err "corrupt lines: 1 PASHR: bad checksum"
+  expect_err "2 written"
+  # Headings 359, 0, 1, 2, 3 at 23:59:59.90 … 00:00:00.10 (midnight passed
+  # after the ZDA): 23:59:59.975 lies halfway between 0 and 1.
+  near "$(col s.csv ins_heading_deg 1)" 0.5 1e-4
+  near "$(col s.csv ins_heading_deg 2)" 2.5 1e-4
+  near "$(col s.csv ins_heading_rate_deg_s 1)" 20 1e-6
+  near "$(col s.csv vehicle_h_m 1)" 187.5 1e-6
+  near "$(col s.csv ins_roll_deg 1)" 1 1e-6
+}
+
+case_output_to_a_pipe_keeps_the_pipe() {
+  # -o on a device or FIFO writes into it; a rename would replace the node
+  # (as root, -o /dev/null would have replaced /dev/null by a file).
+  printf 'time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg\n2027-01-01T00:00:00Z,1,0,0\n2027-01-01T00:00:01Z,2,0,0\n' > ins.csv
+  printf 'time_utc,encoder_az_deg,encoder_el_deg\n2027-01-01T00:00:00.5Z,0,0\n' > tt.csv
+  mkfifo p
+  cat p > got &
+  local reader=$!
+  expect_exit 0 "$TCAL" sightings --ins ins.csv --turntable tt.csv --max-gap 2 -o p
+  [ -p p ] || { kill "$reader"; fail "the FIFO was replaced"; }
+  wait "$reader"
+  near "$(col got ins_heading_deg 1)" 1.5 1e-9
+}
+
+case_simulated_drive_logs_through_sightings() {
+  # Raw logs from the truth, without latency: the sightings' display values
+  # must match the known targets to the interpolation error.
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0
+  grep -q "drive_turntable.csv (6000 rows" out || fail "turntable rows"
+  expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv -o drive.csv
+  expect_err "(NovAtel OEM ASCII)"
+  expect_err "6000 rows read"
+  expect_exit 0 "$TCAL" display --calibration sim/truth.json drive.csv -o shown.csv
+  local worst
+  worst=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "error_deg") c = i; next }
+    { if ($c > m) m = $c } END { printf "%.9f", m }' shown.csv)
+  near "$worst" 0 2e-4
+  expect_exit 0 "$TCAL" simulate -o sim2 --logs nmea
+  expect_exit 0 "$TCAL" sightings --ins sim2/drive_ins.nmea --turntable sim2/drive_turntable.csv -o d2.csv
+  expect_err "PASHR: bad checksum"
+}
+
+case_sightings_bad_logs() {
+  printf 'not a log at all\n' > junk.txt
+  printf 'time_utc,encoder_az_deg,encoder_el_deg\n2027-01-01T00:00:00Z,0,0\n' > tt.csv
+  expect_exit 2 "$TCAL" sightings --ins junk.txt --turntable tt.csv -o s.csv
+  expect_err "junk.txt:1: missing column 'time_utc'"
+  expect_exit 2 "$TCAL" sightings --ins missing.nmea --turntable tt.csv -o s.csv
+  expect_err "missing.nmea: cannot open file"
+  echo precious > s.csv
+  nmea_line "PASHR,000000.00,0.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1" > bad.nmea
+  expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv -o s.csv
+  expect_err "bad.nmea: no \$GPZDA sentence"
+  [ "$(cat s.csv)" = precious ] || fail "existing output changed"
+  expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv --max-gap -1 -o s.csv
+}
+
 
 "case_$case_name"
 echo "ok: $case_name"
