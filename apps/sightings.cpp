@@ -214,14 +214,14 @@ void register_sightings(CLI::App& app, Action& action) {
                   "target_lat_deg/_lon_deg/_h_m");
   cmd->add_option("--max-gap", o->max_gap_s,
                   "longest INS attitude gap to interpolate across, s (default 0.1)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(86400.0));
   cmd->add_option("--max-position-gap", o->max_position_gap_s,
                   "longest INS position gap to interpolate across, s (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_up_to(86400.0));
   cmd->add_option("--rate-window", o->rate_window_s,
                   "time span for the INS rates, s (default 0: the two bracketing samples; 0.1 "
                   "suits NMEA angles written to 0.01 deg)")
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(finite_in(0.0, 10.0));
   cmd->add_option("-o,--output", o->output, "output sightings CSV (default: standard output)");
   cmd->callback([o, &action] { action = [o] { return run(*o); }; });
 }

@@ -3,13 +3,16 @@
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <sstream>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
+#include "tcal/lever_arm.hpp"
 #include "tcal/simulate.hpp"
 
 namespace tcal {
@@ -34,24 +37,57 @@ SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
     return q;
   };
   SimulatedDrive d;
+  const Eigen::Vector3d& lever = cfg.truth.lever_arm_i_m;
+  const double t0 = cfg.stars.empty() ? 0.0 : [&] {
+    const UtcTime t = parse_utc(cfg.night_start_utc);
+    return t.jd1 + t.jd2;
+  }();
   for (int k = 0; k < count; ++k) {
     GeodeticPosition veh;
     const double x = cfg.vehicle_move_m * u(rng), y = cfg.vehicle_move_m * u(rng), z = 2.0 * u(rng);
     enu.Reverse(x, y, z, veh.lat_deg, veh.lon_deg, veh.h_m);
-    const GeodeticPosition& tg = targets[static_cast<std::size_t>(k) % targets.size()];
-    const TargetAngles ta = target_angles(veh, tg);
     TruePose pose;
     pose.attitude.heading_deg = wrap_0_360_deg(360.0 * k / count + 25.0 * u(rng));
     pose.attitude.pitch_deg = cfg.tilt_deg * u(rng);
     pose.attitude.roll_deg = cfg.tilt_deg * u(rng);
-    pose.target_n = ta.azel();
+    const GeodeticPosition& tg = targets[static_cast<std::size_t>(k) % targets.size()];
+    ObservingConditions sky;
+    const Star* star = nullptr;
+    if (cfg.stars.empty()) {
+      pose.target_n = target_angles_from_centre(veh, pose.attitude, lever, tg).azel();
+    } else {
+      // The quasi-JD's fraction never crosses a leap second here: campaigns
+      // last hours, and a leap second would only shift the time by 1 s.
+      const double jd = t0 + cfg.night_duration_s * k / count / 86400.0;
+      sky.utc = {std::floor(jd - 0.5) + 0.5, jd - (std::floor(jd - 0.5) + 0.5)};
+      sky.site = veh;
+      sky.weather = standard_atmosphere(veh.h_m);
+      for (std::size_t j = 0; j < cfg.stars.size() && !star; ++j) {
+        const Star& cand = cfg.stars[(k + j) % cfg.stars.size()];
+        const AzElDeg p = observe_star(cand, sky).azel();
+        if (p.el_deg >= cfg.min_star_el_deg) star = &cand, pose.target_n = p;
+      }
+      if (!star)
+        throw InputError("campaign: no star above " + format_fixed(cfg.min_star_el_deg, 1) +
+                         "° at sighting " + std::to_string(k + 1));
+    }
     Sighting s =
         simulate_sighting(cfg.truth, pose, sight_noise, rng, prefix + std::to_string(k + 1));
     s.vehicle_position = noisy(veh);
-    s.target_position = noisy(tg);
-    const TargetAngles measured = target_angles(*s.vehicle_position, *s.target_position);
-    s.target_n = measured.azel();
-    s.range_m = measured.range_m;
+    if (star) {
+      sky.site = *s.vehicle_position;
+      sky.weather = standard_atmosphere(sky.site.h_m);
+      s.target_n = observe_star(*star, sky).azel();
+      s.target_source = TargetSource::star;
+    } else {
+      s.target_position = noisy(tg);
+      // The sightings know the lever arm (a surveyed one), with the measured attitude.
+      const TargetAngles measured =
+          target_angles_from_centre(*s.vehicle_position, s.attitude, lever, *s.target_position);
+      s.target_n = measured.azel();
+      s.range_m = measured.range_m;
+      s.target_source = TargetSource::positions;
+    }
     d.sightings.push_back(std::move(s));
     d.true_targets.push_back(pose.target_n);
   }
@@ -64,17 +100,32 @@ CampaignConfig campaign_config_from_json(const json& j, const JsonChecker& in) {
   if (!j.is_object())
     throw InputError(in.source(), 1, 1, "a campaign description must be a JSON object");
   in.expect_keys(j, "",
-                 {"comment", "seed", "truth", "noise", "site", "targets", "sightings",
+                 {"comment", "seed", "truth", "noise", "site", "targets", "stars",
+                  "night_start_utc", "night_duration_s", "min_star_el_deg", "sightings",
                   "verification", "tilt_deg", "vehicle_move_m", "level"});
   CampaignConfig c;
   c.seed = static_cast<unsigned>(
       in.integer(j, "", "seed", c.seed, 0, std::numeric_limits<std::uint32_t>::max()));
   const json t = in.object(j, "", "truth");
-  in.expect_keys(t, "/truth", {"alpha_deg", "beta_deg", "gamma_deg", "mount"});
+  in.expect_keys(t, "/truth", {"alpha_deg", "beta_deg", "gamma_deg", "mount", "lever_arm_i_m"});
   c.truth.T_i_t =
       euler_to_matrix({deg_to_rad(in.number(t, "/truth", "alpha_deg", -1.088, -360, 360)),
                        deg_to_rad(in.number(t, "/truth", "beta_deg", 0.186, -90, 90)),
                        deg_to_rad(in.number(t, "/truth", "gamma_deg", -0.051, -90, 90))});
+  if (t.contains("lever_arm_i_m")) {
+    const json& l = t["lever_arm_i_m"];
+    const std::string at = "/truth/lever_arm_i_m";
+    if (!l.is_array() || l.size() != 3 || !l[0].is_number() || !l[1].is_number() ||
+        !l[2].is_number())
+      in.fail(at, "'lever_arm_i_m' must be an array of 3 numbers");
+    c.truth.lever_arm_i_m = {l[0].get<double>(), l[1].get<double>(), l[2].get<double>()};
+    // The same bound as a calibration's arm: finite, at most 1000 m long.
+    if (!c.truth.lever_arm_i_m.allFinite() || c.truth.lever_arm_i_m.norm() > 1000.0) {
+      std::ostringstream len;
+      len << c.truth.lever_arm_i_m.norm();
+      in.fail(at, "'lever_arm_i_m': length " + len.str() + " m is outside [0, 1000]");
+    }
+  }
   const json tm = in.object(t, "/truth", "mount");
   std::vector<std::string> mount_keys;
   for (int k = 0; k < kMountTermCount; ++k)
@@ -110,6 +161,38 @@ CampaignConfig campaign_config_from_json(const json& j, const JsonChecker& in) {
                            in.number(tj, at, "dh_m", 0, -1e5, 1e6)});
     }
   }
+  if (j.contains("stars")) {
+    if (!j["stars"].is_array() || j["stars"].empty())
+      in.fail("/stars", "'stars' must be a non-empty array");
+    for (std::size_t k = 0; k < j["stars"].size(); ++k) {
+      const json& sj = j["stars"][k];
+      const std::string at = "/stars/" + std::to_string(k);
+      if (!sj.is_object()) in.fail("/stars", "'stars' must hold objects");
+      in.expect_keys(
+          sj, at, {"ra_deg", "dec_deg", "pm_ra_mas_yr", "pm_dec_mas_yr", "parallax_mas", "epoch"});
+      // The ranges observe_star() accepts (src/celestial.cpp).
+      c.stars.push_back({in.number(sj, at, "ra_deg", 0, -360, 720),
+                         in.number(sj, at, "dec_deg", 0, -90, 90),
+                         in.number(sj, at, "pm_ra_mas_yr", 0, -1e5, 1e5),
+                         in.number(sj, at, "pm_dec_mas_yr", 0, -1e5, 1e5),
+                         in.number(sj, at, "parallax_mas", 0, 0, 1000),
+                         in.number(sj, at, "epoch", 2000.0, 1000, 3000)});
+    }
+  }
+  // The night's keys are checked even without stars: a typo or a bad value
+  // should not pass unnoticed because it is unused.
+  if (j.contains("night_start_utc")) {
+    if (!j["night_start_utc"].is_string())
+      in.fail("/night_start_utc", "'night_start_utc' must be an ISO 8601 string");
+    c.night_start_utc = j["night_start_utc"].get<std::string>();
+    try {
+      parse_utc(c.night_start_utc);
+    } catch (const InputError& e) {
+      in.fail("/night_start_utc", std::string("'night_start_utc': ") + e.what());
+    }
+  }
+  c.night_duration_s = in.number(j, "", "night_duration_s", c.night_duration_s, 0, 1e6);
+  c.min_star_el_deg = in.number(j, "", "min_star_el_deg", c.min_star_el_deg, -90, 90);
   c.sightings = static_cast<int>(in.integer(j, "", "sightings", c.sightings, 1, 10000000));
   c.verification = static_cast<int>(in.integer(j, "", "verification", c.verification, 1, 10000000));
   c.tilt_deg = in.number(j, "", "tilt_deg", c.tilt_deg, 0, 90);

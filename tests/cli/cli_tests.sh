@@ -227,6 +227,119 @@ case_plot_verify_writes_png() {
   [ ! -e j.png ] || fail "output left behind"
 }
 
+case_target_celestial_matches_astropy() {
+  local T=2024-08-01T21:00:00Z
+  expect_exit 0 "$TCAL" target --at "$T" --from 45,7,300 --ra 279.23473479 --dec 38.78368896 \
+    --pm-ra 200.94 --pm-dec 286.23 --parallax 130.23 --pressure 950 --temperature 12 \
+    --humidity 0.4 --wavelength-um 1.5
+  head -1 out | grep -qx "target_az_deg,target_el_deg" || fail "header"
+  cp out star.csv
+  expect_exit 0 "$TCAL" target --at "$T" --from 45,7,300 --body jupiter --pressure 0
+  cp out jup.csv
+  if ! /usr/bin/python3 -c 'import astropy' 2>/dev/null; then
+    echo "skipped the astropy comparison: /usr/bin/python3 with astropy is absent"; return 0
+  fi
+  read -r az el < <(echo "star,$T,45,7,300,0,950,12,0.4,1.5,279.23473479,38.78368896,200.94,286.23,130.23,2000" |
+    /usr/bin/python3 "$TESTS/astropy_reference.py")
+  near "$(col star.csv target_az_deg 1)" "$az" 3e-6   # 0.01"
+  near "$(col star.csv target_el_deg 1)" "$el" 3e-6
+  read -r az el < <(echo "body,$T,45,7,300,0,0,10,0.5,4,jupiter" | /usr/bin/python3 "$TESTS/astropy_reference.py")
+  near "$(col jup.csv target_az_deg 1)" "$az" 3e-6
+  near "$(col jup.csv target_el_deg 1)" "$el" 3e-6
+}
+
+case_target_csv_with_celestial_columns() {
+  printf 'name,time_utc,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m,target_ra_deg,target_dec_deg,target_body,pressure_hpa\n' > c.csv
+  printf 'S,2024-08-01T21:00:00Z,45,7,300,,,,279.23473479,38.78368896,,\n' >> c.csv
+  printf 'M,2024-08-01T21:00:00Z,45,7,300,,,,,,moon,0\n' >> c.csv
+  printf 'P,,43.88,125.35,220,43.83,125.25,200,,,,\n' >> c.csv
+  expect_exit 0 "$TCAL" target c.csv -o r.csv
+  "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --ra 279.23473479 --dec 38.78368896 > s1.csv
+  "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --body moon --pressure 0 > m1.csv
+  "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 > p1.csv
+  [ "$(col r.csv target_el_deg 1)" = "$(col s1.csv target_el_deg 1)" ] || fail "star row"
+  [ "$(col r.csv target_az_deg 2)" = "$(col m1.csv target_az_deg 1)" ] || fail "body row"
+  [ "$(col r.csv range_m 3)" = "$(col p1.csv range_m 1)" ] || fail "position row"
+  [ -z "$(col r.csv range_m 1)" ] || fail "a star has no range"
+  [ "$(col r.csv name 2)" = M ] || fail "pass-through"
+  # The output is a valid input again: its target_* columns are recomputed, not read.
+  expect_exit 0 "$TCAL" target r.csv -o r2.csv
+  cmp -s r.csv r2.csv || fail "target on its own output"
+  # Bad cells name line and column.
+  printf 'time_utc,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_body\nnot-a-time,45,7,0,sun\n' > bad.csv
+  expect_exit 2 "$TCAL" target bad.csv -o x.csv
+  expect_err "bad.csv:2:1: time 'not-a-time'"
+  [ ! -e x.csv ] || fail "output left behind"
+  printf 'vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_body\n45,7,0,sun\n' > nt.csv
+  expect_exit 2 "$TCAL" target nt.csv
+  expect_err "nt.csv:1: celestial targets ('target_body') need column 'time_utc'"
+  expect_exit 2 "$TCAL" target --at 2024-08-01T21:00:00Z --from 45,7,300 --body pluto
+  expect_err "--body: unknown body 'pluto'"
+}
+
+case_lever_arm_in_every_verb() {
+  # A 2 m arm (forward, up) at a target 500 m away: the calibration's arm and
+  # --lever-arm give the same commands, and differ from no arm by ~0.2°.
+  ident_cal plain.json
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"lever_arm_i_m":[0.3,2.0,0.8]}' > arm.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\n350,1.5,-2,45,7,100,45.0005,7.006,120\n' > t.csv
+  expect_exit 0 "$TCAL" guide -c arm.json t.csv -o a.csv
+  expect_exit 0 "$TCAL" guide -c plain.json t.csv --lever-arm 0.3,2.0,0.8 -o f.csv
+  expect_exit 0 "$TCAL" guide -c plain.json t.csv -o p.csv
+  [ "$(col a.csv command_az_deg 1)" = "$(col f.csv command_az_deg 1)" ] || fail "flag vs calibration"
+  awk -v a="$(col a.csv command_az_deg 1)" -v b="$(col p.csv command_az_deg 1)" \
+    'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d > 0.1) }' || fail "the arm has no effect"
+  # --lever-arm overrides the calibration's (here: back to none).
+  expect_exit 0 "$TCAL" guide -c arm.json t.csv --lever-arm 0,0,0 -o z.csv
+  [ "$(col z.csv command_az_deg 1)" = "$(col p.csv command_az_deg 1)" ] || fail "override"
+  # tcal target with the attitude columns, and --attitude for --from/--to.
+  expect_exit 0 "$TCAL" target t.csv --lever-arm 0.3,2.0,0.8 -o tt.csv
+  expect_exit 0 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0.3,2.0,0.8 --attitude 350,1.5,-2
+  [ "$(col out target_az_deg 1)" = "$(col tt.csv target_az_deg 1)" ] || fail "--attitude vs columns"
+  # display and verify take it too: the encoder values guide computed with the
+  # arm verify to zero error with the arm, not without.
+  paste -d, t.csv <(cut -d, -f"$(head -1 a.csv | tr , '\n' | grep -n command_az_deg | cut -d: -f1)"- a.csv | sed '1s/command_az_deg,command_el_deg/encoder_az_deg,encoder_el_deg/') > s.csv
+  expect_exit 0 "$TCAL" display -c arm.json s.csv -o d.csv
+  near "$(col d.csv error_deg 1)" 0 1e-8
+  expect_exit 0 "$TCAL" display -c plain.json s.csv --lever-arm 0.3,2.0,0.8 -o d2.csv
+  near "$(col d2.csv error_deg 1)" 0 1e-8
+  expect_exit 0 "$TCAL" verify -c arm.json s.csv --fov 0.01
+  expect_exit 1 "$TCAL" verify -c plain.json s.csv --fov 0.01
+  expect_exit 2 "$TCAL" guide -c plain.json t.csv --lever-arm 1,2
+  expect_err "--lever-arm: expected X,Y,Z"
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0
+  expect_err "--lever-arm: needs the INS attitude"
+}
+
+case_stars_through_guide_display_and_simulate() {
+  # guide on star rows, the commands as encoder readings, display: zero error.
+  cat > cal.json <<'J'
+{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[0.99980379,0.01900001,-0.00563539],[-0.01898740,0.99980934,0.00227101],[0.00567753,-0.00216355,0.99998154]]}
+J
+  /usr/bin/python3 - <<'P'
+import json, numpy as np
+c = json.load(open("cal.json")); m = np.array(c["T_i_t"]); u, s, vt = np.linalg.svd(m)
+c["T_i_t"] = (u @ vt).tolist(); json.dump(c, open("cal.json", "w"))
+P
+  printf 'id,time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_ra_deg,target_dec_deg,target_body\n' > s.csv
+  printf 'vega,2024-08-01T21:00:00Z,10,1,-1,45,7,300,279.23473479,38.78368896,\n' >> s.csv
+  printf 'jup,2024-08-02T03:00:00Z,200,-1,2,45,7,300,,,jupiter\n' >> s.csv
+  expect_exit 0 "$TCAL" guide -c cal.json s.csv -o g.csv
+  awk -F, 'NR == 1 { sub(/command_az_deg,command_el_deg/, "encoder_az_deg,encoder_el_deg") } { print }' g.csv > e.csv
+  expect_exit 0 "$TCAL" display -c cal.json e.csv -o d.csv
+  for r in 1 2; do near "$(col d.csv error_deg "$r")" 0 1e-8; done
+  # A simulated night on stars verifies with its truth.
+  cat > night.json <<'J'
+{"seed": 3, "sightings": 16, "verification": 10,
+ "stars": [{"ra_deg": 213.9153, "dec_deg": 19.1824}, {"ra_deg": 279.2347, "dec_deg": 38.7837},
+           {"ra_deg": 79.1723, "dec_deg": 45.9980}, {"ra_deg": 165.9320, "dec_deg": 61.7510}],
+ "night_start_utc": "2026-04-12T12:00:00Z", "night_duration_s": 21600}
+J
+  expect_exit 0 "$TCAL" simulate --config night.json -o sim
+  head -1 sim/sightings.csv | grep -q "target_az_deg,target_el_deg" || fail "star drive columns"
+  expect_exit 0 "$TCAL" verify -c sim/truth.json sim/verify.csv --fov 1
+}
+
 
 # --- Output paths and failed writes (issue 11) -------------------------------
 COARSE_ARGS=(coarse --level-az0 120 --level-az180 -50 --level-az90 25 --level-unit digits --ins-pitch 0.1 --ins-roll -0.2)
@@ -395,6 +508,8 @@ case_numeric_flags_are_checked() {
   ident_cal cal.json
   printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n10,0,0,5,1\n' > enc.csv
   local S="$EXAMPLES/sightings.csv" V="$EXAMPLES/verify.csv"
+  local STAR="target --at 2024-08-01T21:00:00Z --from 45,7,300"
+  local LOGS="--ins $TESTS/bad_inputs/ins_good.csv --turntable $TESTS/bad_inputs/tt_good.csv"
   # Each line: FLAG then the command it is given to (FLAG VALUE appended).
   local cases=(
     "--level-az0|coarse --level-az180 0 --level-az90 0 --ins-pitch 0 --ins-roll 0"
@@ -416,6 +531,18 @@ case_numeric_flags_are_checked() {
     "--refraction-k|verify -c cal.json $V"
     "--campaigns|study -j 1" "--threads|study -n 1" "--seed|study -n 1 -j 1" "--fov|study -n 1 -j 1"
     "--seed|simulate -o sim"
+    # Issue 13: the star, weather, wavelength and lever-arm flags.
+    "--ra|$STAR --dec 38" "--dec|$STAR --ra 279" "--pm-ra|$STAR --ra 279 --dec 38"
+    "--pm-dec|$STAR --ra 279 --dec 38" "--parallax|$STAR --ra 279 --dec 38"
+    "--epoch|$STAR --ra 279 --dec 38" "--pressure|$STAR --body sun"
+    "--temperature|$STAR --body sun" "--humidity|$STAR --body sun" "--dut1|$STAR --body sun"
+    "--wavelength-um|$STAR --body sun" "--wavelength-um|display -c cal.json enc.csv"
+    "--wavelength-um|guide -c cal.json enc.csv"
+    "--lever-arm|guide -c cal.json enc.csv" "--lever-arm|display -c cal.json enc.csv"
+    "--lever-arm|verify -c cal.json $V"
+    "--lever-arm|target --from 0,0,0 --to 0,0.1,0 --attitude 0,0,0"
+    "--attitude|target --from 0,0,0 --to 0,0.1,0 --lever-arm 0,1,0"
+    "--max-gap|sightings $LOGS" "--max-position-gap|sightings $LOGS" "--rate-window|sightings $LOGS"
   )
   local entry flag cmd value
   for entry in "${cases[@]}"; do
@@ -448,6 +575,26 @@ case_target_positions_are_strict() {
   expect_exit 2 "$TCAL" target --from 0,0,0 --to 1,2,3,
   expect_err "--to: expected LAT,LON,H"
   expect_exit 0 "$TCAL" target --from 0,0,-11000 --to +0,0.1,0
+}
+
+case_celestial_and_lever_flags_are_strict() {
+  # The star, weather and lever-arm flags take the strict numbers of the
+  # other flags: NaN, inf, hex and a bare exponent are refused by name.
+  local A=(target --at 2024-08-01T21:00:00Z --from 45,7,300 --ra 279.23473479 --dec 38.78368896)
+  for bad in "--pressure|nan|'nan' is not finite" "--temperature|inf|'inf' is not finite" \
+      "--humidity|0x1|'0x1' is not a number" "--dut1|1e|'1e' is not a number" \
+      "--wavelength-um|nan|'nan' is not finite" "--pm-ra|nan|'nan' is not finite" \
+      "--epoch|3001|'3001' is outside [1000, 3000]" "--lever-arm|0x1,0,0|'0x1' is not a number" \
+      "--lever-arm|nan,0,0|'nan' is not finite" "--lever-arm|1,2,3,|expected X,Y,Z"; do
+    IFS='|' read -r flag value message <<< "$bad"
+    expect_exit 2 "$TCAL" "${A[@]}" "$flag" "$value"
+    expect_err "$flag: $message"
+  done
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0 --attitude 350,nan,0
+  expect_err "--attitude: 'nan' is not finite"
+  expect_exit 2 "$TCAL" target --from 45,7,100 --to 45.0005,7.006,120 --lever-arm 0,2,0 --attitude "350, 1,0"
+  expect_err "--attitude: ' 1' is not a number"
+  expect_exit 0 "$TCAL" "${A[@]}" --pressure 950 --temperature -5 --humidity 0.3 --dut1 -0.2 --epoch 2000
 }
 
 case_streaming_errors_are_located() {
