@@ -83,3 +83,53 @@ TEST(Pointing, ErrorAcrossNorthIsSmall) {
   EXPECT_NEAR(e.az_deg, 0.02, 1e-12);
   EXPECT_NEAR(e.total_deg, 0.02 * std::cos(deg_to_rad(0.5)), 1e-8);
 }
+
+TEST(Pointing, ErrorIsDisplayedMinusTrue) {
+  // Independent reference: the signed differences, azimuth wrapped to
+  // (−180, 180], and the great-circle angle by the haversine formula.
+  auto haversine_deg = [](const AzElDeg& a, const AzElDeg& b) {
+    const double e1 = deg_to_rad(a.el_deg), e2 = deg_to_rad(b.el_deg);
+    const double dA = deg_to_rad(a.az_deg - b.az_deg), dE = e1 - e2;
+    const double h = std::pow(std::sin(dE / 2), 2) +
+                     std::cos(e1) * std::cos(e2) * std::pow(std::sin(dA / 2), 2);
+    return rad_to_deg(2 * std::asin(std::sqrt(h)));
+  };
+  struct Case {
+    AzElDeg shown, truth;
+    double daz, del;
+  };
+  const Case cases[] = {
+      {{10.5, 2.0}, {10.0, 2.25}, 0.5, -0.25},
+      {{200.0, -1.0}, {200.3, -1.4}, -0.3, 0.4},
+      {{359.9, 0.0}, {0.1, 0.0}, -0.2, 0.0},
+      {{0.1, 0.3}, {359.9, 0.1}, 0.2, 0.2},
+      {{90.0, 45.0}, {270.0, 45.0}, 180.0, 0.0},  // (−180, 180]: +180, not −180
+      {{179.0, 10.0}, {181.0, 10.5}, -2.0, -0.5},
+  };
+  for (const Case& c : cases) {
+    const PointingError e = pointing_error(c.shown, c.truth);
+    EXPECT_NEAR(e.az_deg, c.daz, 1e-12) << c.shown.az_deg << " vs " << c.truth.az_deg;
+    EXPECT_NEAR(e.el_deg, c.del, 1e-12);
+    EXPECT_NEAR(e.total_deg, haversine_deg(c.shown, c.truth), 1e-9);
+  }
+}
+
+TEST(Pointing, DisplayErrorOfAKnownMisreading) {
+  // T_i_t = T_z(α): the turntable frame turned by α about the vertical, so a
+  // target at azimuth A reads A + α on the encoder (as heading H makes it
+  // A − H, eq. 7). An encoder reading δA, δE too far gives a display error
+  // of +δA, +δE (displayed minus true), at any vehicle heading.
+  const double alpha = 0.3, dA = 0.05, dE = -0.02;
+  Calibration cal;
+  cal.T_i_t = euler_to_matrix({deg_to_rad(alpha), 0, 0});
+  for (double H : {0.0, 37.0, 290.0}) {
+    const AzElDeg target{123.4, 1.5};
+    const AzElDeg enc{wrap_0_360_deg(target.az_deg - H + alpha + dA), target.el_deg + dE};
+    const AzElDeg shown = display(cal, {H, 0, 0}, enc);
+    EXPECT_NEAR(shown.az_deg, target.az_deg + dA, 1e-9);
+    EXPECT_NEAR(shown.el_deg, target.el_deg + dE, 1e-9);
+    const PointingError e = pointing_error(shown, target);
+    EXPECT_NEAR(e.az_deg, dA, 1e-9);
+    EXPECT_NEAR(e.el_deg, dE, 1e-9);
+  }
+}

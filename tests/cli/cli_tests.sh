@@ -227,5 +227,120 @@ case_plot_verify_writes_png() {
   [ ! -e j.png ] || fail "output left behind"
 }
 
+# An independent implementation of SPEC section 1 (eq. 1, 4, 7) in numpy,
+# for the expected values of the display/verify cases below.
+numpy_spec() {
+  cat <<'P'
+import numpy as np
+d2r = np.pi / 180
+def rz(a): c, s = np.cos(a), np.sin(a); return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
+def rx(b): c, s = np.cos(b), np.sin(b); return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])
+def ry(g): c, s = np.cos(g), np.sin(g); return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+def eq1(a, b, g): return ry(g) @ rx(b) @ rz(a)
+def T_n_i(H, P, R): return eq1(-H * d2r, P * d2r, R * d2r)
+def u(A, E): A, E = A * d2r, E * d2r; return np.array([np.cos(E) * np.sin(A), np.cos(E) * np.cos(A), np.sin(E)])
+def azel(v): return np.degrees(np.arctan2(v[0], v[1])) % 360, np.degrees(np.arctan2(v[2], np.hypot(v[0], v[1])))
+def gc(a, b): return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b))
+def wrap(d): d = (d + 180) % 360 - 180; return 180.0 if d == -180 else d
+P
+}
+
+case_display_error_columns_are_displayed_minus_true() {
+  # Expected display values and errors from numpy (numpy_spec): displayed
+  # minus true, azimuth wrapped to (−180, 180], rows across north and of
+  # both signs; `verify --csv` must give the same columns.
+  { numpy_spec; cat <<'P'
+import csv, json
+T = eq1(0.9 * d2r, -0.35 * d2r, 0.6 * d2r)
+json.dump({"format": "tcal-calibration", "version": 1, "kind": "fine", "T_i_t": T.tolist()}, open("cal.json", "w"))
+# (desired display az, el, attitude, error az, error el)
+rows = [(0.05, 1.0, (12.0, 1.5, -0.7), 0.12, -0.03),
+        (359.97, -0.5, (200.0, -2.0, 1.1), -0.08, 0.05),
+        (120.0, 10.0, (95.0, 0.3, 0.2), 0.31, 0.22),
+        (250.0, 30.0, (300.0, -0.4, -1.9), -0.27, -0.18),
+        (180.0, 0.2, (0.0, 0.0, 0.0), 179.5, 0.0)]
+w = csv.writer(open("s.csv", "w", newline="")); w.writerow(["id", "ins_heading_deg", "ins_pitch_deg",
+    "ins_roll_deg", "encoder_az_deg", "encoder_el_deg", "target_az_deg", "target_el_deg"])
+x = csv.writer(open("expected.csv", "w", newline="")); x.writerow(["display_az_deg", "display_el_deg",
+    "error_az_deg", "error_el_deg", "error_deg"])
+for k, (A, E, att, dA, dE) in enumerate(rows):
+    M = T @ T_n_i(*att)
+    ea, ee = (round(v, 9) for v in azel(M @ u(A, E)))   # the encoders that show (A, E)
+    da, de = azel(M.T @ u(ea, ee))                       # what they show, exactly
+    ta, te = (da - dA) % 360, de - dE
+    w.writerow([k + 1, *att, f"{ea:.9f}", f"{ee:.9f}", f"{ta:.9f}", f"{te:.9f}"])
+    x.writerow([da, de, wrap(da - ta), de - te, gc(u(da, de), u(ta, te))])
+P
+  } | /usr/bin/python3 - || fail "numpy reference"
+  expect_exit 0 "$TCAL" display -c cal.json s.csv -o disp.csv
+  expect_exit 0 "$TCAL" verify -c cal.json s.csv --threshold 200 --csv table.csv
+  /usr/bin/python3 - <<'P' || fail "display/verify columns differ from the numpy reference"
+import csv
+exp = list(csv.DictReader(open("expected.csv")))
+for name in ("disp.csv", "table.csv"):
+    got = list(csv.DictReader(open(name)))
+    assert len(got) == len(exp), (name, len(got))
+    for k, (g, e) in enumerate(zip(got, exp)):
+        for c in e:
+            d = float(g[c]) - float(e[c])
+            if c == "display_az_deg": d = (d + 180) % 360 - 180
+            assert abs(d) < 2e-6, (name, k + 1, c, g[c], e[c])
+P
+  # The signs by themselves, as a reader of the table sees them.
+  near "$(col disp.csv error_az_deg 1)" 0.12 1e-6
+  near "$(col disp.csv error_el_deg 1)" -0.03 1e-6
+  near "$(col disp.csv error_az_deg 2)" -0.08 1e-6
+  near "$(col disp.csv error_el_deg 2)" 0.05 1e-6
+}
+
+case_verify_default_threshold_is_half_the_fov() {
+  # Identity calibration, zero attitude: the error is encoder − target.
+  ident_cal cal.json
+  local h='id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg'
+  printf '%s\n1,0,0,0,100.1,0,100,0\n2,0,0,0,30,0.7,30,0\n' "$h" > worst07.csv
+  printf '%s\n1,0,0,0,100.1,0,100,0\n2,0,0,0,30,0.3,30,0\n' "$h" > worst03.csv
+  # Worst 0.7°: between fov/2 = 0.5° and the fov 1°, so it fails by default.
+  expect_exit 1 "$TCAL" verify -c cal.json worst07.csv
+  grep -q "result: FAIL (every total error ≤ 0.5000°: 1 of 2)" out || { cat out; fail "default threshold 0.5"; }
+  expect_exit 0 "$TCAL" verify -c cal.json worst03.csv
+  grep -q "result: PASS" out || fail "0.3° passes"
+  expect_exit 0 "$TCAL" verify -c cal.json worst07.csv --fov 2
+  grep -q "≤ 1.0000°" out || fail "threshold follows --fov"
+  expect_exit 1 "$TCAL" verify -c cal.json worst07.csv --fov 1.2
+  expect_exit 0 "$TCAL" verify -c cal.json worst07.csv --threshold 0.75
+  expect_exit 1 "$TCAL" verify -c cal.json worst03.csv --threshold 0.25 --csv t.csv
+  [ "$(col t.csv pass 1)" = 1 ] && [ "$(col t.csv pass 2)" = 0 ] || fail "pass column"
+  near "$(col t.csv error_el_deg 2)" 0.3 1e-9
+  near "$(col t.csv error_az_deg 1)" 0.1 1e-9
+}
+
+case_display_target_angles_win_over_positions() {
+  # A row with both target groups uses the angles (SPEC section 3); a row
+  # without angles uses the positions, checked against CartConvert.
+  ident_cal cal.json
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,target_lat_deg,target_lon_deg,target_h_m\n' > s.csv
+  printf 'a,0,0,0,100.2,0,100,0,43.88,125.35,220,43.83,125.25,200\n' >> s.csv
+  printf 'b,0,0,0,240,0,,,43.88,125.35,220,43.83,125.25,200\n' >> s.csv
+  expect_exit 0 "$TCAL" display -c cal.json s.csv -o d.csv
+  near "$(col d.csv error_az_deg 1)" 0.2 1e-9
+  near "$(col d.csv error_el_deg 1)" 0 1e-9
+  read -r x y z < <(echo "43.83 125.25 200" | "$CARTCONVERT" -p 9 -l 43.88 125.35 220)
+  local az el
+  az=$(awk -v x="$x" -v y="$y" 'BEGIN { a = atan2(x, y) * 45 / atan2(1, 1); if (a < 0) a += 360; printf "%.9f", a }')
+  el=$(awk -v x="$x" -v y="$y" -v z="$z" 'BEGIN { printf "%.9f", atan2(z, sqrt(x*x + y*y)) * 45 / atan2(1, 1) }')
+  near "$(col d.csv error_az_deg 2)" "$(awk -v a="$az" 'BEGIN { printf "%.9f", 240 - a }')" 1e-7
+  near "$(col d.csv error_el_deg 2)" "$(awk -v e="$el" 'BEGIN { printf "%.9f", -e }')" 1e-7
+  # --refraction-k raises a position target by k θ/2 (θ = range / R): the
+  # displayed-minus-true elevation drops by as much; the angle row is unchanged.
+  expect_exit 0 "$TCAL" display -c cal.json s.csv -o k.csv --refraction-k 0.13
+  local rg lift
+  rg=$(awk -v x="$x" -v y="$y" -v z="$z" 'BEGIN { printf "%.6f", sqrt(x*x + y*y + z*z) }')
+  lift=$(awk -v r="$rg" 'BEGIN { printf "%.9f", 0.13 * r / 6.38e6 / 2 * 45 / atan2(1, 1) }')
+  near "$(awk -v a="$(col d.csv error_el_deg 2)" -v b="$(col k.csv error_el_deg 2)" 'BEGIN { printf "%.9f", a - b }')" "$lift" "$(awk -v l="$lift" 'BEGIN { print 0.01 * l }')"
+  near "$(col k.csv error_el_deg 1)" 0 1e-9
+  expect_exit 0 "$TCAL" verify -c cal.json s.csv --refraction-k 0.13 --threshold 50 --csv v.csv
+  near "$(col v.csv error_el_deg 2)" "$(col k.csv error_el_deg 2)" 1e-9
+}
+
 "case_$case_name"
 echo "ok: $case_name"
