@@ -312,6 +312,16 @@ case_verify_default_threshold_is_half_the_fov() {
   [ "$(col t.csv pass 1)" = 1 ] && [ "$(col t.csv pass 2)" = 0 ] || fail "pass column"
   near "$(col t.csv error_el_deg 2)" 0.3 1e-9
   near "$(col t.csv error_az_deg 1)" 0.1 1e-9
+  # Summary of worst07: RMS √((0.1² + 0.7²)/2) = 0.5, max 0.7.
+  expect_exit 1 "$TCAL" verify -c cal.json worst07.csv
+  grep -q "summary: 2 rows, RMS error 0.5000° (az 0.0707°, el 0.4950°), max 0.7000°, 50.0% inside" out ||
+    { cat out; fail "summary line"; }
+  # In the field of view is judged on the sky: 0.8° of azimuth at 60° of
+  # elevation is 0.4° off the boresight, inside half of a 1° field.
+  printf '%s\n1,0,0,0,10.8,60,10,60\n' "$h" > high.csv
+  expect_exit 0 "$TCAL" verify -c cal.json high.csv --csv hi.csv
+  [ "$(col hi.csv in_fov 1)" = 1 ] || fail "in_fov on the sky"
+  near "$(col hi.csv error_az_deg 1)" 0.8 1e-9
 }
 
 case_display_target_angles_win_over_positions() {
