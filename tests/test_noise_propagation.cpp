@@ -157,6 +157,7 @@ void expect_chi2_per_dof_one(const NoiseModel& nm, bool positions, unsigned seed
   const FineResult r = fit(c, nm);
   ASSERT_EQ(r.used, static_cast<std::size_t>(kSightings));
   const double dof = 2.0 * kSightings - 3;
+  ::testing::Test::RecordProperty("chi2_per_dof", std::to_string(r.chi2 / dof));
   EXPECT_NEAR(r.chi2 / dof, 1.0, kChi2Tol) << "χ² " << r.chi2 << " on " << dof << " dof";
 }
 
@@ -180,6 +181,9 @@ TEST(NoisePropagation, PositionTargetSigmaIsSqrt2SigmaPosOverRange) {
     el2 += std::pow(r.residuals[k].el_deg / s, 2);
   }
   // Per axis: N = 2500 draws of χ²(1)/N, σ = √(2/N) = 0.028.
+  RecordProperty("az_mean_normalized2", std::to_string(az2 / kSightings));
+  RecordProperty("el_mean_normalized2", std::to_string(el2 / kSightings));
+  RecordProperty("chi2_per_dof", std::to_string(r.chi2 / (2.0 * kSightings - 3)));
   EXPECT_NEAR(az2 / kSightings, 1.0, 0.12);
   EXPECT_NEAR(el2 / kSightings, 1.0, 0.12);
   // And the fit's own weights: Σ normalised² = χ² with 2N − 3 dof.
@@ -194,6 +198,7 @@ TEST(NoisePropagation, PositionTargetSigmaScalesWithRange) {
   nm.position_m = 10.0;
   const Campaign c = simulate(nm, true, kSightings, 42, 3000.0);
   const FineResult r = fit(c, nm);
+  RecordProperty("chi2_per_dof", std::to_string(r.chi2 / (2.0 * kSightings - 3)));
   EXPECT_NEAR(r.chi2 / (2.0 * kSightings - 3), 1.0, kChi2Tol);
 }
 
