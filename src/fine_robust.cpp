@@ -103,29 +103,32 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
     } else {
       f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
     }
+    // Exclusion at the current scale first, then the scale from the
+    // sightings kept: estimated with the outliers in, it would swallow them.
+    std::vector<bool> next = f.inlier;
+    if (opt.robust) {
+      std::size_t kept = 0;
+      const Mat3 R = f.p.R();
+      for (std::size_t k = 0; k < n; ++k)
+        kept += next[k] = normalized2(obs[k], R, f.p.terms) < opt.outlier_chi2;
+      if (kept < 2) break;  // the noise model is far too tight: keep everyone
+    }
     bool scale_moved = false;
     if (estimate) {
       update_whitening(obs, f.p, opt.noise, f.scale);
       const NoiseScale before = f.scale;
+      std::swap(f.inlier, next);
       const NoiseEstimate e = estimate_noise(obs, f);
+      std::swap(f.inlier, next);
       f.scale = e.scale;
       f.noise_method = e.method;
       f.noise_redundancy = e.redundancy;
       for (int g = 0; g < kNoiseGroups; ++g)
         scale_moved |= std::abs(std::log(f.scale.theta[g] / before.theta[g])) > 0.01;
     }
-    if (!opt.robust) {
-      if (!scale_moved) break;
-      continue;
-    }
-    std::vector<bool> next(n);
-    std::size_t kept = 0;
-    const Mat3 R = f.p.R();
-    for (std::size_t k = 0; k < n; ++k)
-      kept += next[k] = normalized2(obs[k], R, f.p.terms) < opt.outlier_chi2;
-    if (kept < 2) break;  // the noise model is far too tight: keep everyone
-    if (next == f.inlier && round > 0 && !scale_moved) break;
+    const bool settled = next == f.inlier && (round > 0 || !opt.robust) && !scale_moved;
     f.inlier = next;
+    if (settled || (!opt.robust && !estimate)) break;
   }
 }
 

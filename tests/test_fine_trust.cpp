@@ -247,3 +247,16 @@ TEST(FineTrust, NoSpuriousTermsOnAnIdealMount) {
   }
   EXPECT_LE(spurious, 4) << spurious << " of " << n << " campaigns got a term the truth lacks";
 }
+
+TEST(FineTrust, ConsensusStartResistsAConsistentMinority) {
+  // 12 sightings of the right target and 8 of a wrong one 5° away in
+  // azimuth (consistent among themselves): least squares over all starts
+  // between the two, the least-median consensus on the majority.
+  std::mt19937_64 rng(test::kSeed + 59);
+  const Campaign c = campaign(rng, 20);
+  std::vector<Sighting> s = c.s;
+  for (std::size_t k = 0; k < 8; ++k) s[k].target_n->az_deg = wrap_0_360_deg(s[k].target_n->az_deg + 5.0);
+  const FineResult r = fine_calibrate(s, FineOptions{});
+  EXPECT_LT(rad_to_deg(rotation_angle_between(r.calibration.T_i_t, c.truth.T_i_t)), 0.05);
+  EXPECT_EQ(r.excluded, 8u);
+}
