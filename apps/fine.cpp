@@ -1,6 +1,7 @@
 // tcal fine: field fine calibration of T_i_t (paper sections 4, 6.2) and beyond.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <optional>
@@ -66,7 +67,8 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
 void register_fine(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, method = "ml", terms = "auto", format = "csv";
-    std::optional<std::string> output, noise_file, coarse_file, residuals;
+    std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
+    double wavelength_um = 4.0;
     bool no_robust = false, given_noise = false;
     double refraction_k = 0.0;
     NoiseModel noise;
@@ -116,6 +118,9 @@ void register_fine(CLI::App& app, Action& action) {
   cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m")
       ->check(finite_in(0, 1e5));
   add_refraction_option(*cmd, o->refraction_k);
+  add_lever_arm_option(*cmd, *&o->lever_arm,
+                       "none: the sightings' positions are the turntable centre's");
+  add_wavelength_option(*cmd, o->wavelength_um);
   cmd->callback([o, &action] {
     action = [o] {
       FineOptions fo;
@@ -144,12 +149,18 @@ void register_fine(CLI::App& app, Action& action) {
         fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
       }
       HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
+      SightingRequirements req{true, true, o->refraction_k};
+      req.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
+      req.wavelength_um = o->wavelength_um;
       const std::vector<Sighting> s =
           o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
-                                : read_sightings(in.stream(), in.source(), {true, true, o->refraction_k});
+                                : read_sightings(in.stream(), in.source(), req);
+      warn_dubious_time(static_cast<std::size_t>(
+          std::count_if(s.begin(), s.end(), [](const Sighting& x) { return x.time_dubious; })));
       const FineResult r = fine_calibrate(s, fo);
-      const Calibration cal =
+      Calibration cal =
           fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
+      cal.lever_arm_i_m = req.lever_arm_i_m;  // known, not estimated: guide/display apply it
       std::ostream& rep = report_stream(o->output);
       print_report(rep, r, s.size());
       if (o->residuals) {

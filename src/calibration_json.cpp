@@ -18,6 +18,8 @@
 namespace tcal {
 namespace {
 
+constexpr double kMaxMountTermDeg = 10.0;
+
 using json = nlohmann::json;
 using ordered_json = nlohmann::ordered_json;
 
@@ -86,11 +88,17 @@ Calibration parse_calibration(const std::string& text, const std::string& source
       bool known = false;
       for (int t = 0; t < kMountTermCount; ++t) {
         if (key == std::string(mount_term_name(static_cast<MountTerm>(t))) + "_deg") {
-          cal.mount.term_rad[t] = deg_to_rad(c.number(value, key));
+          const double v = c.number(value, key);
+          // Axis errors are arcminutes; 10° is no turntable tcal can model
+          // with small rigorous terms (and CA near 90° has no inverse).
+          if (std::abs(v) > kMaxMountTermDeg)
+            c.fail(key, fmt::format("{} is outside [-{:g}, {:g}] degrees", format_fixed(v, 6),
+                                    kMaxMountTermDeg, kMaxMountTermDeg));
+          cal.mount.term_rad[t] = deg_to_rad(v);
           known = true;
         }
       }
-      if (!known) c.fail(key, "unknown mount term (known: IE_deg, CA_deg, NPAE_deg, TF_deg)");
+      if (!known) c.fail(key, "unknown mount term (known: " + mount_term_names() + ", each _deg)");
     }
   }
   auto vector3 = [&](const char* key) {

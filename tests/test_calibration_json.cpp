@@ -80,6 +80,8 @@ TEST(CalibrationJson, BadFilesAreRefusedWithLocation) {
       {R"("coarse","T_i_t":[[1,0,0],[0,1,0],[0,0,1]]})", "needs the object 'coarse'"},
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"XX_deg":1}})", "unknown mount term"},
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency":1}})", "unknown key in 'time'"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"CA_deg":89.9}})", "'CA_deg': 89.900000 is outside [-10, 10] degrees"},
+      {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"TF_deg":-1e6}})", "is outside [-10, 10]"},
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency_s":60}})", "over 10 s"},
       {R"("fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"lever_arm_i_m":[1,2]})", "expected 3 numbers"},
   };
@@ -95,4 +97,16 @@ TEST(CalibrationJson, NumberBeyondDoubleRangeIsInputError) {
   // Found by fuzz_calibration_json: nlohmann throws out_of_range, not parse_error.
   EXPECT_EQ(error_of("{\"format\":\"tcal-calibration\",\n\"version\": 1e999}"),
             "c.json:2:12: malformed JSON: number out of range");
+}
+
+TEST(CalibrationJson, EveryTermOfTheTableLoads) {
+  const Calibration c = parse_calibration(
+      R"({"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],)"
+      R"("mount":{"HASA_deg":0.01,"TX_deg":-0.02,"HECE2_deg":10}})",
+      "c.json");
+  EXPECT_EQ(c.mount[MountTerm::HASA], deg_to_rad(0.01));
+  EXPECT_EQ(c.mount[MountTerm::TX], deg_to_rad(-0.02));
+  EXPECT_EQ(c.mount[MountTerm::HECE2], deg_to_rad(10.0));
+  const Calibration back = parse_calibration(calibration_to_json(c), "r.json");
+  EXPECT_EQ(back.mount.term_rad, c.mount.term_rad);
 }
