@@ -31,7 +31,7 @@ void register_display(CLI::App& app, Action& action) {
           },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
-            const AzElDeg shown = display(cal, s.attitude, *s.encoder);
+            const AzElDeg shown = display(cal, attitude_at(s, cal.latency_s), *s.encoder);
             out[0] = format_fixed(shown.az_deg);
             out[1] = format_fixed(shown.el_deg);
             if (s.target_n) {

@@ -32,7 +32,7 @@ void register_guide(CLI::App& app, Action& action) {
           },
           [&](const CsvRow& row, std::vector<std::string>& out) {
             const Sighting s = parser->parse(row);
-            const AzElDeg cmd = guide(cal, s.attitude, *s.target_n);
+            const AzElDeg cmd = guide(cal, attitude_at(s, cal.latency_s), *s.target_n);
             out[0] = format_fixed(cmd.az_deg);
             out[1] = format_fixed(cmd.el_deg);
           });

@@ -67,7 +67,7 @@ void register_verify(CLI::App& app, Action& action) {
       double sum2 = 0, worst = 0, sum2_az = 0, sum2_el = 0;
       std::size_t inside = 0, passed = 0;
       for (const auto& x : s) {
-        const AzElDeg shown = display(cal, x.attitude, *x.encoder);
+        const AzElDeg shown = display(cal, attitude_at(x, cal.latency_s), *x.encoder);
         const PointingError e = pointing_error(shown, *x.target_n);
         const bool in_fov =
             std::abs(e.az_deg * std::cos(deg_to_rad(x.target_n->el_deg))) <= half &&

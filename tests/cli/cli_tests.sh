@@ -898,5 +898,27 @@ case_display_target_angles_win_over_positions() {
   near "$(col v.csv error_el_deg 2)" "$(col k.csv error_el_deg 2)" 1e-9
 }
 
+case_latency_is_applied_to_rows_with_rates() {
+  # SPEC 5.1: with the rate columns, display/guide/verify use attitude +
+  # rate × latency; the same rows with the attitude moved by hand and no
+  # rate columns give the same values.
+  printf '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency_s":0.05}}\n' > lat.json
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,ins_heading_rate_deg_s,ins_pitch_rate_deg_s,ins_roll_rate_deg_s,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n10,1,-2,10,-2,4,30,5,40,5\n' > r.csv
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n10.5,0.9,-1.8,30,5,40,5\n' > m.csv
+  for v in display guide; do
+    expect_exit 0 "$TCAL" "$v" -c lat.json r.csv -o a.csv
+    expect_exit 0 "$TCAL" "$v" -c lat.json m.csv -o b.csv
+    for c in display_az_deg display_el_deg command_az_deg command_el_deg; do
+      grep -q "$c" a.csv || continue
+      [ "$(col a.csv $c 1)" = "$(col b.csv $c 1)" ] || fail "$v $c: latency not applied"
+    done
+  done
+  # Without the latency the display differs by about the 0.5° heading shift.
+  ident_cal id.json
+  expect_exit 0 "$TCAL" display -c id.json r.csv -o c.csv
+  expect_exit 0 "$TCAL" display -c lat.json r.csv -o a.csv
+  near "$(col a.csv display_az_deg 1)" "$(awk -v x="$(col c.csv display_az_deg 1)" 'BEGIN { print x + 0.5 }')" 0.02
+}
+
 "case_$case_name"
 echo "ok: $case_name"
