@@ -62,21 +62,17 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
   for (const auto& w : r.warnings) rep << "warning: " << w << "\n";
 }
 
-}  // namespace
+struct Opts {
+  std::string input, method = "ml", terms = "auto", format = "csv";
+  std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
+  double wavelength_um = 4.0;
+  bool no_robust = false, given_noise = false;
+  double refraction_k = 0.0;
+  NoiseModel noise;
+  std::optional<double> s_heading, s_pitch, s_roll, s_track, s_enc, s_target, s_pos;
+};
 
-void register_fine(CLI::App& app, Action& action) {
-  struct Opts {
-    std::string input, method = "ml", terms = "auto", format = "csv";
-    std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
-    double wavelength_um = 4.0;
-    bool no_robust = false, given_noise = false;
-    double refraction_k = 0.0;
-    NoiseModel noise;
-    std::optional<double> s_heading, s_pitch, s_roll, s_track, s_enc, s_target, s_pos;
-  };
-  auto o = std::make_shared<Opts>();
-  auto* cmd = app.add_subcommand(
-      "fine", "fine calibration of T_i_t from sightings of targets of known direction");
+void add_fine_options(CLI::App* cmd, Opts* o) {
   cmd->add_option("SIGHTINGS.csv", o->input, "sightings CSV ('-' for standard input)")->required();
   cmd->add_option("-o,--output", o->output,
                   "calibration JSON (default: standard output, report on standard error)");
@@ -121,58 +117,74 @@ void register_fine(CLI::App& app, Action& action) {
   add_lever_arm_option(*cmd, *&o->lever_arm,
                        "none: the sightings' positions are the turntable centre's");
   add_wavelength_option(*cmd, o->wavelength_um);
-  cmd->callback([o, &action] {
-    action = [o] {
-      FineOptions fo;
-      fo.method = parse_fine_method(o->method);
-      fo.robust = !o->no_robust && fo.method != FineMethod::paper;
-      fo.estimate_noise = !o->given_noise;
-      parse_term_selection(o->terms, fo.terms, fo.term_list, "--terms");
-      if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
-        throw InputError("--terms: mount terms are fitted by --method ml only");
-      if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
-      if (o->noise_file) fo.noise = read_noise_profile(*o->noise_file, fo.noise);
-      for (auto [flag, member] : {std::pair{&o->s_heading, &NoiseModel::heading_deg},
-                                  std::pair{&o->s_pitch, &NoiseModel::pitch_deg},
-                                  std::pair{&o->s_roll, &NoiseModel::roll_deg},
-                                  std::pair{&o->s_track, &NoiseModel::tracking_deg},
-                                  std::pair{&o->s_enc, &NoiseModel::encoder_deg},
-                                  std::pair{&o->s_target, &NoiseModel::target_angle_deg},
-                                  std::pair{&o->s_pos, &NoiseModel::position_m}}) {
-        if (!*flag) continue;
-        if (!(**flag >= 0) || !std::isfinite(**flag))
-          throw InputError("noise figures must be non-negative numbers");
-        fo.noise.*member = **flag;
-      }
-      if (o->coarse_file) {
-        const Calibration co = read_calibration(*o->coarse_file);
-        fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
-      }
-      HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
-      SightingRequirements req{true, true, o->refraction_k};
-      req.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
-      req.wavelength_um = o->wavelength_um;
-      const std::vector<Sighting> s =
-          o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
-                                : read_sightings(in.stream(), in.source(), req);
-      warn_dubious_time(static_cast<std::size_t>(
-          std::count_if(s.begin(), s.end(), [](const Sighting& x) { return x.time_dubious; })));
-      const FineResult r = fine_calibrate(s, fo);
-      Calibration cal =
-          fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
-      cal.lever_arm_i_m = req.lever_arm_i_m;  // known, not estimated: guide/display apply it
-      std::ostream& rep = report_stream(o->output);
-      print_report(rep, r, s.size());
-      if (o->residuals) {
-        OutputFile res(*o->residuals);
-        write_residuals_csv(r, res.stream());
-        res.commit();
-        rep << "wrote " << *o->residuals << "\n";
-      }
-      emit_calibration(cal, o->output, rep);
-      return 0;
-    };
-  });
+}
+
+/// The options of the fit, from the flags.
+FineOptions fine_options_from(const Opts* o) {
+  FineOptions fo;
+  fo.method = parse_fine_method(o->method);
+  fo.robust = !o->no_robust && fo.method != FineMethod::paper;
+  fo.estimate_noise = !o->given_noise;
+  parse_term_selection(o->terms, fo.terms, fo.term_list, "--terms");
+  if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
+    throw InputError("--terms: mount terms are fitted by --method ml only");
+  if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
+  if (o->noise_file) fo.noise = read_noise_profile(*o->noise_file, fo.noise);
+  for (auto [flag, member] : {std::pair{&o->s_heading, &NoiseModel::heading_deg},
+                              std::pair{&o->s_pitch, &NoiseModel::pitch_deg},
+                              std::pair{&o->s_roll, &NoiseModel::roll_deg},
+                              std::pair{&o->s_track, &NoiseModel::tracking_deg},
+                              std::pair{&o->s_enc, &NoiseModel::encoder_deg},
+                              std::pair{&o->s_target, &NoiseModel::target_angle_deg},
+                              std::pair{&o->s_pos, &NoiseModel::position_m}}) {
+    if (!*flag) continue;
+    if (!(**flag >= 0) || !std::isfinite(**flag))
+      throw InputError("noise figures must be non-negative numbers");
+    fo.noise.*member = **flag;
+  }
+  if (o->coarse_file) {
+    const Calibration co = read_calibration(*o->coarse_file);
+    fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
+  }
+  return fo;
+}
+
+/// Reads, calibrates, reports and writes.
+int run_fine(const Opts* o) {
+  const FineOptions fo = fine_options_from(o);
+  HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
+  SightingRequirements req{true, true, o->refraction_k};
+  req.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
+  req.wavelength_um = o->wavelength_um;
+  const std::vector<Sighting> s =
+      o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
+                            : read_sightings(in.stream(), in.source(), req);
+  warn_dubious_time(static_cast<std::size_t>(
+      std::count_if(s.begin(), s.end(), [](const Sighting& x) { return x.time_dubious; })));
+  const FineResult r = fine_calibrate(s, fo);
+  Calibration cal =
+      fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
+  cal.lever_arm_i_m = req.lever_arm_i_m;  // known, not estimated: guide/display apply it
+  std::ostream& rep = report_stream(o->output);
+  print_report(rep, r, s.size());
+  if (o->residuals) {
+    OutputFile res(*o->residuals);
+    write_residuals_csv(r, res.stream());
+    res.commit();
+    rep << "wrote " << *o->residuals << "\n";
+  }
+  emit_calibration(cal, o->output, rep);
+  return 0;
+}
+
+}  // namespace
+
+void register_fine(CLI::App& app, Action& action) {
+  auto o = std::make_shared<Opts>();
+  auto* cmd = app.add_subcommand(
+      "fine", "fine calibration of T_i_t from sightings of targets of known direction");
+  add_fine_options(cmd, o.get());
+  cmd->callback([o, &action] { action = [o] { return run_fine(o.get()); }; });
 }
 
 }  // namespace tcal::cli

@@ -44,9 +44,10 @@ class Checker {
 
 }  // namespace
 
-Calibration parse_calibration(const std::string& text, const std::string& source) {
-  const json j = parse_json(text, source);
-  const Checker c(text, source);
+namespace {
+
+/// format, version and kind.
+CalibrationKind read_kind(const json& j, const Checker& c, const std::string& source) {
   if (!j.is_object()) throw InputError(source, 1, 1, "a calibration must be a JSON object");
   if (!j.contains("format")) throw InputError(source, 1, 1, "missing key 'format'");
   if (j["format"] != kCalibrationFormat)
@@ -56,11 +57,14 @@ Calibration parse_calibration(const std::string& text, const std::string& source
     c.fail("version", fmt::format("unsupported version {} (this tcal reads version {})",
                                   j["version"].dump(), kCalibrationVersion));
   if (!j.contains("kind")) throw InputError(source, 1, 1, "missing key 'kind'");
-  Calibration cal;
-  if (j["kind"] == "fine") cal.kind = CalibrationKind::fine;
-  else if (j["kind"] == "coarse") cal.kind = CalibrationKind::coarse;
-  else c.fail("kind", "expected \"fine\" or \"coarse\", got " + j["kind"].dump());
+  if (j["kind"] == "fine") return CalibrationKind::fine;
+  if (j["kind"] != "coarse") c.fail("kind", "expected \"fine\" or \"coarse\", got " + j["kind"].dump());
+  return CalibrationKind::coarse;
 
+}
+
+/// T_i_t, and for a coarse file its offsets.
+void read_rotation(const json& j, const Checker& c, const std::string& source, Calibration& cal) {
   if (!j.contains("T_i_t")) throw InputError(source, 1, 1, "missing key 'T_i_t'");
   const json& m = j["T_i_t"];
   if (!m.is_array() || m.size() != 3) c.fail("T_i_t", "expected 3 rows of 3 numbers");
@@ -81,6 +85,9 @@ Calibration parse_calibration(const std::string& text, const std::string& source
     cal.delta_pitch_deg = c.number(co["delta_pitch_deg"], "delta_pitch_deg");
     cal.delta_roll_deg = c.number(co["delta_roll_deg"], "delta_roll_deg");
   }
+}
+
+void read_mount(const json& j, const Checker& c, Calibration& cal) {
   if (j.contains("mount")) {
     const json& mo = j["mount"];
     if (!mo.is_object()) c.fail("mount", "expected an object of terms in degrees");
@@ -101,6 +108,10 @@ Calibration parse_calibration(const std::string& text, const std::string& source
       if (!known) c.fail(key, "unknown mount term (known: " + mount_term_names() + ", each _deg)");
     }
   }
+}
+
+/// The lever arm (SPEC 5.2) and the `time` block (SPEC 5.1).
+void read_lever_arm_and_time(const json& j, const Checker& c, Calibration& cal) {
   auto vector3 = [&](const char* key) {
     const json& v = j[key];
     if (!v.is_array() || v.size() != 3) c.fail(key, "expected 3 numbers");
@@ -127,6 +138,18 @@ Calibration parse_calibration(const std::string& text, const std::string& source
       }
     }
   }
+}
+
+}  // namespace
+
+Calibration parse_calibration(const std::string& text, const std::string& source) {
+  const json j = parse_json(text, source);
+  const Checker c(text, source);
+  Calibration cal;
+  cal.kind = read_kind(j, c, source);
+  read_rotation(j, c, source, cal);
+  read_mount(j, c, cal);
+  read_lever_arm_and_time(j, c, cal);
   for (const auto& [key, value] : j.items())
     if (key != "format" && key != "version" && key != "kind" && key != "T_i_t" && key != "mount" &&
         key != "coarse" && key != "angles_deg" && key != "time" && key != "lever_arm_i_m" &&
