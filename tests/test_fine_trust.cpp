@@ -260,3 +260,36 @@ TEST(FineTrust, ConsensusStartResistsAConsistentMinority) {
   EXPECT_LT(rad_to_deg(rotation_angle_between(r.calibration.T_i_t, c.truth.T_i_t)), 0.05);
   EXPECT_EQ(r.excluded, 8u);
 }
+
+TEST(FineTrust, TermsCovarianceIsHonestNees) {
+  // The whole covariance of the terms block: NEES of (IE, CA, NPAE, TF)
+  // follows χ²(4), mean 4 (σ of the mean over 120 campaigns ≈ 0.26).
+  std::mt19937_64 rng(test::kSeed + 60);
+  const MountTerm four[] = {MountTerm::IE, MountTerm::CA, MountTerm::NPAE, MountTerm::TF};
+  std::vector<std::string> names;
+  for (MountTerm t : four) names.push_back(mount_term_name(t));
+  double nees = 0;
+  const int n = 120;
+  for (int k = 0; k < n; ++k) {
+    Calibration truth;
+    truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+    for (MountTerm t : four) truth.mount[t] = deg_to_rad(test::uniform(rng, -0.05, 0.05));
+    std::vector<Sighting> s;
+    for (int j = 0; j < 60; ++j)
+      s.push_back(simulate_sighting(
+          truth,
+          {test::random_attitude(rng, 3.0), {test::uniform(rng, 0, 360), test::uniform(rng, 0, 70)}},
+          NoiseModel{}, rng, "s"));
+    FineOptions o;
+    o.terms = TermSelection::list;
+    for (MountTerm t : four) o.term_list[static_cast<int>(t)] = true;
+    const FineResult r = fine_calibrate(s, o);
+    Eigen::Vector4d d;
+    for (int j = 0; j < 4; ++j) d[j] = rad_to_deg(r.calibration.mount[four[j]] - truth.mount[four[j]]);
+    const Eigen::MatrixXd C = r.parameters.covariance_of(names);  // deg²
+    nees += d.dot(C.ldlt().solve(d));
+  }
+  nees /= n;
+  EXPECT_GT(nees, 3.2);
+  EXPECT_LT(nees, 5.0);
+}
