@@ -12,23 +12,16 @@
 #include <random>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/simulate.hpp"
 
 using namespace tcal;
+using tcal::bench::rms_error;
 
 namespace {
-double rms_error(const Calibration& cal, const std::vector<Sighting>& v,
-                 const std::vector<TruePose>& truth) {
-  double s = 0;
-  for (std::size_t k = 0; k < v.size(); ++k) {
-    const PointingError e = pointing_error(display(cal, v[k].attitude, *v[k].encoder), truth[k].target_n);
-    s += e.total_deg * e.total_deg;
-  }
-  return std::sqrt(s / v.size());
-}
 
 struct Scenario {
   const char* name;

@@ -16,35 +16,16 @@
 #include <random>
 #include <vector>
 
+#include "bench_support.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/simulate.hpp"
 
 using namespace tcal;
+using tcal::bench::rms_error;
 
 namespace {
-double rms_error(const Calibration& cal, const std::vector<Sighting>& v,
-                 const std::vector<TruePose>& truth) {
-  double s = 0;
-  for (std::size_t k = 0; k < v.size(); ++k) {
-    const PointingError e = pointing_error(display(cal, v[k].attitude, *v[k].encoder), truth[k].target_n);
-    s += e.total_deg * e.total_deg;
-  }
-  return std::sqrt(s / v.size());
-}
-
-NoiseModel scaled(double f) {
-  NoiseModel n;
-  n.heading_deg *= f;
-  n.pitch_deg *= f;
-  n.roll_deg *= f;
-  n.tracking_deg *= f;
-  n.encoder_deg *= f;
-  n.target_angle_deg *= f;
-  n.position_m *= f;
-  return n;
-}
 
 struct Scenario {
   const char* name;
@@ -94,7 +75,7 @@ int main(int argc, char** argv) {
         if (sc.false_target) s[m / 2].target_n->az_deg += 0.8;
         FineOptions o;
         o.terms = TermSelection::automatic;
-        o.noise = scaled(f);
+        o.noise = NoiseModel{}.scaled(f, f);
         FineOptions g = o;
         g.estimate_noise = false;
         const double et = rms_error(truth, v, vposes);

@@ -159,16 +159,8 @@ void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
   out.noise_method = opt.estimate_noise ? f.noise_method : "given (as asked)";
   out.noise_factor = f.scale.theta;
   out.noise_redundancy = f.noise_redundancy;
-  const double si = std::sqrt(f.scale.theta[kInsGroup]), sl = std::sqrt(f.scale.theta[kLosGroup]);
-  NoiseModel& u = out.noise_used;
-  u = opt.noise;
-  u.heading_deg *= si;
-  u.pitch_deg *= si;
-  u.roll_deg *= si;
-  u.tracking_deg *= sl;
-  u.encoder_deg *= sl;
-  u.target_angle_deg *= sl;
-  u.position_m *= sl;
+  out.noise_used = opt.noise.scaled(std::sqrt(f.scale.theta[kInsGroup]),
+                                    std::sqrt(f.scale.theta[kLosGroup]));
 }
 
 }  // namespace

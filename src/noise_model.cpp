@@ -8,6 +8,18 @@
 #include "tcal/json_file.hpp"
 
 namespace tcal {
+
+NoiseModel NoiseModel::scaled(double ins, double los) const {
+  NoiseModel n = *this;
+  n.heading_deg *= ins;
+  n.pitch_deg *= ins;
+  n.roll_deg *= ins;
+  n.tracking_deg *= los;
+  n.encoder_deg *= los;
+  n.target_angle_deg *= los;
+  n.position_m *= los;
+  return n;
+}
 namespace {
 std::pair<const char*, double NoiseModel::*> const kFields[] = {
     {"heading_deg", &NoiseModel::heading_deg}, {"pitch_deg", &NoiseModel::pitch_deg},

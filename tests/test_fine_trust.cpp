@@ -19,12 +19,7 @@ using namespace tcal;
 
 namespace {
 
-NoiseModel scaled_noise(double f) {
-  NoiseModel n;
-  n.heading_deg *= f, n.pitch_deg *= f, n.roll_deg *= f;
-  n.tracking_deg *= f, n.encoder_deg *= f, n.target_angle_deg *= f, n.position_m *= f;
-  return n;
-}
+NoiseModel scaled_noise(double f) { return NoiseModel{}.scaled(f, f); }
 
 struct Campaign {
   Calibration truth;

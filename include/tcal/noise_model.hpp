@@ -22,6 +22,12 @@ struct NoiseModel {
   double encoder_deg = 0.001;       ///< each encoder (azimuth about its axis)
   double target_angle_deg = 0.001;  ///< target angles given directly, each axis on the sky
   double position_m = 1.0;          ///< vehicle and target positions, each axis
+
+  /// The figures with the INS attitude σ (heading, pitch, roll) multiplied
+  /// by `ins` and the line-of-sight σ (tracking, encoder, target angle,
+  /// position) by `los`: the two groups whose scales the fine calibration
+  /// estimates.
+  NoiseModel scaled(double ins, double los) const;
 };
 
 /// Reads a sensor profile: an object with any of the keys `heading_deg`,
