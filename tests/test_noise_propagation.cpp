@@ -130,6 +130,7 @@ FineResult fit(const Campaign& c, const NoiseModel& nm) {
   FineOptions o;
   o.noise = nm;
   o.robust = false;  // every sighting is good: nothing may be excluded
+  o.estimate_noise = false;  // the figures as given: the test is of their propagation
   o.terms = TermSelection::none;
   return fine_calibrate(c.sightings, o);
 }
