@@ -27,10 +27,12 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
                      "gamma {:+.6f}° ± {:.6f}°\n",
                      rad_to_deg(e.alpha_rad), rad_to_deg(sig[0]), rad_to_deg(e.beta_rad),
                      rad_to_deg(sig[1]), rad_to_deg(e.gamma_rad), rad_to_deg(sig[2]));
-  for (const Parameter& p : r.parameters.parameters)
-    if (p.block != "T_i_t" && (p.fitted || p.value != 0.0))
-      rep << fmt::format("  {:<5} {:+.6f}°{}\n", p.name, p.value,
-                         p.fitted ? fmt::format(" ± {:.6f}°", p.sigma) : std::string(" (fixed)"));
+  for (const Parameter& p : r.parameters.parameters) {
+    if (p.block == "T_i_t" || (!p.fitted && p.value == 0.0)) continue;
+    const std::string u = p.unit == "deg" ? "°" : " " + p.unit;
+    rep << fmt::format("  {:<5} {:+.6f}{}{}\n", p.name, p.value, u,
+                       p.fitted ? fmt::format(" ± {:.6f}{}", p.sigma, u) : std::string(" (fixed)"));
+  }
   if (r.eq11_orthogonality_error)
     rep << fmt::format("  eq. 11 matrix departs from a rotation by {:.3g} (|RᵀR − I|); "
                        "written as its nearest rotation\n",
@@ -66,8 +68,9 @@ struct Opts {
   std::string input, method = "ml", terms = "auto", format = "csv";
   std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
   double wavelength_um = 4.0;
-  bool no_robust = false, given_noise = false;
+  bool no_robust = false, given_noise = false, estimate_lever_arm = false;
   double refraction_k = 0.0;
+  std::optional<double> latency_s;
   NoiseModel noise;
   std::optional<double> s_heading, s_pitch, s_roll, s_track, s_enc, s_target, s_pos;
 };
@@ -116,6 +119,13 @@ void add_fine_options(CLI::App* cmd, Opts* o) {
   add_refraction_option(*cmd, o->refraction_k);
   add_lever_arm_option(*cmd, *&o->lever_arm,
                        "none: the sightings' positions are the turntable centre's");
+  cmd->add_flag("--estimate-lever-arm", o->estimate_lever_arm,
+                "estimate the lever arm (from --lever-arm or 0) from targets at a finite range "
+                "(target positions); --method ml");
+  cmd->add_option("--latency", o->latency_s,
+                  "INS time minus turntable time, s, fixed (default: estimated when the "
+                  "sightings have INS rate columns, else 0)")
+      ->check(finite_in(-10, 10));
   add_wavelength_option(*cmd, o->wavelength_um);
 }
 
@@ -142,6 +152,9 @@ FineOptions fine_options_from(const Opts* o) {
       throw InputError("noise figures must be non-negative numbers");
     fo.noise.*member = **flag;
   }
+  fo.latency_s = o->latency_s;
+  fo.estimate_lever_arm = o->estimate_lever_arm;
+  fo.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
   if (o->coarse_file) {
     const Calibration co = read_calibration(*o->coarse_file);
     fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
@@ -154,7 +167,7 @@ int run_fine(const Opts* o) {
   const FineOptions fo = fine_options_from(o);
   HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
   SightingRequirements req{true, true, o->refraction_k};
-  req.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
+  req.lever_arm_i_m = fo.lever_arm_i_m;
   req.wavelength_um = o->wavelength_um;
   const std::vector<Sighting> s =
       o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
@@ -164,7 +177,6 @@ int run_fine(const Opts* o) {
   const FineResult r = fine_calibrate(s, fo);
   Calibration cal =
       fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
-  cal.lever_arm_i_m = req.lever_arm_i_m;  // known, not estimated: guide/display apply it
   std::ostream& rep = report_stream(o->output);
   print_report(rep, r, s.size());
   if (o->residuals) {

@@ -118,7 +118,7 @@ FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResul
   out.eq11_matrix = M;
   out.eq11_orthogonality_error = orthogonality_error(M);
   Fit f;
-  f.p.terms = opt.mount_seed.term_rad;
+  f.p = start_params(opt);
   f.p.set_R(nearest_rotation(M));
   f.inlier.assign(3, true);
   update_whitening(obs, f.p, opt.noise, f.scale);
@@ -154,6 +154,55 @@ TermMask initial_terms(const std::vector<Obs>& obs, const FineOptions& opt, bool
   return m;
 }
 
+/// Every parameter the fit starts with, and the checks the request needs:
+/// the lever arm only from near targets, the latency only from rates that
+/// determine it (else it stays at 0, and a warning says why).
+FreeSet initial_free_set(const std::vector<Obs>& obs, const FineOptions& opt, bool ml) {
+  FreeSet free;
+  free.terms = initial_terms(obs, opt, ml);
+  free.lever_arm = opt.estimate_lever_arm;
+  if (free.lever_arm && !ml)
+    throw InputError("--estimate-lever-arm needs --method ml");
+  if (free.lever_arm && std::none_of(obs.begin(), obs.end(), [](const Obs& o) { return o.near; }))
+    throw ModelError(
+        "the lever arm cannot be estimated from these sightings: it shows only in targets at a "
+        "finite range (target positions); these have none (give --lever-arm instead)");
+  free.latency = ml && !opt.latency_s && has_rates(obs);
+  return free;
+}
+
+/// The start (weighted SVD at the given parameters) and the check that the
+/// sightings determine what is to be fitted, before any solve: a parameter
+/// the design cannot separate would let the fit wander along the
+/// degenerate direction (CA against the azimuth index at the horizon, say).
+/// An undetermined latency is dropped (it was not asked for); anything
+/// else is refused.
+void check_request(std::vector<Obs>& obs, const FineOptions& opt, FreeSet& free,
+                   std::vector<std::string>& warnings) {
+  if (free.extra() == 0) return;
+  Params start = start_params(opt);
+  update_whitening(obs, start, opt.noise, NoiseScale{});
+  std::vector<std::size_t> all(obs.size());
+  std::iota(all.begin(), all.end(), 0);
+  start.set_R(weighted_svd_rotation(obs, all, start.terms));
+  update_whitening(obs, start, opt.noise, NoiseScale{});
+  if (free.latency) {
+    FreeSet with = free;
+    with.terms = {};
+    with.lever_arm = false;
+    try {
+      check_identifiable(obs, start, with, {});
+    } catch (const ModelError&) {
+      free.latency = false;
+      warnings.push_back(
+          "the latency is not estimated: the INS rates of these sightings do not determine it "
+          "(too little turning, or turning that a fixed rotation explains; drive turns both "
+          "ways, SPEC 5.1), so it is taken as 0 (give --latency to set it)");
+    }
+  }
+  if (free.extra() > 0) check_identifiable(obs, start, free, {});
+}
+
 void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
   out.noise_given = opt.noise;
   out.noise_method = opt.estimate_noise ? f.noise_method : "given (as asked)";
@@ -161,6 +210,21 @@ void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
   out.noise_redundancy = f.noise_redundancy;
   out.noise_used = opt.noise.scaled(std::sqrt(f.scale.theta[kInsGroup]),
                                     std::sqrt(f.scale.theta[kLosGroup]));
+}
+
+/// The calibration's time and lever-arm blocks from the fit.
+void report_time_and_lever(FineResult& out, const FineOptions& opt, const Fit& f) {
+  Calibration& cal = out.calibration;
+  cal.latency_s = f.p.latency_s;
+  out.latency_fitted = f.fitted.latency;
+  if (const Parameter* t = out.parameters.find("latency_s"); t && t->fitted)
+    cal.latency_sigma_s = t->sigma;
+  cal.lever_arm_i_m = opt.lever_arm_i_m;
+  out.lever_arm_fitted = f.fitted.lever_arm;
+  if (!f.fitted.lever_arm) return;
+  cal.lever_arm_i_m = Eigen::Vector3d(f.p.lever_i_m[0], f.p.lever_i_m[1], f.p.lever_i_m[2]);
+  const Eigen::MatrixXd C = out.parameters.covariance_of({"lever_x_m", "lever_y_m", "lever_z_m"});
+  cal.lever_arm_sigma_m = C.diagonal().cwiseMax(0.0).cwiseSqrt();
 }
 
 }  // namespace
@@ -175,43 +239,32 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
   if (sightings.size() < 2)
     throw ModelError(fmt::format("fine calibration needs at least two sightings, got {}",
                                  sightings.size()));
-  std::vector<Obs> obs = prepare(sightings, opt.noise);
+  std::vector<Obs> obs = prepare(sightings, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m);
   check_geometry(obs, out.warnings);
   if (opt.method == FineMethod::paper) return paper_method(obs, opt, std::move(out));
 
   const bool ml = opt.method == FineMethod::ml;
-  const TermMask requested = initial_terms(obs, opt, ml);
-  const int u = 3 + count_fitted(requested);
+  FreeSet requested = initial_free_set(obs, opt, ml);
+  const int u = requested.count();
   if (static_cast<int>(2 * obs.size()) - u < 1)
     throw ModelError(fmt::format(
         "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
         "add sightings",
         u, 2 * obs.size(), obs.size()));
-  if (count_fitted(requested) > 0) {
-    // Before any solve: a requested term the design cannot separate would
-    // let the fit wander along the degenerate direction (CA against the
-    // azimuth index at the horizon, say).
-    Params start;
-    start.terms = opt.mount_seed.term_rad;
-    update_whitening(obs, start, opt.noise, NoiseScale{});
-    std::vector<std::size_t> all(obs.size());
-    std::iota(all.begin(), all.end(), 0);
-    start.set_R(weighted_svd_rotation(obs, all, start.terms));
-    update_whitening(obs, start, opt.noise, NoiseScale{});
-    check_identifiable(obs, start, requested, {});
-  }
+  check_request(obs, opt, requested, out.warnings);
   Fit f = run_fit(obs, opt, requested, ml);
   if (opt.terms == TermSelection::automatic && ml)
     f = select_terms(obs, opt, std::move(f), out.term_selection_log);
   refuse_hopeless(obs, f, !opt.estimate_noise);
-  out.terms_fitted = f.fitted;
+  out.terms_fitted = f.fitted.terms;
   out.status = f.status;
   report_noise(out, opt, f);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
   fill_residuals(out, obs, f);
-  out.dof = static_cast<int>(2 * out.used) - 3 - count_fitted(f.fitted);
+  out.dof = static_cast<int>(2 * out.used) - f.fitted.count();
   fill_uncertainty(out, obs, f);
+  report_time_and_lever(out, opt, f);
   fit_warnings(out);
   return out;
 }

@@ -4,6 +4,7 @@
 #include <ceres/jet.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 #include "fine_problem.hpp"
@@ -44,7 +45,12 @@ double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
 }  // namespace
 
 void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f) {
-  out.parameters = parameter_set(f.p, f.fitted, f.cov_ok ? f.cov : Eigen::MatrixXd());
+  // The time block is reported when the sightings have rates (it was
+  // estimated or could not be), the lever arm when it is not zero.
+  const bool rates = has_rates(obs);
+  const bool lever = f.p.lever_i_m != std::array<double, 3>{0, 0, 0};
+  out.parameters = parameter_set(f.p, f.fitted, f.cov_ok ? f.cov : Eigen::MatrixXd(),
+                                 rates || f.p.latency_s != 0.0, lever);
   if (!f.cov_ok) {
     out.warnings.push_back("covariance could not be computed (rank-deficient geometry)");
     return;

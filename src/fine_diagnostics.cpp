@@ -110,7 +110,7 @@ void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given
         "are that noisy, give their figures (--noise, --sigma-*)",
         worst, rad_to_deg(rms_residual_rad(obs, f))));
   const std::size_t used = std::count(f.inlier.begin(), f.inlier.end(), true);
-  const int u = 3 + count_fitted(f.fitted);
+  const int u = f.fitted.count();
   if (2 * std::max(used, f.consensus) < n + 1 && n > 2)
     throw ModelError(fmt::format(
         "no consensus: the best rotation explains only {} of the {} sightings ({} after the "
@@ -126,7 +126,7 @@ void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given
   check_identifiable(obs, f.p, f.fitted, f.inlier);
 }
 
-void check_identifiable(const std::vector<Obs>& obs, const Params& p, const TermMask& fitted,
+void check_identifiable(const std::vector<Obs>& obs, const Params& p, const FreeSet& fitted,
                         const std::vector<bool>& inlier) {
   // Information matrix of the fitted parameters, scaled to unit diagonal:
   // a near-zero eigenvalue is a combination the sightings do not determine.

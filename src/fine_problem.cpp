@@ -64,7 +64,25 @@ Eigen::Matrix<double, 3, 3> attitude_sensitivity(const Attitude& a, const Vec3& 
 
 }  // namespace
 
-std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm) {
+namespace {
+
+/// u_i, G and the east/up basis of `o` at latency `tau` and lever arm `L`.
+void set_direction(Obs& o, double tau, const Vec3& L) {
+  const Attitude att = attitude_at(*o.s, tau);
+  const Mat3 T_n_i = T_n_i_from_attitude(att);
+  Vec3 u_n = o.v_n;
+  if (o.near) u_n = (o.v_n + T_n_i.transpose() * (o.lever0_i - L)).normalized();
+  o.u_i = T_n_i * u_n;
+  const double A = std::atan2(u_n.x(), u_n.y());
+  const Vec3 east_n(std::cos(A), -std::sin(A), 0);
+  const Vec3 up_n = east_n.cross(u_n);  // unit, towards the zenith
+  o.G << attitude_sensitivity(att, u_n), T_n_i * east_n, T_n_i * up_n;
+}
+
+}  // namespace
+
+std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                         double latency_s, const Vec3& lever_arm_i_m) {
   std::vector<Obs> obs;
   obs.reserve(sightings.size());
   for (const auto& s : sightings) {
@@ -73,13 +91,16 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
                        ") lacks an encoder reading or a target");
     Obs o;
     o.s = &s;
-    const Mat3 T_n_i = T_n_i_from_attitude(s.attitude);
-    const double A = deg_to_rad(s.target_n->az_deg), E = deg_to_rad(s.target_n->el_deg);
-    const Vec3 u_n = direction_from_azel_rad(A, E);
-    o.u_i = T_n_i * u_n;
-    const Vec3 east_n(std::cos(A), -std::sin(A), 0);
-    const Vec3 up_n = east_n.cross(u_n);  // unit, towards the zenith
-    o.G << attitude_sensitivity(s.attitude, u_n), T_n_i * east_n, T_n_i * up_n;
+    o.att_rad = {deg_to_rad(s.attitude.heading_deg), deg_to_rad(s.attitude.pitch_deg),
+                 deg_to_rad(s.attitude.roll_deg)};
+    if (s.ins_rate_deg_s) o.rate_rad_s = *s.ins_rate_deg_s * deg_to_rad(1.0);
+    const Vec3 u_n = direction_from_azel_rad(deg_to_rad(s.target_n->az_deg),
+                                             deg_to_rad(s.target_n->el_deg));
+    // The range makes the lever arm matter; a star's or a body's has none.
+    o.near = s.range_m.has_value();
+    o.v_n = o.near ? *s.range_m * u_n : u_n;
+    o.lever0_i = lever_arm_i_m;
+    set_direction(o, latency_s, lever_arm_i_m);
     o.az = deg_to_rad(s.encoder->az_deg);
     o.el = deg_to_rad(s.encoder->el_deg);
     o.E << std::cos(o.az), -std::sin(o.az), 0,  //
@@ -91,22 +112,43 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
   return obs;
 }
 
+void refresh_directions(std::vector<Obs>& obs, const Params& p) {
+  const Vec3 L(p.lever_i_m[0], p.lever_i_m[1], p.lever_i_m[2]);
+  for (auto& o : obs) set_direction(o, p.latency_s, L);
+}
+
+Params start_params(const FineOptions& opt) {
+  Params p;
+  p.terms = opt.mount_seed.term_rad;
+  p.latency_s = opt.latency_s.value_or(0.0);
+  for (int c = 0; c < 3; ++c) p.lever_i_m[c] = opt.lever_arm_i_m[c];
+  return p;
+}
+
 void Params::set_R(const Mat3& R) {
   Eigen::Quaterniond Q(R);
   Q.normalize();
   q = {Q.x(), Q.y(), Q.z(), Q.w()};
 }
 
-std::vector<FreeParameter> free_parameters(const TermMask& fitted) {
+namespace {
+constexpr const char* kLeverNames[3] = {"lever_x_m", "lever_y_m", "lever_z_m"};
+}
+
+std::vector<FreeParameter> free_parameters(const FreeSet& fitted) {
   const double rot = rad_to_deg(kTangentToRotation);
   std::vector<FreeParameter> f = {
       {"T_i_t", "rot_x", "deg", rot}, {"T_i_t", "rot_y", "deg", rot}, {"T_i_t", "rot_z", "deg", rot}};
   for (const auto& d : kMountTermTable)
-    if (fitted[static_cast<int>(d.id)]) f.push_back({"mount", d.name, "deg", rad_to_deg(1.0)});
+    if (fitted.terms[static_cast<int>(d.id)]) f.push_back({"mount", d.name, "deg", rad_to_deg(1.0)});
+  if (fitted.latency) f.push_back({"time", "latency_s", "s", 1.0});
+  if (fitted.lever_arm)
+    for (const char* n : kLeverNames) f.push_back({"lever_arm", n, "m", 1.0});
   return f;
 }
 
-ParameterSet parameter_set(const Params& p, const TermMask& fitted, const Eigen::MatrixXd& cov) {
+ParameterSet parameter_set(const Params& p, const FreeSet& fitted, const Eigen::MatrixXd& cov,
+                           bool with_time, bool with_lever) {
   ParameterSet set;
   const std::vector<FreeParameter> free = free_parameters(fitted);
   const int n = static_cast<int>(free.size());
@@ -117,11 +159,20 @@ ParameterSet parameter_set(const Params& p, const TermMask& fitted, const Eigen:
   for (int k = 0; k < 3; ++k) set.parameters.push_back({"T_i_t", free[k].name, "deg", 0.0, sigma(k), true});
   int k = 3;
   for (const auto& d : kMountTermTable) {
-    const bool f = fitted[static_cast<int>(d.id)];
+    const bool f = fitted.terms[static_cast<int>(d.id)];
     const double value = rad_to_deg(p.terms[static_cast<int>(d.id)]);
     set.parameters.push_back({"mount", d.name, "deg", value, f ? sigma(k) : 0.0, f});
     k += f;
   }
+  if (with_time || fitted.latency) {
+    set.parameters.push_back(
+        {"time", "latency_s", "s", p.latency_s, fitted.latency ? sigma(k) : 0.0, fitted.latency});
+    k += fitted.latency;
+  }
+  if (with_lever || fitted.lever_arm)
+    for (int c = 0; c < 3; ++c)
+      set.parameters.push_back({"lever_arm", kLeverNames[c], "m", p.lever_i_m[c],
+                                fitted.lever_arm ? sigma(k + c) : 0.0, fitted.lever_arm});
   return set;
 }
 
@@ -175,20 +226,30 @@ void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& 
 
 namespace {
 
-/// Whitened residual with the fitted terms as one packed block: fixed terms
-/// are constants, so their derivatives are never formed.
+/// Whitened residual with the packed block (fitted terms, latency, lever
+/// arm; FreeSet): fixed parameters are constants, so their derivatives are
+/// never formed.
 struct SightingCost {
   const Obs* o;
-  const Terms* fixed;
-  const TermMask* fitted;
+  const Params* fixed;
+  const FreeSet* fitted;
   template <typename T>
   bool operator()(T const* const* params, T* out) const {
     std::array<T, kMountTermCount> terms;
     int k = 0;
     for (int j = 0; j < kMountTermCount; ++j)
-      terms[j] = (*fitted)[j] ? params[1][k++] : T((*fixed)[j]);
+      terms[j] = fitted->terms[j] ? params[1][k++] : T(fixed->terms[j]);
+    Eigen::Matrix<T, 3, 1> u;
+    if (fitted->moves_direction()) {
+      const T tau = fitted->latency ? params[1][k++] : T(fixed->latency_s);
+      T lever[3];
+      for (int c = 0; c < 3; ++c) lever[c] = fitted->lever_arm ? params[1][k + c] : T(fixed->lever_i_m[c]);
+      u = direction_i(*o, tau, lever);
+    } else {
+      u = o->u_i.cast<T>();
+    }
     T r[2];
-    residual_t(*o, params[0], terms.data(), r);
+    residual_t(*o, u, params[0], terms.data(), r);
     out[0] = o->W(0, 0) * r[0] + o->W(0, 1) * r[1];
     out[1] = o->W(1, 0) * r[0] + o->W(1, 1) * r[1];
     return true;
@@ -211,17 +272,22 @@ struct RotationCost {
   }
 };
 
-std::vector<double> packed_terms(const Params& p, const TermMask& fitted) {
+std::vector<double> packed_block(const Params& p, const FreeSet& fitted) {
   std::vector<double> v;
   for (int j = 0; j < kMountTermCount; ++j)
-    if (fitted[j]) v.push_back(p.terms[j]);
+    if (fitted.terms[j]) v.push_back(p.terms[j]);
+  if (fitted.latency) v.push_back(p.latency_s);
+  if (fitted.lever_arm) v.insert(v.end(), p.lever_i_m.begin(), p.lever_i_m.end());
   return v;
 }
 
-void unpack_terms(const std::vector<double>& v, const TermMask& fitted, Params& p) {
+void unpack_block(const std::vector<double>& v, const FreeSet& fitted, Params& p) {
   int k = 0;
   for (int j = 0; j < kMountTermCount; ++j)
-    if (fitted[j]) p.terms[j] = v[k++];
+    if (fitted.terms[j]) p.terms[j] = v[k++];
+  if (fitted.latency) p.latency_s = v[k++];
+  if (fitted.lever_arm)
+    for (int c = 0; c < 3; ++c) p.lever_i_m[c] = v[k++];
 }
 
 ceres::Solver::Options solver_options() {
@@ -255,13 +321,13 @@ Eigen::MatrixXd tangent_covariance(ceres::Problem& problem, const std::vector<co
 
 }  // namespace
 
-Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const TermMask& fitted) {
-  std::vector<double> packed = packed_terms(p, fitted);
+Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted) {
+  std::vector<double> packed = packed_block(p, fitted);
   const int nt = static_cast<int>(packed.size());
   // Unwhitened: the identity whitening of a copy.
   Obs plain = o;
   plain.W.setIdentity();
-  SightingCost cost{&plain, &p.terms, &fitted};
+  SightingCost cost{&plain, &p, &fitted};
   ceres::DynamicAutoDiffCostFunction<SightingCost, 8> f(&cost, ceres::DO_NOT_TAKE_OWNERSHIP);
   f.AddParameterBlock(4);
   f.AddParameterBlock(std::max(nt, 1));
@@ -281,16 +347,15 @@ Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const TermMask&
   return J;
 }
 
-SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
-                   const TermMask& fitted, bool robust_loss, Params& p, Eigen::MatrixXd* cov,
-                   bool optimize) {
+SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize) {
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss serves every block
   ceres::Problem problem(po);
   ceres::CauchyLoss cauchy(3.0);
   ceres::LossFunction* loss = robust_loss ? &cauchy : nullptr;
-  std::vector<double> packed = packed_terms(p, fitted);
+  std::vector<double> packed = packed_block(p, fitted);
   const int nt = static_cast<int>(packed.size());
   for (std::size_t k = 0; k < obs.size(); ++k) {
     if (!mask[k]) continue;
@@ -300,7 +365,7 @@ SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
                                loss, p.q.data());
     } else {
       auto* f = new ceres::DynamicAutoDiffCostFunction<SightingCost, 8>(
-          new SightingCost{&obs[k], &p.terms, &fitted});
+          new SightingCost{&obs[k], &p, &fitted});
       f->AddParameterBlock(4);
       f->AddParameterBlock(nt);
       f->SetNumResiduals(2);
@@ -316,13 +381,15 @@ SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
                        summary.termination_type == ceres::USER_SUCCESS;
     status.iterations = static_cast<int>(summary.iterations.size());
     status.message = summary.message;
-    unpack_terms(packed, fitted, p);
+    unpack_block(packed, fitted, p);
   }
   if (cov) {
     std::vector<const double*> blocks = {p.q.data()};
     if (nt > 0) blocks.push_back(packed.data());
     *cov = tangent_covariance(problem, blocks, 3 + nt);
   }
+  // After the covariance: the cost functions point into the sightings.
+  if (optimize && fitted.moves_direction()) refresh_directions(obs, p);
   return status;
 }
 
@@ -373,6 +440,10 @@ std::vector<std::size_t> indices_of(const std::vector<bool>& mask) {
   for (std::size_t k = 0; k < mask.size(); ++k)
     if (mask[k]) idx.push_back(k);
   return idx;
+}
+
+bool has_rates(const std::vector<Obs>& obs) {
+  return std::any_of(obs.begin(), obs.end(), [](const Obs& o) { return o.s->ins_rate_deg_s.has_value(); });
 }
 
 int count_fitted(const TermMask& m) { return static_cast<int>(std::count(m.begin(), m.end(), true)); }

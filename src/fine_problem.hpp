@@ -19,6 +19,7 @@
 #include "tcal/mount_model.hpp"
 #include "tcal/noise_model.hpp"
 #include "tcal/parameter_block.hpp"
+#include "tcal/rotation.hpp"
 #include "tcal/sightings.hpp"
 
 namespace tcal::fine_detail {
@@ -27,6 +28,25 @@ using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 using Terms = std::array<double, kMountTermCount>;
 using TermMask = std::array<bool, kMountTermCount>;
+
+int count_fitted(const TermMask& m);
+
+/// The parameters a fit estimates beyond the rotation (always free): the
+/// mount terms marked, the latency, the lever arm. All of them share one
+/// packed block of the cost, in this order (terms in table order, latency,
+/// lever x, y, z).
+struct FreeSet {
+  TermMask terms{};
+  bool latency = false;
+  bool lever_arm = false;
+  /// Size of the packed block.
+  int extra() const { return count_fitted(terms) + (latency ? 1 : 0) + (lever_arm ? 3 : 0); }
+  /// Every free scalar: the rotation's three and the packed block.
+  int count() const { return 3 + extra(); }
+  /// Whether the target direction in i depends on the free parameters.
+  bool moves_direction() const { return latency || lever_arm; }
+  bool operator==(const FreeSet&) const = default;
+};
 
 /// Groups of the noise model whose scale the fit estimates (variance
 /// components): the INS attitude (heading, pitch, roll) and the line of
@@ -42,7 +62,15 @@ struct NoiseScale {
 /// One sighting prepared for the fit.
 struct Obs {
   const Sighting* s = nullptr;
-  Vec3 u_i;  // target direction in i: T_n_i u_n
+  /// Target direction in i, T_n_i u_n, at the latency and lever arm of the
+  /// parameters last given to refresh_directions().
+  Vec3 u_i;
+  // What u_i is made of, for the blocks that move it (latency, lever arm).
+  Vec3 att_rad = Vec3::Zero();   // H, P, R as logged (INS time)
+  Vec3 rate_rad_s = Vec3::Zero();  // Ḣ, Ṗ, Ṙ; zero without rate columns
+  Vec3 v_n = Vec3::Zero();  // unit u_n, or target − centre(L₀) in metres when near
+  bool near = false;        // the target has a range (positions)
+  Vec3 lever0_i = Vec3::Zero();  // L₀
   /// ∂u_i per radian of INS heading, pitch, roll, and of the target moved
   /// east and up on the sky: fixed by the data, so computed once.
   Eigen::Matrix<double, 3, 5> G;
@@ -68,7 +96,11 @@ struct Obs {
   static Terms nan_terms();
 };
 
-std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm);
+/// The sightings prepared at the latency `latency_s` and with the lever arm
+/// `lever_arm_i_m` their position targets were read with.
+std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                         double latency_s = 0.0,
+                         const Vec3& lever_arm_i_m = Vec3::Zero());
 
 /// The parameter blocks of the fit. Each block is declared once, in
 /// block_table(): its name, unit, the names of its parameters and where
@@ -76,9 +108,14 @@ std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseMode
 struct Params {
   std::array<double, 4> q{0, 0, 0, 1};  // block T_i_t: Eigen quaternion (x, y, z, w)
   Terms terms{};                        // block mount: every term, fitted or fixed
+  double latency_s = 0.0;               // block time
+  std::array<double, 3> lever_i_m{0, 0, 0};  // block lever_arm (frame i)
   Mat3 R() const { return Eigen::Quaterniond(q[3], q[0], q[1], q[2]).toRotationMatrix(); }
   void set_R(const Mat3& R);
 };
+/// The parameters before any fit: the seed terms, the given (or zero)
+/// latency and the given lever arm, identity rotation.
+Params start_params(const FineOptions& opt);
 
 /// One scalar of the parameter blocks, as the fit sees it.
 struct FreeParameter {
@@ -88,10 +125,31 @@ struct FreeParameter {
   double to_unit;  // internal (rad) → unit
 };
 /// The fitted parameters in covariance order: the rotation's tangent
-/// (rot_x, rot_y, rot_z), then the fitted terms in table order.
-std::vector<FreeParameter> free_parameters(const TermMask& fitted);
-/// Every parameter (fixed ones too) with values and 1σ from `cov`.
-ParameterSet parameter_set(const Params& p, const TermMask& fitted, const Eigen::MatrixXd& cov);
+/// (rot_x, rot_y, rot_z), then the packed block (FreeSet).
+std::vector<FreeParameter> free_parameters(const FreeSet& fitted);
+/// Every parameter (fixed ones too) with values and 1σ from `cov`; the
+/// time and lever-arm blocks only when `with_time`/`with_lever` (a model
+/// without rates or near targets has no use for them).
+ParameterSet parameter_set(const Params& p, const FreeSet& fitted, const Eigen::MatrixXd& cov,
+                           bool with_time, bool with_lever);
+
+/// Target direction in i of `o` at latency `tau` (s) and lever arm `lever`
+/// (3 values, frame i, m) for any scalar (eq. 7 with the attitude taken to
+/// the turntable's instant, attitude_at()).
+template <typename T>
+Eigen::Matrix<T, 3, 1> direction_i(const Obs& o, const T& tau, const T* lever) {
+  const T H = T(o.att_rad[0]) + T(o.rate_rad_s[0]) * tau;
+  const T P = T(o.att_rad[1]) + T(o.rate_rad_s[1]) * tau;
+  const T R = T(o.att_rad[2]) + T(o.rate_rad_s[2]) * tau;
+  const Eigen::Matrix<T, 3, 3> T_n_i = euler_to_matrix_t(T(-H), P, R);
+  Eigen::Matrix<T, 3, 1> v = T_n_i * o.v_n.cast<T>();
+  if (!o.near) return v;
+  for (int k = 0; k < 3; ++k) v[k] += T(o.lever0_i[k]) - lever[k];
+  return v / v.norm();
+}
+/// Sets every sighting's u_i (and its attitude sensitivities) at the
+/// latency and lever arm of `p`.
+void refresh_directions(std::vector<Obs>& obs, const Params& p);
 
 /// Tangent δ of Ceres' EigenQuaternionManifold is half the rotation angle:
 /// q' = [cos|δ|, sin|δ| δ/|δ|] ⊗ q, a rotation of 2δ applied on the left.
@@ -100,9 +158,9 @@ constexpr double kTangentToRotation = 2.0;
 /// Unwhitened residual (radians) for any scalar: rotation `q` (x, y, z, w)
 /// and the full term vector.
 template <typename T>
-void residual_t(const Obs& o, const T* q, const T* terms, T* r) {
+void residual_t(const Obs& o, const Eigen::Matrix<T, 3, 1>& u_i, const T* q, const T* terms, T* r) {
   const Eigen::Quaternion<T> Q(q[3], q[0], q[1], q[2]);
-  const Eigen::Matrix<T, 3, 1> v = Q * o.u_i.cast<T>();
+  const Eigen::Matrix<T, 3, 1> v = Q * u_i;
   T w[3];
   mount_los(terms, T(o.az), T(o.el), w);
   const Eigen::Matrix<T, 3, 1> d(v[0] - w[0], v[1] - w[1], v[2] - w[2]);
@@ -123,16 +181,16 @@ void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale);
 
 /// ∂residual/∂(fitted parameters) of one sighting (2 × free count, radians),
 /// by automatic differentiation, the rotation through the manifold tangent.
-Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const TermMask& fitted);
+Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted);
 
 /// Least squares over the masked sightings (Cauchy loss when `robust_loss`),
-/// Ceres with the rotation on its quaternion manifold and the fitted terms
+/// Ceres with the rotation on its quaternion manifold and the packed block
 /// free. With `optimize` false only the covariance at `p` is computed.
 /// Returns the solver's status; `cov` (if given) receives the covariance of
 /// free_parameters(fitted) in internal units, or is emptied when singular.
-SolverStatus solve(const std::vector<Obs>& obs, const std::vector<bool>& mask,
-                   const TermMask& fitted, bool robust_loss, Params& p, Eigen::MatrixXd* cov,
-                   bool optimize = true);
+/// When the latency or the lever arm moved, the directions are refreshed.
+SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize = true);
 
 /// Weighted SVD (Wahba) rotation over the sightings `idx`.
 Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::size_t>& idx,
@@ -141,7 +199,7 @@ Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::s
 /// A fit with one set of fitted terms.
 struct Fit {
   Params p;
-  TermMask fitted{};
+  FreeSet fitted;
   std::vector<bool> inlier;
   SolverStatus status;
   double chi2 = 0;         // over the inliers
@@ -172,7 +230,7 @@ NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale
 /// Robust or plain fit (robust_fit.cpp). Without `warm`, starts from the
 /// weighted SVD (or the consensus start when robust); with `warm`, from that
 /// fit's parameters.
-Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const TermMask& fitted, bool ml,
+Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm = nullptr, bool estimate_scale = true);
 
 /// Whether the data can carry term `t`: its basis stays within
@@ -197,13 +255,14 @@ void fit_warnings(FineResult& out);
 void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given);
 /// Refuses (tcal::ModelError) fitted parameters that the sightings (the
 /// inliers, or all when `inlier` is empty) do not determine at `p`.
-void check_identifiable(const std::vector<Obs>& obs, const Params& p, const TermMask& fitted,
+void check_identifiable(const std::vector<Obs>& obs, const Params& p, const FreeSet& fitted,
                         const std::vector<bool>& inlier);
 
 /// Residual table and summary of `f` into `out`.
 void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f);
 
 std::vector<std::size_t> indices_of(const std::vector<bool>& mask);
-int count_fitted(const TermMask& m);
+/// Whether any sighting carries INS rates (the latency shows only through them).
+bool has_rates(const std::vector<Obs>& obs);
 
 }  // namespace tcal::fine_detail

@@ -70,8 +70,7 @@ std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double c
 /// The start: weighted SVD over all, then (robust) the least-median
 /// consensus, and with self-calibration the median-based noise scale.
 Params cold_start(std::vector<Obs>& obs, const FineOptions& opt, Fit& f) {
-  Params p;
-  p.terms = opt.mount_seed.term_rad;
+  Params p = start_params(opt);
   update_whitening(obs, p, opt.noise, f.scale);
   std::vector<std::size_t> all(obs.size());
   std::iota(all.begin(), all.end(), 0);
@@ -134,7 +133,7 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
 
 }  // namespace
 
-Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const TermMask& fitted, bool ml,
+Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm, bool estimate_scale) {
   const std::size_t n = obs.size();
   Fit f;

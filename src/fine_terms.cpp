@@ -71,7 +71,7 @@ constexpr double kPreferEarlier = 2.0;
 /// profile likelihood's, n ln χ² + k ln n (a common factor of the weights
 /// drops out); with the noise as given, χ² + k ln n.
 double bic_of(const Fit& x, const FineOptions& opt, double n_obs) {
-  const double k = 3 + count_fitted(x.fitted);
+  const double k = x.fitted.count();
   const double fit_term = opt.estimate_noise ? n_obs * std::log(std::max(x.capped_chi2, 1e-300))
                                              : x.capped_chi2;
   return fit_term + k * std::log(n_obs);
@@ -81,7 +81,7 @@ double bic_of(const Fit& x, const FineOptions& opt, double n_obs) {
 /// estimated: the current scale holds the misfit the term removes.
 double z_of(const Fit& x, const FineOptions& opt, double n_obs, double value, double sigma) {
   double z = std::abs(value) / sigma;
-  const double dof = n_obs - 3 - count_fitted(x.fitted);
+  const double dof = n_obs - x.fitted.count();
   if (opt.estimate_noise && dof > 0 && x.capped_chi2 > 0) z /= std::sqrt(x.capped_chi2 / dof);
   return z;
 }
@@ -95,9 +95,9 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
   Candidate best;
   best.bic = current_bic;
   for (int t = 0; t < kMountTermCount; ++t) {
-    if (!offered(obs, f.fitted, t, family)) continue;
-    TermMask trial = f.fitted;
-    trial[t] = true;
+    if (!offered(obs, f.fitted.terms, t, family)) continue;
+    FreeSet trial = f.fitted;
+    trial.terms[t] = true;
     Fit x = run_fit(obs, opt, trial, true, &f, /*estimate_scale=*/false);
     const double b = bic_of(x, opt, n_obs);
     const char* name = mount_term_name(static_cast<MountTerm>(t));

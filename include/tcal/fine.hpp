@@ -57,6 +57,16 @@ struct FineOptions {
   /// INS-attitude and line-of-sight groups; `noise` then fixes only the
   /// ratios within a group). Off: `noise` is taken as given.
   bool estimate_noise = true;
+  /// Latency (INS time − turntable time, s, SPEC 5.1). Given: the sightings
+  /// are taken at it (attitude_at()). Not given: estimated by ml when the
+  /// sightings carry INS rates and the rates determine it, else 0.
+  std::optional<double> latency_s;
+  /// The lever arm the sightings' position targets were read with (frame
+  /// i, m, SPEC 5.2): known, or the start of its estimate.
+  Eigen::Vector3d lever_arm_i_m = Eigen::Vector3d::Zero();
+  /// Estimate the lever arm (ml only; needs targets at a finite range, i.e.
+  /// positions, spread in direction).
+  bool estimate_lever_arm = false;
 };
 
 struct SightingResidual {
@@ -78,6 +88,8 @@ struct FineResult {
   /// Covariance of eq. 3's (α, β, γ) of `T_i_t`, rad².
   Eigen::Matrix3d angles_covariance = Eigen::Matrix3d::Zero();
   std::array<bool, kMountTermCount> terms_fitted{};
+  bool latency_fitted = false;    ///< calibration.latency_s estimated (σ in latency_sigma_s)
+  bool lever_arm_fitted = false;  ///< calibration.lever_arm_i_m estimated
   std::vector<SightingResidual> residuals;
   std::size_t used = 0;
   std::size_t excluded = 0;
