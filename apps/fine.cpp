@@ -46,6 +46,10 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
                      std::sqrt(r.noise_factor[0]), std::sqrt(r.noise_factor[1]));
   rep << fmt::format("  predicted pointing accuracy of the calibration: {:.6f}° (1σ)\n",
                      r.predicted_pointing_sigma_deg);
+  if (r.correlation_lags > 0)
+    rep << fmt::format("  successive sightings share their errors: correlation time {:.1f} sightings "
+                       "({} lags), accounted for in the uncertainty\n",
+                       r.correlation_time, r.correlation_lags);
   constexpr std::size_t kMaxRows = 40;
   rep << fmt::format("  {:>10} {:>6} {:>12} {:>12} {:>12} {:>8}\n", "id", "line", "az_deg",
                      "el_deg", "total_deg", "norm");

@@ -280,6 +280,9 @@ ordered_json fit_json(const FineResult& r, std::size_t sightings) {
                       {"dof", r.dof},
                       {"reduced_chi2", r.dof > 0 ? r.chi2 / r.dof : 0.0},
                       {"status", status_json(r.status)},
+                      {"serial_correlation",
+                       {{"correlation_time_sightings", r.correlation_time},
+                        {"lags", r.correlation_lags}}},
                       {"terms_fitted", fitted},
                       {"term_selection", r.term_selection_log},
                       {"warnings", r.warnings}};

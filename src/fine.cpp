@@ -258,6 +258,8 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
   out.status = f.status;
+  out.correlation_time = f.correlation_time;
+  out.correlation_lags = f.correlation_lags;
   report_noise(out, opt, f);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;

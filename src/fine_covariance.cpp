@@ -42,7 +42,64 @@ double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
   return cnt ? std::sqrt(acc / cnt) : 0.0;
 }
 
+/// Autocorrelation of the 2-vector sequence `r` at lags 1…, up to (and
+/// without) the first lag where it is no longer positive; empty when lag 1
+/// is not significant.
+std::vector<double> positive_autocorrelation(const std::vector<Eigen::Vector2d>& r) {
+  const std::size_t n = r.size();
+  std::vector<double> rho;
+  if (n < 30) return rho;
+  double c0 = 0;
+  for (const auto& x : r) c0 += x.squaredNorm();
+  if (!(c0 > 0)) return rho;
+  // Each lag averages 2(n − l) products of unit variance: a lag-1 value of
+  // 3/√(2n) is three of its standard errors.
+  const double bar = 3.0 / std::sqrt(2.0 * static_cast<double>(n));
+  for (std::size_t l = 1; l < n / 4; ++l) {
+    double c = 0;
+    for (std::size_t k = 0; k + l < n; ++k) c += r[k].dot(r[k + l]);
+    const double v = c / c0;
+    if (v <= (l == 1 ? bar : 0.0)) break;
+    rho.push_back(v);
+  }
+  return rho;
+}
+
 }  // namespace
+
+void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
+  f.correlation_time = 1.0;
+  f.correlation_lags = 0;
+  if (!f.cov_ok) return;
+  // Only a track's order is an order in time: sightings from stops, or from
+  // a telescope's run across the sky, follow one another in whatever order.
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (!obs[k].s->time_utc_ns || (k > 0 && *obs[k].s->time_utc_ns < *obs[k - 1].s->time_utc_ns))
+      return;
+  std::vector<std::size_t> idx = indices_of(f.inlier);
+  std::vector<Eigen::Vector2d> r;
+  r.reserve(idx.size());
+  const Mat3 R = f.p.R();
+  for (std::size_t k : idx) r.push_back(obs[k].W * residual_of(obs[k], R, f.p.terms));
+  const std::vector<double> rho = positive_autocorrelation(r);
+  if (rho.empty()) return;
+  const int u = f.fitted.count();
+  std::vector<Eigen::MatrixXd> A;
+  A.reserve(idx.size());
+  for (std::size_t k : idx) A.push_back(obs[k].W * residual_jacobian(obs[k], f.p, f.fitted));
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(u, u);
+  for (const auto& a : A) M += a.transpose() * a;
+  for (std::size_t l = 1; l <= rho.size(); ++l) {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(u, u);
+    for (std::size_t k = 0; k + l < A.size(); ++k) S += A[k].transpose() * A[k + l];
+    M += rho[l - 1] * (S + S.transpose());
+  }
+  f.cov = f.cov * M * f.cov;
+  f.cov = 0.5 * (f.cov + f.cov.transpose());
+  f.correlation_lags = static_cast<int>(rho.size());
+  f.correlation_time = 1.0;
+  for (double v : rho) f.correlation_time += 2.0 * v;
+}
 
 void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f) {
   // The time block is reported when the sightings have rates (it was

@@ -210,6 +210,11 @@ struct Fit {
   std::string noise_method = "given";
   std::array<double, kNoiseGroups> noise_redundancy{0.0, 0.0};
   std::size_t consensus = 0;  // sightings the robust start found consistent
+  /// Serial correlation of the residuals in file order (account_for_serial_correlation):
+  /// integrated autocorrelation time in sightings (1: none found) and the
+  /// lags it spans.
+  double correlation_time = 1.0;
+  int correlation_lags = 0;
 };
 
 /// How the noise scale was found (fine_noise.cpp).
@@ -240,6 +245,20 @@ bool term_supported(const std::vector<Obs>& obs, MountTerm t);
 /// Forward selection of mount terms by BIC and significance (fine_terms.cpp).
 Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit start,
                  std::vector<std::string>& log);
+
+/// Successive sightings of a continuous track share their errors (tracker,
+/// INS and target errors are not white at 50–100 Hz), which the classical
+/// covariance ignores, making it too small by the correlation time. When
+/// the sightings are a track (every one time-stamped, in time order) and
+/// the whitened residuals of the inliers, in that order, are significantly
+/// correlated at lag 1 (> 3/√n), their autocorrelation ρ_l is estimated up
+/// to its first non-positive lag L and the covariance becomes the sandwich
+/// C M C with M = Σ_k A_kᵀA_k + Σ_{l≤L} ρ_l Σ_k (A_kᵀA_{k+l} + A_{k+l}ᵀA_k),
+/// A_k the whitened Jacobian (a heteroscedasticity-and-autocorrelation
+/// consistent covariance whose kernel is the residuals' own autocorrelation;
+/// Newey & West 1987 use a Bartlett kernel instead). Data with no serial
+/// correlation keep the classical covariance (fine_covariance.cpp).
+void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f);
 
 /// Fills the uncertainty of `out` from the fit (fine_covariance.cpp).
 void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f);

@@ -160,6 +160,7 @@ Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted
   if (ml) add_iterations(total, last);
   f.status = total;
   f.cov_ok = f.cov.size() > 0;
+  account_for_serial_correlation(obs, f);
   f.chi2 = f.capped_chi2 = 0;
   const Mat3 R = f.p.R();
   for (std::size_t k = 0; k < n; ++k) {

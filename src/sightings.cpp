@@ -9,6 +9,7 @@
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
+#include "tcal/utc_time.hpp"
 
 namespace tcal {
 namespace {
@@ -125,6 +126,19 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   Sighting s;
   s.line = row.line;
   s.id = id_ && !row.fields[*id_].empty() ? row.fields[*id_] : std::to_string(row.index);
+  if (time_ && !row.fields[*time_].empty()) {
+    s.time_utc_ns = parse_iso8601_utc(row.fields[*time_]);
+    if (!s.time_utc_ns) {
+      // The celestial parser also takes hh:mm without seconds, and names
+      // what is wrong; its quasi-JD is good to ≈40 µs here.
+      try {
+        const UtcTime t = parse_utc(row.fields[*time_]);
+        s.time_utc_ns = std::llround(((t.jd1 - 2440587.5) + t.jd2) * 86400.0 * 1e9);
+      } catch (const InputError& e) {
+        r_.fail(row, *time_, e.what());
+      }
+    }
+  }
   auto ranged = [&](std::size_t col, double lo, double hi) {
     const double v = r_.number(row, col);
     if (v < lo || v > hi)

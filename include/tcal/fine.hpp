@@ -116,6 +116,12 @@ struct FineResult {
   std::string noise_method = "given";
   std::array<double, 2> noise_factor{1.0, 1.0};      ///< variance factors: INS, LOS
   std::array<double, 2> noise_redundancy{0.0, 0.0};  ///< their redundancies
+  /// Serial correlation of the residuals in file order: the integrated
+  /// autocorrelation time in sightings (1 when none was found) over
+  /// `correlation_lags` lags. Above 1 the covariance accounts for it (a
+  /// track's successive sightings share their errors).
+  double correlation_time = 1.0;
+  int correlation_lags = 0;
 
   /// Covariance of the small rotation δθ of T_i_t (rad², frame t).
   Eigen::Matrix3d rotation_covariance() const;

@@ -31,8 +31,10 @@
 ///
 /// Optional INS rate columns `ins_heading_rate_deg_s`, `ins_pitch_rate_deg_s`,
 /// `ins_roll_rate_deg_s` (all three or none, SPEC 5.1) fill
-/// Sighting::ins_rate_deg_s, which attitude_at() uses.
+/// Sighting::ins_rate_deg_s, which attitude_at() uses. A `time_utc` column
+/// (ISO 8601 UTC) fills Sighting::time_utc_ns.
 
+#include <cstdint>
 #include <iosfwd>
 #include <optional>
 #include <string>
@@ -65,6 +67,10 @@ struct Sighting {
   /// dH/dt, dP/dt, dR/dt in deg/s: the columns `ins_heading_rate_deg_s`,
   /// `ins_pitch_rate_deg_s`, `ins_roll_rate_deg_s` (SPEC 5.1), when present.
   std::optional<Eigen::Vector3d> ins_rate_deg_s;
+  /// The `time_utc` column (utc_time.hpp), when filled: a continuous track's
+  /// sightings are time-stamped, and the fit then allows for errors that
+  /// successive sightings share.
+  std::optional<std::int64_t> time_utc_ns;
 };
 
 /// The INS attitude at the turntable time of a sighting for a latency
