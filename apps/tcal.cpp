@@ -16,7 +16,8 @@ int main(int argc, char** argv) {
   for (auto reg : {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
                    tcal::cli::register_display, tcal::cli::register_target,
                    tcal::cli::register_verify, tcal::cli::register_simulate,
-                   tcal::cli::register_study, tcal::cli::register_sightings})
+                   tcal::cli::register_study, tcal::cli::register_sightings,
+                   tcal::cli::register_report})
     reg(app, action);
   try {
     app.parse(argc, argv);

@@ -31,7 +31,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study sightings; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings report; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -918,6 +918,99 @@ case_latency_is_applied_to_rows_with_rates() {
   expect_exit 0 "$TCAL" display -c id.json r.csv -o c.csv
   expect_exit 0 "$TCAL" display -c lat.json r.csv -o a.csv
   near "$(col a.csv display_az_deg 1)" "$(awk -v x="$(col c.csv display_az_deg 1)" 'BEGIN { print x + 0.5 }')" 0.02
+}
+
+# The report of the bundled campaign: the fine calibration, its residuals and
+# its verification (tcal report).
+report_example() {
+  # shellcheck disable=SC2046
+  expect_exit 0 "$TCAL" coarse $(cat "$EXAMPLES/level.args") -o coarse.json
+  expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" --coarse coarse.json -o fine.json --residuals res.csv
+  expect_exit 0 "$TCAL" verify -c fine.json "$EXAMPLES/verify.csv" --csv table.csv
+  expect_exit 0 "$TCAL" report fine.json --residuals res.csv --sightings "$EXAMPLES/sightings.csv" \
+    --verify table.csv -o report.html
+}
+
+case_report_of_the_example() {
+  report_example
+  grep -q '<span class="pass">PASS</span>, 20 of 20 rows pass' report.html || fail "verdict"
+  # 12 residuals in 5 plots, 20 verification errors in 2.
+  [ "$(grep -c '<circle class="pt"' report.html)" -eq $((12 * 5 + 20 * 2)) ] || fail "point count"
+  for t in "ΔA·cos E vs azimuth" "ΔE vs azimuth" "ΔA·cos E vs elevation" "ΔE vs elevation" \
+           "residuals in the field of view" "verification errors in the field of view"; do
+    grep -qF "$t" report.html || fail "plot '$t'"
+  done
+  # The angle α as the calibration file gives it, to the 6 decimals shown.
+  local alpha
+  alpha=$(awk '/"alpha"/ { gsub(/[",]/, "", $2); printf "%.6f", $2; exit }' fine.json)
+  grep -qF ">$alpha<" report.html || fail "alpha $alpha not in the report"
+  # Self-contained: no script, nothing fetched.
+  ! grep -qi '<script\|<link\|src="http\|href="http\|@import' report.html || fail "external reference"
+  expect_exit 0 "$TCAL" report fine.json --residuals res.csv -o -
+  grep -q '</html>' out || fail "report to standard output"
+  grep -qF "give the sightings" out || fail "note without encoder readings"
+  expect_exit 0 "$TCAL" report coarse.json -o coarse.html
+  grep -q 'coarse calibration' coarse.html || fail "coarse report"
+}
+
+case_report_escapes_sighting_ids() {
+  # shellcheck disable=SC2016
+  awk -F, -v OFS=, 'NR == 2 { $1 = "<script>alert(1)</script>" } { print }' "$EXAMPLES/sightings.csv" > s.csv
+  expect_exit 0 "$TCAL" fine s.csv -o fine.json --residuals res.csv
+  grep -qF '<script>alert(1)</script>' res.csv || fail "the id reached the residuals"
+  expect_exit 0 "$TCAL" report fine.json --residuals res.csv --sightings s.csv -o r.html
+  ! grep -qi '<script' r.html || fail "unescaped id"
+  grep -qF '&lt;script&gt;alert(1)&lt;/script&gt;' r.html || fail "escaped id"
+}
+
+case_report_bad_input() {
+  report_example
+  echo keep > old.html
+  printf '{"format":"tcal-calibration",\n "version":1, "kind":"fine",\n  "T_i_t": [[1,0,0],[0,1,0],[0,0,1]] x}\n' > bad.json
+  expect_exit 2 "$TCAL" report bad.json -o old.html
+  expect_err "bad.json:3:"
+  [ "$(cat old.html)" = keep ] || fail "existing output damaged"
+  expect_exit 2 "$TCAL" report bad.json -o new.html
+  [ ! -e new.html ] || fail "output left behind"
+  cut -d, -f1-6 res.csv > res6.csv
+  expect_exit 2 "$TCAL" report fine.json --residuals res6.csv -o new.html
+  expect_err "res6.csv:1: missing column 'outlier'"
+  sed '3s/,0$/,2/' res.csv > res2.csv
+  expect_exit 2 "$TCAL" report fine.json --residuals res2.csv -o new.html
+  expect_err "res2.csv:3:"
+  sed '4s/,1,1$/,1,x/' table.csv > t2.csv
+  expect_exit 2 "$TCAL" report fine.json --verify t2.csv -o new.html
+  expect_err "t2.csv:4:"
+  expect_exit 2 "$TCAL" report fine.json --residuals res.csv --sightings "$EXAMPLES/verify.csv" -o new.html
+  expect_err "verify.csv:2:"
+  expect_exit 2 "$TCAL" report fine.json --sightings "$EXAMPLES/sightings.csv" -o new.html
+  expect_err "--sightings"
+  expect_exit 2 "$TCAL" report missing.json -o new.html
+  expect_err "missing.json"
+  printf '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],\n"fit":{"warnings":[1]}}\n' > w.json
+  expect_exit 2 "$TCAL" report w.json -o new.html
+  expect_err "w.json:2:8: 'warnings'"
+  [ ! -e new.html ] || fail "output left behind"
+  expect_exit 1 "$TCAL" report fine.json -o /dev/full
+}
+
+# The report renders in a real browser (headless Chromium) with its plots.
+case_report_renders_in_chromium() {
+  local chromium
+  chromium=$(command -v chromium || command -v chromium-browser || true)
+  if [ -z "$chromium" ]; then echo "SKIP: chromium is not installed (Debian package chromium)" >&2; exit 77; fi
+  /usr/bin/python3 -c 'import numpy, PIL' 2>/dev/null ||
+    { echo "SKIP: python3-numpy and python3-pil are needed" >&2; exit 77; }
+  report_example
+  timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --user-data-dir="$WORK/chromium" \
+    --screenshot="$WORK/shot.png" --window-size=1280,4000 "file://$WORK/report.html" 2>chromium.log ||
+    { cat chromium.log >&2; fail "chromium"; }
+  /usr/bin/python3 "$TESTS/report/check_png.py" shot.png 1000 || fail "the report did not render"
+  # The checker sees a blank page as blank.
+  echo '<!DOCTYPE html><html><body></body></html>' > blank.html
+  timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --user-data-dir="$WORK/chromium" \
+    --screenshot="$WORK/blank.png" --window-size=1280,4000 "file://$WORK/blank.html" 2>/dev/null
+  ! /usr/bin/python3 "$TESTS/report/check_png.py" blank.png 1000 2>/dev/null || fail "blank page passed"
 }
 
 "case_$case_name"
