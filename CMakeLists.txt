@@ -13,6 +13,7 @@ option(TCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 option(TCAL_BUILD_TESTS "Build the tests" ON)
 option(TCAL_BUILD_BENCH "Build the benchmarks" ON)
 option(TCAL_FUZZ "Build the libFuzzer targets (clang)" OFF)
+option(TCAL_PYTHON "Build the Python package (pybind11; python/)" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(GeographicLib REQUIRED)
@@ -89,4 +90,14 @@ if(TCAL_BUILD_BENCH)
 endif()
 if(TCAL_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+if(TCAL_PYTHON)
+  # Debian's interpreter, whose numpy and pytest scripts/setup installs (not
+  # whatever python3 comes first on PATH).
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  add_subdirectory(python)
 endif()

@@ -1,0 +1,209 @@
+"""The Python package against the command line on the bundled campaign:
+simulate -> coarse -> fine -> verify -> guide/display, equal to 1e-9 (the
+CLI's CSVs carry 9 decimals), and the same error messages.
+
+Run by CTest (python.pytest) with PYTHONPATH=build/<preset>/python,
+TCAL_CLI=the tcal executable, TCAL_EXAMPLES=examples/."""
+import csv
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import tcal
+
+TCAL = os.environ.get("TCAL_CLI", "tcal")
+EXAMPLES = os.environ.get("TCAL_EXAMPLES", os.path.join(os.path.dirname(__file__), "../../examples"))
+CONFIG = os.path.join(EXAMPLES, "campaign", "config.json")
+
+
+def run(*args, expect=0):
+    p = subprocess.run([TCAL, *map(str, args)], capture_output=True, text=True)
+    assert p.returncode == expect, p.stderr
+    return p
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    header, data = rows[0], rows[1:]
+    return {h: [r[i] for r in data] for i, h in enumerate(header)}
+
+
+def floats(col):
+    return np.array([float(x) for x in col])
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """The CLI's whole workflow on the bundled campaign's config."""
+    d = tmp_path_factory.mktemp("campaign")
+    run("simulate", "--config", CONFIG, "-o", d)
+    with open(d / "level.args") as f:
+        level = f.read().split()
+    run("coarse", *level, "-o", d / "coarse.json")
+    run("fine", d / "sightings.csv", "--coarse", d / "coarse.json", "-o", d / "fine.json",
+        "--residuals", d / "res.csv")
+    run("verify", "-c", d / "fine.json", d / "verify.csv", "--csv", d / "table.csv")
+    run("guide", "-c", d / "fine.json", d / "verify.csv", "-o", d / "guide.csv")
+    run("display", "-c", d / "fine.json", d / "verify.csv", "-o", d / "display.csv")
+    return d
+
+
+def test_simulate_matches_the_cli(campaign):
+    s = tcal.simulate(CONFIG)
+    with open(campaign / "level.args") as f:
+        assert s["level_args"] == f.read().strip()
+    for drive, name in (("calibration", "sightings.csv"), ("verification", "verify.csv")):
+        cli = read_csv(campaign / name)
+        py = s[drive]
+        assert py["id"] == cli["id"]
+        # The CLI rounds to 6 decimals (attitude, encoders) and 9 (positions).
+        for col, dec in (("ins_heading_deg", 6), ("ins_pitch_deg", 6), ("ins_roll_deg", 6),
+                         ("encoder_az_deg", 6), ("encoder_el_deg", 6), ("vehicle_lat_deg", 9),
+                         ("target_lon_deg", 9), ("target_h_m", 3)):
+            np.testing.assert_allclose(np.round(py[col], dec), floats(cli[col]), rtol=0, atol=1e-12)
+    truth = json.load(open(campaign / "truth.json"))
+    np.testing.assert_allclose(s["truth"].T_i_t, np.array(truth["T_i_t"]), rtol=0, atol=1e-15)
+
+
+def test_fine_equals_the_cli(campaign):
+    r = tcal.fine(str(campaign / "sightings.csv"), coarse=str(campaign / "coarse.json"))
+    cli = json.load(open(campaign / "fine.json"))
+    np.testing.assert_allclose(r.calibration.T_i_t, np.array(cli["T_i_t"]), rtol=0, atol=1e-12)
+    assert r.parameter_names == cli["covariance"]["parameters"]
+    np.testing.assert_allclose(r.covariance, np.array(cli["covariance"]["matrix"]), rtol=1e-9, atol=0)
+    np.testing.assert_allclose(r.correlation, np.array(cli["correlation"]["matrix"]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.calibration.angles_deg,
+                               [cli["angles_deg"][k] for k in ("alpha", "beta", "gamma")],
+                               rtol=0, atol=1e-12)
+    # The whole file, but for the time it was made.
+    mine = json.loads(r.calibration.to_json())
+    for j in (mine, cli):
+        del j["provenance"]["time_utc"]
+    assert mine == cli
+    res = read_csv(campaign / "res.csv")
+    assert r.residuals["id"] == res["id"]
+    for col in ("residual_az_deg", "residual_el_deg", "residual_deg"):
+        np.testing.assert_allclose(r.residuals[col], floats(res[col]), rtol=0, atol=1e-9)
+    assert list(r.residuals["outlier"]) == [x == "1" for x in res["outlier"]]
+    assert r.converged and r.used == len(res["id"])
+    # Written by the package, the residuals CSV is the CLI's byte for byte.
+    r.write_residuals(campaign / "py_res.csv")
+    assert open(campaign / "py_res.csv").read() == open(campaign / "res.csv").read()
+
+
+def test_fine_on_columns_equals_fine_on_the_file(campaign):
+    cols = read_csv(campaign / "sightings.csv")
+    numeric = {k: (v if k == "id" else [float(x) for x in v]) for k, v in cols.items()}
+    a = tcal.fine(str(campaign / "sightings.csv"), terms="none", method="svd")
+    b = tcal.fine(numeric, terms="none", method="svd")
+    np.testing.assert_allclose(a.calibration.T_i_t, b.calibration.T_i_t, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(a.covariance, b.covariance, rtol=1e-12, atol=0)
+    # The CLI's options change the result as they do at the command line.
+    c = tcal.fine(str(campaign / "sightings.csv"), method="svd", terms="none", given_noise=True,
+                  sigma_heading=0.05)
+    run("fine", campaign / "sightings.csv", "--method", "svd", "--terms", "none", "--given-noise",
+        "--sigma-heading", "0.05", "-o", campaign / "svd.json")
+    cli = json.load(open(campaign / "svd.json"))
+    np.testing.assert_allclose(c.calibration.T_i_t, np.array(cli["T_i_t"]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c.covariance, np.array(cli["covariance"]["matrix"]), rtol=1e-9)
+    assert not np.allclose(c.covariance, a.covariance, rtol=1e-3)
+
+
+def test_verify_equals_the_cli(campaign):
+    cal = tcal.load_calibration(campaign / "fine.json")
+    v = tcal.verify(cal, campaign / "verify.csv")
+    t = read_csv(campaign / "table.csv")
+    assert v["id"] == t["id"]
+    for col in ("display_az_deg", "display_el_deg", "target_az_deg", "target_el_deg",
+                "error_az_deg", "error_el_deg", "error_deg"):
+        np.testing.assert_allclose(v[col], floats(t[col]), rtol=0, atol=1e-9)
+    assert list(v["pass"]) == [x == "1" for x in t["pass"]]
+    assert list(v["in_fov"]) == [x == "1" for x in t["in_fov"]]
+    out = run("verify", "-c", campaign / "fine.json", campaign / "verify.csv").stdout
+    assert f"RMS error {v['rms_error_deg']:.4f}°" in out
+    assert ("PASS" if v["ok"] else "FAIL") in out
+
+
+def test_guide_and_display_equal_the_cli_vectorised(campaign):
+    cal = tcal.load_calibration(str(campaign / "fine.json"))
+    g, d = read_csv(campaign / "guide.csv"), read_csv(campaign / "display.csv")
+    h, p, r = (floats(g[c]) for c in ("ins_heading_deg", "ins_pitch_deg", "ins_roll_deg"))
+    v = tcal.verify(cal, campaign / "verify.csv")
+    az, el = cal.guide(h, p, r, v["target_az_deg"], v["target_el_deg"])
+    np.testing.assert_allclose(az, floats(g["command_az_deg"]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(el, floats(g["command_el_deg"]), rtol=0, atol=1e-9)
+    daz, del_ = cal.display(h, p, r, floats(d["encoder_az_deg"]), floats(d["encoder_el_deg"]))
+    np.testing.assert_allclose(daz, floats(d["display_az_deg"]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(del_, floats(d["display_el_deg"]), rtol=0, atol=1e-9)
+    # Independent of the CLI: the display of the guidance command is the target.
+    baz, bel = cal.display(h, p, r, az, el)
+    err = (baz - v["target_az_deg"] + 180) % 360 - 180
+    assert np.max(np.abs(err)) < 1e-9 and np.max(np.abs(bel - v["target_el_deg"])) < 1e-9
+    # Shapes broadcast as in numpy; scalars give floats.
+    a2, e2 = cal.display(h.reshape(4, 5), 0.0, 0.0, 100.0, np.zeros((1, 5)))
+    assert a2.shape == (4, 5) and e2.shape == (4, 5)
+    s = cal.display(h[0], p[0], r[0], 100.0, 1.0)
+    assert isinstance(s[0], float)
+
+
+def test_guide_applies_latency_with_rates():
+    cal = tcal.parse_calibration(
+        '{"format":"tcal-calibration","version":1,"kind":"fine",'
+        '"T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"time":{"latency_s":0.05}}')
+    # Attitude + rate × latency: heading 10 + 10 deg/s × 0.05 s = 10.5.
+    a = cal.guide(10, 1, -2, 40, 5, rates=(10, -2, 4))
+    b = cal.guide(10.5, 0.9, -1.8, 40, 5)
+    assert a == pytest.approx(b, abs=1e-12)
+    assert abs(cal.guide(10, 1, -2, 40, 5)[0] - a[0]) > 0.4
+
+
+def test_target_equals_the_cli():
+    out = run("target", "--from", "43.88,125.35,220", "--to", "43.83,125.25,200").stdout.splitlines()
+    cli = [float(x) for x in out[1].split(",")]
+    az, el, rg = tcal.target((43.88, 125.35, 220), (43.83, 125.25, 200))
+    assert [az, el] == pytest.approx(cli[:2], abs=1e-9)
+    assert rg == pytest.approx(cli[2], abs=5.1e-5)  # the CLI prints 4 decimals of metres
+    # Vectorised: 10 km due east on the equator (≈ 0.0898315° of longitude).
+    az, el, rg = tcal.target((0.0, 0.0, 0.0), (np.zeros(3), np.array([0.0898315] * 3), np.zeros(3)))
+    assert az.shape == (3,) and np.allclose(az, 90, atol=1e-6) and np.allclose(rg, 10000, atol=1)
+
+
+def test_errors_have_the_cli_messages(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format":"tcal-calibration",\n "version":1, "kind":"fine",\n "T_i_t": x}\n')
+    with pytest.raises(tcal.InputError) as e:
+        tcal.load_calibration(bad)
+    cli = run("verify", "-c", bad, os.path.join(EXAMPLES, "campaign", "verify.csv"), expect=2)
+    assert cli.stderr.strip() == f"tcal: error: {e.value}"
+    assert str(e.value).startswith(f"{bad}:3:")
+    sightings = tmp_path / "s.csv"
+    sightings.write_text("ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,"
+                         "target_az_deg,target_el_deg\n1,2,3,4,5,6,x\n")
+    with pytest.raises(tcal.InputError) as e:
+        tcal.fine(sightings)
+    cli = run("fine", sightings, "-o", tmp_path / "f.json", expect=2)
+    assert cli.stderr.strip() == f"tcal: error: {e.value}"
+    one = tmp_path / "one.csv"
+    one.write_text("ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,"
+                   "target_az_deg,target_el_deg\n1,2,3,4,5,6,7\n")
+    with pytest.raises(tcal.ModelError) as e:
+        tcal.fine(one)
+    cli = run("fine", one, "-o", tmp_path / "f.json", expect=2)
+    assert cli.stderr.strip() == f"tcal: error: {e.value}"
+    assert isinstance(e.value, tcal.Error) and isinstance(e.value, RuntimeError)
+    with pytest.raises(tcal.InputError, match="terms"):
+        tcal.fine(one, terms="NOPE")
+    with pytest.raises(tcal.InputError, match="'b' has 1"):
+        tcal.fine({"a": [1, 2], "b": [1]})
+
+
+def test_docstrings():
+    for f in (tcal.fine, tcal.verify, tcal.simulate, tcal.target, tcal.load_calibration,
+              tcal.Calibration.guide, tcal.Calibration.display):
+        assert f.__doc__ and len(f.__doc__) > 60, f
+    assert "PYTHONPATH" in tcal.__doc__
