@@ -233,7 +233,7 @@ bool flag01(const CsvReader& r, const CsvRow& row, std::size_t col) {
   const std::string& f = row.fields[col];
   if (f == "1") return true;
   if (f == "0") return false;
-  r.fail(row, col, "expected 0 or 1, got '" + f + "'");
+  r.fail(row, col, "column '" + r.header()[col] + "': expected 0 or 1, got '" + f + "'");
 }
 
 }  // namespace
@@ -254,12 +254,13 @@ std::vector<ResidualRow> read_residuals(std::istream& in, const std::string& sou
     x.id = row.fields[id];
     const double l = r.number(row, line);
     if (l < 1 || l != std::floor(l) || l > 1e15)
-      r.fail(row, line, "expected a line number (1, 2, ...)");
+      r.fail(row, line, "column 'line': expected a line number (1, 2, ...)");
     x.line = static_cast<std::size_t>(l);
     x.az_deg = r.number(row, az);
     x.el_deg = r.number(row, el);
     x.total_deg = r.number(row, tot);
-    if (x.total_deg < 0) r.fail(row, tot, "a total residual is not negative");
+    if (x.total_deg < 0)
+      r.fail(row, tot, "column 'residual_deg': a total residual cannot be negative");
     x.normalized = r.number(row, nrm);
     x.outlier = flag01(r, row, out);
     if (enc_az) x.encoder_az_deg = r.optional_number(row, *enc_az);
@@ -321,7 +322,7 @@ std::vector<VerifyRow> read_verify_table(std::istream& in, const std::string& so
                      &v.display_el_deg, &v.target_az_deg, &v.target_el_deg, &v.error_az_deg,
                      &v.error_el_deg,   &v.error_deg};
     for (int k = 0; k < 10; ++k) *dst[k] = r.number(row, cols[k]);
-    if (v.error_deg < 0) r.fail(row, cols[9], "a total error is not negative");
+    if (v.error_deg < 0) r.fail(row, cols[9], "column 'error_deg': a total error cannot be negative");
     v.in_fov = flag01(r, row, fov);
     v.pass = flag01(r, row, pass);
     rows.push_back(std::move(v));

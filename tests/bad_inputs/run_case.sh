@@ -30,6 +30,9 @@ run() {  # run OUT: the case's command writing to OUT
     # shellcheck disable=SC2046
     level) "$TCAL" coarse $(cat "$input") -o "$1" ;;
     sightings) "$TCAL" sightings --ins "$input" --turntable tt_good.csv -o "$1" ;;
+    report_calib) "$TCAL" report "$input" -o "$1" ;;
+    report_residuals) "$TCAL" report identity.json --residuals "$input" -o "$1" ;;
+    report_verify) "$TCAL" report identity.json --verify "$input" -o "$1" ;;
     sightings_tt) "$TCAL" sightings --ins ins_good.csv --turntable "$input" -o "$1" ;;
   esac
 }

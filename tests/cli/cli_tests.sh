@@ -997,7 +997,8 @@ case_report_bad_input() {
 # The report renders in a real browser (headless Chromium) with its plots.
 case_report_renders_in_chromium() {
   local chromium
-  chromium=$(command -v chromium || command -v chromium-browser || true)
+  # TCAL_CHROMIUM overrides the browser (empty: none, to check the skip).
+  chromium=${TCAL_CHROMIUM-$(command -v chromium || command -v chromium-browser || true)}
   if [ -z "$chromium" ]; then echo "SKIP: chromium is not installed (Debian package chromium)" >&2; exit 77; fi
   /usr/bin/python3 -c 'import numpy, PIL' 2>/dev/null ||
     { echo "SKIP: python3-numpy and python3-pil are needed" >&2; exit 77; }
