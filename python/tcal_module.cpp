@@ -27,6 +27,7 @@
 #include "tcal/lever_arm.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/noise_model.hpp"
+#include "tcal/number.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/rotation.hpp"
 #include "tcal/sha256.hpp"
@@ -340,7 +341,13 @@ py::dict verify(const Calibration& cal, const py::object& input, double fov,
   return d;
 }
 
-py::dict drive_dict(const tcal::SimulatedDrive& d) {
+/// `v` as `tcal simulate` writes it with `decimals` and the CSV reader reads
+/// it back: the same double the command line's next step sees.
+double as_written(double v, int decimals) {
+  return tcal::parse_number(tcal::format_fixed(v, decimals)).value;
+}
+
+py::dict drive_dict(const tcal::SimulatedDrive& d, bool written) {
   const std::size_t n = d.sightings.size();
   const char* names[] = {"ins_heading_deg", "ins_pitch_deg",      "ins_roll_deg",
                          "encoder_az_deg",  "encoder_el_deg",     "vehicle_lat_deg",
@@ -370,7 +377,11 @@ py::dict drive_dict(const tcal::SimulatedDrive& d) {
                         s.target_n->el_deg,
                         d.true_targets[i].az_deg,
                         d.true_targets[i].el_deg};
-    for (std::size_t k = 0; k < std::size(names); ++k) cols[k].mutable_data()[i] = v[k];
+    // The decimals of apps/simulate.cpp's sightings files.
+    const int decimals[] = {6, 6, 6, 6, 6, 9, 9, 3, 9, 9, 3, 9, 9, 17, 17};
+    for (std::size_t k = 0; k < std::size(names); ++k)
+      cols[k].mutable_data()[i] =
+          written && decimals[k] < 17 ? as_written(v[k], decimals[k]) : v[k];
   }
   py::dict out;
   out["id"] = ids;
@@ -381,12 +392,16 @@ py::dict drive_dict(const tcal::SimulatedDrive& d) {
     if (!positions && name.rfind("target_", 0) == 0 && name != "target_az_deg" &&
         name != "target_el_deg")
       continue;
+    // As written: the file's columns only (target angles only for stars).
+    if (written && (name.rfind("true_", 0) == 0 ||
+                    (positions && (name == "target_az_deg" || name == "target_el_deg"))))
+      continue;
     out[names[k]] = cols[k];
   }
   return out;
 }
 
-py::dict simulate(const py::object& config, std::optional<unsigned> seed) {
+py::dict simulate(const py::object& config, std::optional<unsigned> seed, bool written) {
   tcal::CampaignConfig cfg;
   if (config.is_none())
     cfg = tcal::read_campaign_config(std::nullopt);
@@ -413,8 +428,8 @@ py::dict simulate(const py::object& config, std::optional<unsigned> seed) {
       "--level-az90 {:.0f} --ins-pitch {:.4f} --ins-roll {:.4f} --encoder-el {:.4f}",
       cfg.level.digit_mm_per_m, c.level_digits[0], c.level_digits[1], c.level_digits[2],
       c.ins_pitch_deg, c.ins_roll_deg, cfg.level_encoder_el_deg);
-  out["calibration"] = drive_dict(c.calibration);
-  out["verification"] = drive_dict(c.verification);
+  out["calibration"] = drive_dict(c.calibration, written);
+  out["verification"] = drive_dict(c.verification, written);
   return out;
 }
 
@@ -615,10 +630,14 @@ PYBIND11_MODULE(_tcal, m) {
         "`tcal verify --csv` (display, target, errors, in_fov, pass) as arrays and the summary\n"
         "(rms_error_deg, max_error_deg, inside_fraction, passed, ok).");
   m.def("simulate", &simulate, py::arg("config") = py::none(), py::arg("seed") = py::none(),
+        py::kw_only(), py::arg("as_written") = false,
         "A whole campaign (as `tcal simulate`) from a config path or dict (None: the defaults):\n"
         "a dict with 'truth' (Calibration), 'level_args' (the arguments of `tcal coarse`),\n"
         "'calibration' and 'verification' (dicts of columns, the CSV's names, unrounded, plus\n"
-        "the true target angles), which tcal.fine() and tcal.verify() take as they are.");
+        "the true target angles), which tcal.fine() and tcal.verify() take as they are.\n"
+        "as_written=True gives the columns exactly as `tcal simulate` writes sightings.csv and\n"
+        "verify.csv (6 decimals for attitude and encoders, 9 for lat/lon, 3 for heights), so\n"
+        "that fine() and verify() on them equal the command line's on the files.");
   m.def("target", &target, py::arg("vehicle"), py::arg("target"), py::kw_only(),
         py::arg("refraction_k") = 0.0,
         "Azimuth, elevation (deg) and slant range (m) of target = (lat, lon, h) seen from\n"

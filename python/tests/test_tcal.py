@@ -9,11 +9,15 @@ import json
 import math
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 import tcal
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "examples"))
+import workflow  # noqa: E402
 
 TCAL = os.environ.get("TCAL_CLI", "tcal")
 EXAMPLES = os.environ.get("TCAL_EXAMPLES", os.path.join(os.path.dirname(__file__), "../../examples"))
@@ -207,3 +211,30 @@ def test_docstrings():
               tcal.Calibration.guide, tcal.Calibration.display):
         assert f.__doc__ and len(f.__doc__) > 60, f
     assert "PYTHONPATH" in tcal.__doc__
+
+
+def test_python_workflow_equals_the_cli(campaign, tmp_path):
+    """simulate -> fine -> verify -> plot in Python, against the CLI's files."""
+    fit, check = workflow.run(CONFIG, tmp_path)
+    assert (tmp_path / "workflow.png").stat().st_size > 10000
+    run("fine", campaign / "sightings.csv", "-o", campaign / "plain.json", "--residuals",
+        campaign / "plain_res.csv")
+    run("verify", "-c", campaign / "plain.json", campaign / "verify.csv", "--csv",
+        campaign / "plain_table.csv")
+    cli = json.load(open(campaign / "plain.json"))
+    np.testing.assert_allclose(fit.calibration.T_i_t, np.array(cli["T_i_t"]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fit.covariance, np.array(cli["covariance"]["matrix"]), rtol=1e-9)
+    res = read_csv(campaign / "plain_res.csv")
+    for col in ("residual_az_deg", "residual_el_deg", "residual_deg"):
+        np.testing.assert_allclose(fit.residuals[col], floats(res[col]), rtol=0, atol=1e-9)
+    t = read_csv(campaign / "plain_table.csv")
+    for col in ("display_az_deg", "display_el_deg", "error_az_deg", "error_el_deg", "error_deg"):
+        np.testing.assert_allclose(check[col], floats(t[col]), rtol=0, atol=1e-9)
+    assert check["ok"] == all(x == "1" for x in t["pass"])
+    # The columns as written are the CLI's CSV, number for number.
+    s = tcal.simulate(CONFIG, as_written=True)
+    cols = read_csv(campaign / "sightings.csv")
+    assert sorted(s["calibration"]) == sorted(cols)
+    for k, v in cols.items():
+        if k != "id":
+            assert list(s["calibration"][k]) == [float(x) for x in v], k
