@@ -31,15 +31,26 @@ Eigen::Matrix3d euler_jacobian(const Params& p) {
 /// RMS over the used sightings of the 1σ pointing error that the fitted
 /// parameters' covariance causes (trace of J C Jᵀ in the tangent plane).
 double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
-  double acc = 0;
-  std::size_t cnt = 0;
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!f.inlier[k]) continue;
-    const Eigen::MatrixXd J = residual_jacobian(obs[k], f.p, f.fitted);
-    acc += (J * f.cov * J.transpose()).trace();
-    ++cnt;
-  }
-  return cnt ? std::sqrt(acc / cnt) : 0.0;
+  struct Sum {
+    double acc = 0;
+    std::size_t cnt = 0;
+    Sum& operator+=(const Sum& o) {
+      acc += o.acc;
+      cnt += o.cnt;
+      return *this;
+    }
+  };
+  const Sum s = reduce_chunks(obs.size(), Sum{}, [&](std::size_t b, std::size_t e, Sum& sum) {
+    Eigen::Vector2d r;
+    JacobianRows J;
+    for (std::size_t k = b; k < e; ++k) {
+      if (!f.inlier[k]) continue;
+      residual_and_jacobian(obs[k], f.p, f.fitted, r, J);
+      sum.acc += (J * f.cov * J.transpose()).trace();
+      ++sum.cnt;
+    }
+  });
+  return s.cnt ? std::sqrt(s.acc / s.cnt) : 0.0;
 }
 
 /// Autocorrelation of the 2-vector sequence `r` at lags 1…, up to (and
@@ -84,16 +95,41 @@ void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
   const std::vector<double> rho = positive_autocorrelation(r);
   if (rho.empty()) return;
   const int u = f.fitted.count();
-  std::vector<Eigen::MatrixXd> A;
-  A.reserve(idx.size());
-  for (std::size_t k : idx) A.push_back(obs[k].W * residual_jacobian(obs[k], f.p, f.fitted));
-  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(u, u);
-  for (const auto& a : A) M += a.transpose() * a;
-  for (std::size_t l = 1; l <= rho.size(); ++l) {
+  const std::size_t L = rho.size();
+  // M = Σ_k A_kᵀA_k + Σ_l ρ_l (S_l + S_lᵀ), S_l = Σ_k A_kᵀA_{k+l}, in one
+  // pass: each chunk evaluates the L whitened Jacobians before its start
+  // again, so nothing per sighting is kept.
+  struct Lagged {
+    Eigen::MatrixXd M;
+    Lagged& operator+=(const Lagged& o) {
+      M += o.M;
+      return *this;
+    }
+  };
+  const Lagged zero{Eigen::MatrixXd::Zero(u, u)};
+  const Lagged sum = reduce_chunks(idx.size(), zero, [&](std::size_t b, std::size_t e,
+                                                         Lagged& acc) {
+    const std::size_t first = b >= L ? b - L : 0;
+    std::vector<JacobianRows> A(e - first);
+    Eigen::Vector2d r;
+    for (std::size_t j = first; j < e; ++j) {
+      const Obs& o = obs[idx[j]];
+      residual_and_jacobian(o, f.p, f.fitted, r, A[j - first]);
+      A[j - first] = o.W * A[j - first];
+    }
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(u, u);
-    for (std::size_t k = 0; k + l < A.size(); ++k) S += A[k].transpose() * A[k + l];
-    M += rho[l - 1] * (S + S.transpose());
-  }
+    for (std::size_t j = b; j < e; ++j) {
+      const JacobianRows& a = A[j - first];
+      acc.M.noalias() += a.transpose() * a;
+      for (std::size_t l = 1; l <= L && l <= j; ++l) {
+        // The pair (j − l, j): S_l gains A_{j−l}ᵀ A_j.
+        if (j - l < first) break;
+        S.noalias() = A[j - l - first].transpose() * a;
+        acc.M += rho[l - 1] * (S + S.transpose());
+      }
+    }
+  });
+  const Eigen::MatrixXd M = sum.M;
   f.cov = f.cov * M * f.cov;
   f.cov = 0.5 * (f.cov + f.cov.transpose());
   f.correlation_lags = static_cast<int>(rho.size());

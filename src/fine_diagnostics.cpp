@@ -132,12 +132,8 @@ void check_identifiable(const std::vector<Obs>& obs, const Params& p, const Free
   // a near-zero eigenvalue is a combination the sightings do not determine.
   const auto free = free_parameters(fitted);
   const int u = static_cast<int>(free.size());
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!inlier.empty() && !inlier[k]) continue;
-    const Eigen::MatrixXd A = obs[k].W * residual_jacobian(obs[k], p, fitted);
-    N += A.transpose() * A;
-  }
+  const std::vector<bool> mask = inlier.empty() ? std::vector<bool>(obs.size(), true) : inlier;
+  const Eigen::MatrixXd N = normal_equations(obs, mask, p, fitted, false).H;
   const double top = N.diagonal().maxCoeff();
   const Eigen::VectorXd d = N.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd Nc = d.asDiagonal() * N * d.asDiagonal();

@@ -33,10 +33,15 @@ void clamp(NoiseScale& s) {
   for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
 }
 
+/// The inliers of a fit, its parameters and residuals: what each step
+/// needs (the Jacobians are evaluated again in each pass rather than
+/// stored, so memory does not grow with the sightings).
 struct Design {
-  std::vector<std::size_t> idx;       // inliers
-  std::vector<Eigen::MatrixXd> A;     // 2 × u per inlier
-  std::vector<Eigen::Vector2d> v;     // residuals per inlier
+  std::vector<std::size_t> idx;    // inliers
+  std::vector<Eigen::Vector2d> v;  // residuals per inlier
+  const Params* p = nullptr;
+  FreeSet fitted;
+  int u = 0;
 };
 
 Design design_of(const std::vector<Obs>& obs, const Fit& f) {
@@ -45,39 +50,68 @@ Design design_of(const std::vector<Obs>& obs, const Fit& f) {
   for (std::size_t k = 0; k < obs.size(); ++k) {
     if (!f.inlier[k]) continue;
     d.idx.push_back(k);
-    d.A.push_back(residual_jacobian(obs[k], f.p, f.fitted));
     d.v.push_back(residual_of(obs[k], R, f.p.terms));
   }
+  d.p = &f.p;
+  d.fitted = f.fitted;
+  d.u = f.fitted.count();
   return d;
 }
+
+/// One pass of a step: N = Σ AᵀPA, and per group M_g = Σ AᵀP Σ_g P A,
+/// the quadratic form Σ vᵀP Σ_g P v and the trace Σ tr(P Σ_g).
+struct VceSums {
+  Eigen::MatrixXd N;
+  std::array<Eigen::MatrixXd, kNoiseGroups> M;
+  std::array<double, kNoiseGroups> num{0, 0}, tr{0, 0};
+  VceSums& operator+=(const VceSums& o) {
+    N += o.N;
+    for (int g = 0; g < kNoiseGroups; ++g) {
+      M[g] += o.M[g];
+      num[g] += o.num[g];
+      tr[g] += o.tr[g];
+    }
+    return *this;
+  }
+};
 
 /// One Förstner step at the scale `s`; returns the new factors and the
 /// groups' redundancies. `ok` false when N is singular.
 NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseScale& s,
                     std::array<double, kNoiseGroups>& red, bool& ok) {
-  const int u = static_cast<int>(d.A.front().cols());
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
-  std::vector<Eigen::Matrix2d> P(d.idx.size());
-  for (std::size_t j = 0; j < d.idx.size(); ++j) {
-    const Obs& o = obs[d.idx[j]];
-    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
-    for (int g = 0; g < kNoiseGroups; ++g) S += s.theta[g] * o.Q[g];
-    P[j] = S.inverse();
-    N += d.A[j].transpose() * P[j] * d.A[j];
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(N);
+  const int u = d.u;
+  const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
+  const VceSums zero{Z, {Z, Z}, {0, 0}, {0, 0}};
+  const VceSums sum = reduce_chunks(d.idx.size(), zero, [&](std::size_t b, std::size_t e,
+                                                            VceSums& acc) {
+    Eigen::Vector2d r;
+    JacobianRows J;
+    for (std::size_t j = b; j < e; ++j) {
+      const Obs& o = obs[d.idx[j]];
+      residual_and_jacobian(o, *d.p, d.fitted, r, J);
+      Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+      for (int g = 0; g < kNoiseGroups; ++g) S += s.theta[g] * o.Q[g];
+      const Eigen::Matrix2d P = S.inverse();
+      const JacobianRows PA = P * J;
+      acc.N.noalias() += J.transpose() * PA;
+      for (int g = 0; g < kNoiseGroups; ++g) {
+        const Eigen::Matrix2d Sg = s.theta[g] * o.Q[g];
+        const JacobianRows SPA = Sg * PA;
+        acc.M[g].noalias() += PA.transpose() * SPA;
+        acc.num[g] += d.v[j].dot(P * Sg * P * d.v[j]);
+        acc.tr[g] += (P * Sg).trace();
+      }
+    }
+  });
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(sum.N);
   ok = ldlt.info() == Eigen::Success && ldlt.isPositive();
   NoiseScale next = s;
   if (!ok) return next;
   const Eigen::MatrixXd Ninv = ldlt.solve(Eigen::MatrixXd::Identity(u, u));
   for (int g = 0; g < kNoiseGroups; ++g) {
-    double num = 0, r = 0;
-    for (std::size_t j = 0; j < d.idx.size(); ++j) {
-      const Eigen::Matrix2d Sg = s.theta[g] * obs[d.idx[j]].Q[g];
-      const Eigen::Matrix2d PSP = P[j] * Sg * P[j];
-      num += d.v[j].dot(PSP * d.v[j]);
-      r += (P[j] * Sg).trace() - (Ninv * d.A[j].transpose() * PSP * d.A[j]).trace();
-    }
+    // tr(N⁻¹ M_g) = Σ_k tr(N⁻¹ A_kᵀ P_k Σ_{k,g} P_k A_k).
+    const double r = sum.tr[g] - (Ninv * sum.M[g]).trace();
+    const double num = sum.num[g];
     red[g] = r;
     if (r > 0 && s.theta[g] > 0 && num > 0) next.theta[g] = s.theta[g] * num / r;
   }
@@ -128,7 +162,7 @@ NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f) {
   e.scale = f.scale;
   const Design d = design_of(obs, f);
   if (d.idx.empty()) return e;
-  const int u = static_cast<int>(d.A.front().cols());
+  const int u = d.u;
   const double redundancy = 2.0 * static_cast<double>(d.idx.size()) - u;
   if (redundancy < kMinRedundancy) {
     e.method = "given (too little redundancy to estimate the noise)";

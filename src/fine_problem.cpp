@@ -2,10 +2,10 @@
 // residuals, whitening and one Ceres solve (fine_problem.hpp).
 #include "fine_problem.hpp"
 
-#include <ceres/dynamic_autodiff_cost_function.h>
 #include <fmt/format.h>
 
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -226,170 +226,245 @@ void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& 
 
 namespace {
 
-/// Whitened residual with the packed block (fitted terms, latency, lever
-/// arm; FreeSet): fixed parameters are constants, so their derivatives are
-/// never formed.
-struct SightingCost {
-  const Obs* o;
-  const Params* fixed;
-  const FreeSet* fitted;
-  template <typename T>
-  bool operator()(T const* const* params, T* out) const {
-    std::array<T, kMountTermCount> terms;
-    int k = 0;
-    for (int j = 0; j < kMountTermCount; ++j)
-      terms[j] = fitted->terms[j] ? params[1][k++] : T(fixed->terms[j]);
-    Eigen::Matrix<T, 3, 1> u;
-    if (fitted->moves_direction()) {
-      const T tau = fitted->latency ? params[1][k++] : T(fixed->latency_s);
-      T lever[3];
-      for (int c = 0; c < 3; ++c) lever[c] = fitted->lever_arm ? params[1][k + c] : T(fixed->lever_i_m[c]);
-      u = direction_i(*o, tau, lever);
+/// residual_and_jacobian() with jets of N ≥ fitted.count() derivatives.
+/// The rotation enters as [1, δ] ⊗ q at δ = 0: to first order the Plus of
+/// Ceres' EigenQuaternionManifold, so ∂/∂δ is the manifold's tangent.
+template <int N>
+void jet_residual(const Obs& o, const Params& p, const FreeSet& fitted, Eigen::Vector2d& r,
+                  JacobianRows& J) {
+  using Jet = ceres::Jet<double, N>;
+  const int n = fitted.count();
+  // The variable `k` of the jets (the caller picks N ≥ n > k).
+  auto var = [](double a, int k) {
+    Jet j(a);
+    if (k >= 0 && k < N) j.v[k] = 1.0;
+    return j;
+  };
+  const Eigen::Quaternion<Jet> d(Jet(1.0), Jet(0.0, 0), Jet(0.0, 1), Jet(0.0, 2));
+  const Eigen::Quaternion<Jet> q0(Jet(p.q[3]), Jet(p.q[0]), Jet(p.q[1]), Jet(p.q[2]));
+  const Eigen::Quaternion<Jet> Q = d * q0;
+  int k = 3;
+  std::array<Jet, kMountTermCount> terms;
+  bool any_term = false;
+  for (int j = 0; j < kMountTermCount; ++j) {
+    if (fitted.terms[j]) {
+      terms[j] = var(p.terms[j], k++);
+      any_term = true;
     } else {
-      u = o->u_i.cast<T>();
+      terms[j] = Jet(p.terms[j]);
     }
-    T r[2];
-    residual_t(*o, u, params[0], terms.data(), r);
-    out[0] = o->W(0, 0) * r[0] + o->W(0, 1) * r[1];
-    out[1] = o->W(1, 0) * r[0] + o->W(1, 1) * r[1];
-    return true;
   }
-};
-
-/// The cost when no mount term is fitted: the measured LOS is a constant
-/// (cached per sighting), so only the rotation is differentiated.
-struct RotationCost {
-  const Obs* o;
-  Vec3 w;
-  template <typename T>
-  bool operator()(const T* q, T* out) const {
-    const Eigen::Quaternion<T> Q(q[3], q[0], q[1], q[2]);
-    const Eigen::Matrix<T, 3, 1> d = Q * o->u_i.cast<T>() - w.cast<T>();
-    const T r0 = o->E.row(0).cast<T>().dot(d), r1 = o->E.row(1).cast<T>().dot(d);
-    out[0] = o->W(0, 0) * r0 + o->W(0, 1) * r1;
-    out[1] = o->W(1, 0) * r0 + o->W(1, 1) * r1;
-    return true;
+  Eigen::Matrix<Jet, 3, 1> u;
+  if (fitted.moves_direction()) {
+    const Jet tau = fitted.latency ? var(p.latency_s, k++) : Jet(p.latency_s);
+    Jet lever[3];
+    for (int c = 0; c < 3; ++c)
+      lever[c] = fitted.lever_arm ? var(p.lever_i_m[c], k + c) : Jet(p.lever_i_m[c]);
+    u = direction_i(o, tau, lever);
+  } else {
+    u = o.u_i.cast<Jet>();
   }
-};
-
-std::vector<double> packed_block(const Params& p, const FreeSet& fitted) {
-  std::vector<double> v;
-  for (int j = 0; j < kMountTermCount; ++j)
-    if (fitted.terms[j]) v.push_back(p.terms[j]);
-  if (fitted.latency) v.push_back(p.latency_s);
-  if (fitted.lever_arm) v.insert(v.end(), p.lever_i_m.begin(), p.lever_i_m.end());
-  return v;
+  const Eigen::Matrix<Jet, 3, 1> v = Q * u;
+  Jet w[3];
+  if (any_term) {
+    mount_los(terms.data(), Jet(o.az), Jet(o.el), w);
+  } else {
+    const Vec3& wm = o.measured(p.terms).w;
+    for (int c = 0; c < 3; ++c) w[c] = Jet(wm[c]);
+  }
+  const Eigen::Matrix<Jet, 3, 1> dv(v[0] - w[0], v[1] - w[1], v[2] - w[2]);
+  J.resize(2, n);
+  for (int row = 0; row < 2; ++row) {
+    const Jet x = o.E(row, 0) * dv[0] + o.E(row, 1) * dv[1] + o.E(row, 2) * dv[2];
+    r[row] = x.a;
+    for (int c = 0; c < n && c < N; ++c) J(row, c) = x.v[c];
+  }
 }
 
-void unpack_block(const std::vector<double>& v, const FreeSet& fitted, Params& p) {
-  int k = 0;
+/// The residual alone at `p`, the direction moved as residual_and_jacobian() moves it.
+Eigen::Vector2d residual_at(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted) {
+  if (!fitted.moves_direction()) return residual_of(o, R, p.terms);
+  const Vec3 u = direction_i(o, p.latency_s, p.lever_i_m.data());
+  return o.E * (R * u - o.measured(p.terms).w);
+}
+
+constexpr double kCauchyB = 9.0;  // Ceres' CauchyLoss(3): ρ(s) = b ln(1 + s/b), b = 3²
+
+/// ½ Σ ρ(|e|²) over the masked sightings at `p`.
+double cost_at(const std::vector<Obs>& obs, const std::vector<bool>& mask, const Params& p,
+               const FreeSet& fitted, bool robust_loss) {
+  const Mat3 R = p.R();
+  return reduce_chunks(obs.size(), 0.0, [&](std::size_t b, std::size_t e, double& acc) {
+    for (std::size_t k = b; k < e; ++k) {
+      if (!mask[k]) continue;
+      const double s = (obs[k].W * residual_at(obs[k], p, R, fitted)).squaredNorm();
+      acc += 0.5 * (robust_loss ? kCauchyB * std::log1p(s / kCauchyB) : s);
+    }
+  });
+}
+
+/// x ⊞ Δ: the rotation by Ceres' EigenQuaternionManifold::Plus (Δ's first
+/// three values the tangent), the packed block by addition.
+Params plus(const Params& p, const Eigen::VectorXd& delta, const FreeSet& fitted) {
+  Params out = p;
+  const Vec3 dq = delta.head<3>();
+  const double nd = dq.norm();
+  if (nd > 0) {
+    const Vec3 s = std::sin(nd) / nd * dq;
+    const Eigen::Quaterniond dqq(std::cos(nd), s.x(), s.y(), s.z());
+    Eigen::Quaterniond q = dqq * Eigen::Quaterniond(p.q[3], p.q[0], p.q[1], p.q[2]);
+    q.normalize();
+    out.q = {q.x(), q.y(), q.z(), q.w()};
+  }
+  int k = 3;
   for (int j = 0; j < kMountTermCount; ++j)
-    if (fitted.terms[j]) p.terms[j] = v[k++];
-  if (fitted.latency) p.latency_s = v[k++];
+    if (fitted.terms[j]) out.terms[j] += delta[k++];
+  if (fitted.latency) out.latency_s += delta[k++];
   if (fitted.lever_arm)
-    for (int c = 0; c < 3; ++c) p.lever_i_m[c] = v[k++];
-}
-
-ceres::Solver::Options solver_options() {
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
-  // 1e-12 rad ≈ 2e-7″ is far below any sensor; tighter tolerances only make
-  // Ceres chase rounding noise in sums of many residuals.
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.num_threads = 1;
-  so.logging_type = ceres::SILENT;
-  return so;
-}
-
-/// Covariance of the blocks in their tangent spaces (size n), or an empty
-/// matrix when Ceres finds it singular.
-Eigen::MatrixXd tangent_covariance(ceres::Problem& problem, const std::vector<const double*>& blocks,
-                                   int n) {
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;  // pseudo-inverse; rank deficiency shows as warnings upstream
-  co.num_threads = 1;
-  ceres::Covariance covariance(co);
-  if (!covariance.Compute(blocks, &problem)) return {};
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> full(n, n);
-  covariance.GetCovarianceMatrixInTangentSpace(blocks, full.data());
-  return full;
+    for (int c = 0; c < 3; ++c) out.lever_i_m[c] += delta[k++];
+  return out;
 }
 
 }  // namespace
 
+void residual_and_jacobian(const Obs& o, const Params& p, const FreeSet& fitted,
+                           Eigen::Vector2d& r, JacobianRows& J) {
+  const int n = fitted.count();
+  if (n <= 3) return jet_residual<3>(o, p, fitted, r, J);
+  if (n <= 4) return jet_residual<4>(o, p, fitted, r, J);
+  if (n <= 6) return jet_residual<6>(o, p, fitted, r, J);
+  if (n <= 8) return jet_residual<8>(o, p, fitted, r, J);
+  if (n <= 12) return jet_residual<12>(o, p, fitted, r, J);
+  if (n <= 16) return jet_residual<16>(o, p, fitted, r, J);
+  return jet_residual<kMaxFree>(o, p, fitted, r, J);
+}
+
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted) {
-  std::vector<double> packed = packed_block(p, fitted);
-  const int nt = static_cast<int>(packed.size());
-  // Unwhitened: the identity whitening of a copy.
-  Obs plain = o;
-  plain.W.setIdentity();
-  SightingCost cost{&plain, &p, &fitted};
-  ceres::DynamicAutoDiffCostFunction<SightingCost, 8> f(&cost, ceres::DO_NOT_TAKE_OWNERSHIP);
-  f.AddParameterBlock(4);
-  f.AddParameterBlock(std::max(nt, 1));
-  f.SetNumResiduals(2);
-  if (nt == 0) packed.push_back(0.0);  // a block of one unused value
-  const double* params[2] = {p.q.data(), packed.data()};
-  Eigen::Matrix<double, 2, 4, Eigen::RowMajor> Jq;
-  Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor> Jt(2, std::max(nt, 1));
-  double* jac[2] = {Jq.data(), Jt.data()};
-  double r[2];
-  f.Evaluate(params, r, jac);
-  Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
-  ceres::EigenQuaternionManifold().PlusJacobian(p.q.data(), plus.data());
-  Eigen::MatrixXd J(2, 3 + nt);
-  J.leftCols(3) = Jq * plus;
-  if (nt > 0) J.rightCols(nt) = Jt;
+  Eigen::Vector2d r;
+  JacobianRows J;
+  residual_and_jacobian(o, p, fitted, r, J);
   return J;
+}
+
+NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<bool>& mask,
+                                 const Params& p, const FreeSet& fitted, bool robust_loss) {
+  const int n = fitted.count();
+  NormalEquations zero{Eigen::MatrixXd::Zero(n, n), Eigen::VectorXd::Zero(n), 0.0};
+  NormalEquations ne = reduce_chunks(obs.size(), zero, [&](std::size_t b, std::size_t e,
+                                                           NormalEquations& acc) {
+    Eigen::Vector2d r;
+    JacobianRows J;
+    for (std::size_t k = b; k < e; ++k) {
+      if (!mask[k]) continue;
+      const Obs& o = obs[k];
+      residual_and_jacobian(o, p, fitted, r, J);
+      const JacobianRows A = o.W * J;
+      const Eigen::Vector2d w = o.W * r;
+      const double s = w.squaredNorm();
+      double rho1 = 1.0;
+      if (robust_loss) {
+        // Ceres' corrector for a loss with ρ″ < 0 scales by √ρ′ (α = 0):
+        // the step is iteratively reweighted least squares.
+        rho1 = 1.0 / (1.0 + s / kCauchyB);
+        acc.cost += 0.5 * kCauchyB * std::log1p(s / kCauchyB);
+      } else {
+        acc.cost += 0.5 * s;
+      }
+      acc.H.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose(), rho1);
+      acc.g.noalias() += rho1 * (A.transpose() * w);
+    }
+  });
+  const Eigen::MatrixXd full = ne.H.selfadjointView<Eigen::Lower>();
+  ne.H = full;
+  return ne;
+}
+
+Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H) {
+  const int n = static_cast<int>(H.rows());
+  if (n == 0 || !H.allFinite()) return {};
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+  const Eigen::VectorXd& lambda = es.eigenvalues();  // ascending
+  const double top = lambda[n - 1];
+  if (!(top > 0)) return {};
+  constexpr double kMinRatio = 1e-14;  // Ceres' min_reciprocal_condition_number
+  if (lambda[0] >= kMinRatio * top) {
+    // Full rank: the inverse, scaled to unit diagonal first for accuracy.
+    const Eigen::VectorXd d = H.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd Hs = d.asDiagonal() * H * d.asDiagonal();
+    const Eigen::LLT<Eigen::MatrixXd> llt(Hs);
+    if (llt.info() == Eigen::Success) {
+      Eigen::MatrixXd C = d.asDiagonal() * llt.solve(Eigen::MatrixXd::Identity(n, n)) *
+                          d.asDiagonal();
+      C = 0.5 * (C + C.transpose());
+      if (C.allFinite()) return C;
+    }
+  }
+  Eigen::VectorXd inv = Eigen::VectorXd::Zero(n);
+  for (int i = 0; i < n; ++i)
+    if (lambda[i] >= kMinRatio * top) inv[i] = 1.0 / lambda[i];
+  Eigen::MatrixXd C = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+  C = 0.5 * (C + C.transpose());
+  return C.allFinite() ? C : Eigen::MatrixXd();
 }
 
 SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize) {
-  ceres::Problem::Options po;
-  po.manifold_ownership = ceres::TAKE_OWNERSHIP;
-  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // one loss serves every block
-  ceres::Problem problem(po);
-  ceres::CauchyLoss cauchy(3.0);
-  ceres::LossFunction* loss = robust_loss ? &cauchy : nullptr;
-  std::vector<double> packed = packed_block(p, fitted);
-  const int nt = static_cast<int>(packed.size());
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!mask[k]) continue;
-    if (nt == 0) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationCost, 2, 4>(
-                                   new RotationCost{&obs[k], obs[k].measured(p.terms).w}),
-                               loss, p.q.data());
-    } else {
-      auto* f = new ceres::DynamicAutoDiffCostFunction<SightingCost, 8>(
-          new SightingCost{&obs[k], &p, &fitted});
-      f->AddParameterBlock(4);
-      f->AddParameterBlock(nt);
-      f->SetNumResiduals(2);
-      problem.AddResidualBlock(f, loss, p.q.data(), packed.data());
-    }
-  }
-  problem.SetManifold(p.q.data(), new ceres::EigenQuaternionManifold);
   SolverStatus status{true, 0, "covariance only"};
+  NormalEquations ne = normal_equations(obs, mask, p, fitted, robust_loss);
   if (optimize) {
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options(), &problem, &summary);
-    status.converged = summary.termination_type == ceres::CONVERGENCE ||
-                       summary.termination_type == ceres::USER_SUCCESS;
-    status.iterations = static_cast<int>(summary.iterations.size());
-    status.message = summary.message;
-    unpack_block(packed, fitted, p);
+    // Levenberg–Marquardt with Nielsen's update of the damping μ, on the
+    // diagonal of H. It stops at a step below 1e-14 (rad, s, m: far below
+    // any sensor), a relative decrease of the cost below 1e-15, or when no
+    // damped step lowers the cost (the minimum to rounding).
+    constexpr double kStep = 1e-14, kSmallStep = 1e-11, kDecrease = 1e-15;
+    double mu = 1e-4, nu = 2.0;
+    status = {false, 0, "no convergence in 100 iterations"};
+    for (int it = 0; it < 100; ++it) {
+      status.iterations = it + 1;
+      if (!(ne.cost > 0) || ne.g.lpNorm<Eigen::Infinity>() == 0.0) {
+        status = {true, it + 1, "zero cost or gradient"};
+        break;
+      }
+      Eigen::MatrixXd A = ne.H;
+      A.diagonal() += mu * ne.H.diagonal().cwiseMax(1e-6 * ne.H.diagonal().maxCoeff());
+      const Eigen::VectorXd delta = A.ldlt().solve(-ne.g);
+      if (!delta.allFinite()) {
+        status = {false, it + 1, "singular normal equations"};
+        break;
+      }
+      if (delta.lpNorm<Eigen::Infinity>() <= kStep) {
+        status = {true, it + 1, "step below 1e-14"};
+        break;
+      }
+      const Params trial = plus(p, delta, fitted);
+      const double c1 = cost_at(obs, mask, trial, fitted, robust_loss);
+      const double predicted = -(ne.g.dot(delta) + 0.5 * delta.dot(ne.H * delta));
+      if (c1 < ne.cost) {
+        const double decrease = ne.cost - c1;
+        const double rho = predicted > 0 ? decrease / predicted : 1.0;
+        p = trial;
+        ne = normal_equations(obs, mask, p, fitted, robust_loss);
+        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+        mu = std::max(mu, 1e-12);
+        nu = 2.0;
+        // Gauss–Newton converges at least linearly here: after a step of
+        // 1e-11 the rest is below 1e-12 (6e-11°).
+        if (decrease <= kDecrease * c1 || delta.lpNorm<Eigen::Infinity>() <= kSmallStep) {
+          status = {true, it + 1, "step below 1e-11 or relative cost decrease below 1e-15"};
+          break;
+        }
+      } else {
+        mu *= nu;
+        nu *= 2.0;
+        if (mu > 1e12) {
+          status = {true, it + 1, "no step lowers the cost (minimum to rounding)"};
+          break;
+        }
+      }
+    }
+    if (fitted.moves_direction()) refresh_directions(obs, p);
   }
-  if (cov) {
-    std::vector<const double*> blocks = {p.q.data()};
-    if (nt > 0) blocks.push_back(packed.data());
-    *cov = tangent_covariance(problem, blocks, 3 + nt);
-  }
-  // After the covariance: the cost functions point into the sightings.
-  if (optimize && fitted.moves_direction()) refresh_directions(obs, p);
+  if (cov) *cov = covariance_from_information(ne.H);
   return status;
 }
 

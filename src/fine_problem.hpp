@@ -11,8 +11,12 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
+#include <exception>
+#include <functional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "tcal/fine.hpp"
@@ -183,9 +187,78 @@ void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale);
 /// by automatic differentiation, the rotation through the manifold tangent.
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted);
 
-/// Least squares over the masked sightings (Cauchy loss when `robust_loss`),
-/// Ceres with the rotation on its quaternion manifold and the packed block
-/// free. With `optimize` false only the covariance at `p` is computed.
+/// Most free scalars a fit can have: rotation, every term, latency, lever arm.
+inline constexpr int kMaxFree = 3 + kMountTermCount + 1 + 3;
+/// A 2 × u Jacobian without heap allocation.
+using JacobianRows = Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxFree>;
+/// The unwhitened residual of `o` at `p` (the latency and lever arm of `p`
+/// when they are fitted, else `o.u_i`) and residual_jacobian() in one
+/// evaluation of fixed-size jets, no allocation: the inner loop of every
+/// pass over the sightings.
+void residual_and_jacobian(const Obs& o, const Params& p, const FreeSet& fitted,
+                           Eigen::Vector2d& r, JacobianRows& J);
+
+/// Sightings per chunk of a pass (reduce_chunks).
+inline constexpr std::size_t kChunk = 2048;
+/// Σ over [0, n) of `body(begin, end, acc)` run on fixed chunks of kChunk
+/// sightings on two threads; the chunks' sums are added in chunk order, so
+/// the result is the same bit for bit whatever thread ran which chunk.
+/// `Acc` needs `+=`; `zero` is its neutral value.
+template <typename Acc, typename Body>
+Acc reduce_chunks(std::size_t n, const Acc& zero, const Body& body) {
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<Acc> part(chunks, zero);
+  auto run = [&](std::size_t first, std::size_t step, std::exception_ptr& err) {
+    try {
+      for (std::size_t c = first; c < chunks; c += step)
+        body(c * kChunk, std::min(n, (c + 1) * kChunk), part[c]);
+    } catch (...) {
+      err = std::current_exception();
+    }
+  };
+  std::exception_ptr e0, e1;
+  if (chunks > 1) {
+    std::thread t(run, 1, 2, std::ref(e1));
+    run(0, 2, e0);
+    t.join();
+  } else {
+    run(0, 1, e0);
+  }
+  if (e0) std::rethrow_exception(e0);
+  if (e1) std::rethrow_exception(e1);
+  Acc total = zero;
+  for (const Acc& a : part) total += a;
+  return total;
+}
+
+/// The normal equations of the whitened residuals over the masked
+/// sightings at `p`: H = Σ ρ′ AᵀA, g = Σ ρ′ Aᵀe, cost = ½ Σ ρ(|e|²), A = W J,
+/// e = W r, ρ the Cauchy loss (scale 3) when `robust_loss`, else ρ(s) = s.
+/// Gauss–Newton's information matrix: its inverse is the covariance.
+struct NormalEquations {
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  double cost = 0;
+  NormalEquations& operator+=(const NormalEquations& o) {
+    H += o.H;
+    g += o.g;
+    cost += o.cost;
+    return *this;
+  }
+};
+NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<bool>& mask,
+                                 const Params& p, const FreeSet& fitted, bool robust_loss);
+/// The covariance from the information H as Ceres' DENSE_SVD covariance
+/// gives it: the inverse, or the pseudo-inverse without the eigenvalues
+/// below 1e-14 of the largest (singular values below 1e-7); empty when H is
+/// zero or not finite.
+Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H);
+
+/// Least squares over the masked sightings (Cauchy loss when `robust_loss`):
+/// Levenberg–Marquardt on the normal equations accumulated over the
+/// sightings in one pass per iteration (normal_equations(); memory does not
+/// grow with their number), the rotation on the tangent of Ceres'
+/// quaternion manifold (kTangentToRotation) and the packed block free. With `optimize` false only the covariance at `p` is computed.
 /// Returns the solver's status; `cov` (if given) receives the covariance of
 /// free_parameters(fitted) in internal units, or is emptied when singular.
 /// When the latency or the lever arm moved, the directions are refreshed.

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string_view>
+#include <tuple>
 
 #include "fine_problem.hpp"
 
@@ -86,21 +87,99 @@ double z_of(const Fit& x, const FineOptions& opt, double n_obs, double value, do
   return z;
 }
 
-/// Tries each offered term on top of `f`; the best one that lowers the BIC,
-/// is significant (|value − seed| > 3σ) and is not degenerate with a
-/// parameter already fitted, if any.
+/// Positions of `sub`'s parameters (free_parameters order) within `all`'s.
+std::vector<int> positions_in(const FreeSet& sub, const FreeSet& all) {
+  const auto fs = free_parameters(sub), fa = free_parameters(all);
+  std::vector<int> pos;
+  for (const auto& x : fs)
+    for (int j = 0; j < static_cast<int>(fa.size()); ++j)
+      if (std::string_view(fa[j].block) == x.block && fa[j].name == x.name) pos.push_back(j);
+  return pos;
+}
+
+/// A candidate as the score test sees it at the current fit: one
+/// Gauss–Newton step of the augmented normal equations (the current fit's
+/// inliers and whitening), which gives the χ² decrease, the value, σ and
+/// correlations of the candidate to first order without a fit.
+struct Score {
+  double capped_chi2 = 0, bic = 0, z = 0, corr = 0;
+  std::string with;
+};
+
+Score score_of(const NormalEquations& ne, const FreeSet& aug, const FreeSet& trial, int t,
+               const Fit& f, const FineOptions& opt, double n_obs) {
+  const std::vector<int> pos = positions_in(trial, aug);
+  const int n = static_cast<int>(pos.size());
+  Eigen::MatrixXd H(n, n);
+  Eigen::VectorXd g(n);
+  for (int a = 0; a < n; ++a) {
+    g[a] = ne.g[pos[a]];
+    for (int b = 0; b < n; ++b) H(a, b) = ne.H(pos[a], pos[b]);
+  }
+  Score sc;
+  const Eigen::MatrixXd C = covariance_from_information(H);
+  const auto free = free_parameters(trial);
+  int c = 0;
+  while (free[c].name != mount_term_name(static_cast<MountTerm>(t))) ++c;
+  if (C.size() == 0 || !(C(c, c) > 0)) {
+    sc.capped_chi2 = f.capped_chi2;
+    sc.bic = INFINITY;
+    sc.corr = 1.0;
+    sc.with.assign(1, '?');
+    return sc;
+  }
+  const Eigen::VectorXd delta = -C * g;
+  // cost = χ²/2: the step lowers χ² by gᵀH⁻¹g.
+  sc.capped_chi2 = std::max(f.capped_chi2 - g.dot(C * g), 0.0);
+  Fit x;
+  x.fitted = trial;
+  x.capped_chi2 = sc.capped_chi2;
+  x.cov = C;
+  sc.bic = bic_of(x, opt, n_obs);
+  const double value = f.p.terms[t] + delta[c] - opt.mount_seed.term_rad[t];
+  sc.z = z_of(x, opt, n_obs, value, std::sqrt(C(c, c)));
+  std::tie(sc.corr, sc.with) = worst_correlation(x, c);
+  return sc;
+}
+
+/// The score test may misjudge a candidate that the inlier re-judgement of
+/// a fit helps: candidates this close to passing are fitted too.
+constexpr double kScoreBicMargin = 10.0;
+constexpr double kScoreZMargin = 0.7;
+
+/// Tries each offered term on top of `f`: every one is scored from the
+/// augmented normal equations of one pass at `f` (score_of); those that may
+/// pass are fitted (run_fit, warm from `f`) and judged on the fit. The best
+/// one that lowers the BIC, is significant (|value − seed| > 3σ) and is not
+/// degenerate with a parameter already fitted, if any.
 Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
                         std::vector<std::string>& log) {
   Candidate best;
   best.bic = current_bic;
-  for (int t = 0; t < kMountTermCount; ++t) {
-    if (!offered(obs, f.fitted.terms, t, family)) continue;
+  FreeSet aug = f.fitted;
+  std::vector<int> offered_terms;
+  for (int t = 0; t < kMountTermCount; ++t)
+    if (offered(obs, f.fitted.terms, t, family)) offered_terms.push_back(t), aug.terms[t] = true;
+  if (offered_terms.empty()) return best;
+  update_whitening(obs, f.p, opt.noise, f.scale);
+  const NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
+  for (int t : offered_terms) {
     FreeSet trial = f.fitted;
     trial.terms[t] = true;
+    const char* name = mount_term_name(static_cast<MountTerm>(t));
+    const Score sc = score_of(ne, aug, trial, t, f, opt, n_obs);
+    const double bar = significance_bar(family);
+    if (!(sc.bic < current_bic + kScoreBicMargin && sc.z > kScoreZMargin * bar &&
+          sc.corr <= kDegenerate)) {
+      log.push_back(fmt::format(
+          "+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}, max |corr| {:.3f}{} (score test)",
+          name, sc.capped_chi2, sc.bic, sc.z, sc.corr,
+          sc.corr > kDegenerate ? " (degenerate with " + sc.with + ": not fitted)" : ""));
+      continue;
+    }
     Fit x = run_fit(obs, opt, trial, true, &f, /*estimate_scale=*/false);
     const double b = bic_of(x, opt, n_obs);
-    const char* name = mount_term_name(static_cast<MountTerm>(t));
     const auto free = free_parameters(trial);
     int pos = 0;
     while (free[pos].name != name) ++pos;
@@ -111,8 +190,8 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
                               name, x.capped_chi2, b, z, corr,
                               corr > kDegenerate ? " (degenerate with " + with + ": not fitted)" : ""));
     if (corr > kDegenerate) continue;
-    const double bar = best.term < 0 ? best.bic : best.bic - kPreferEarlier;
-    if (b < bar && z > significance_bar(family)) best = {t, std::move(x), b};
+    const double bar_b = best.term < 0 ? best.bic : best.bic - kPreferEarlier;
+    if (b < bar_b && z > bar) best = {t, std::move(x), b};
   }
   return best;
 }
