@@ -40,12 +40,13 @@ double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
       return *this;
     }
   };
+  const Mat3 R = f.p.R();
   const Sum s = reduce_chunks(obs.size(), Sum{}, [&](std::size_t b, std::size_t e, Sum& sum) {
     Eigen::Vector2d r;
     JacobianRows J;
     for (std::size_t k = b; k < e; ++k) {
       if (!f.inlier[k]) continue;
-      residual_and_jacobian(obs[k], f.p, f.fitted, r, J);
+      residual_and_jacobian(obs[k], f.p, R, f.fitted, r, J);
       sum.acc += (J * f.cov * J.transpose()).trace();
       ++sum.cnt;
     }
@@ -114,7 +115,7 @@ void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
     Eigen::Vector2d r;
     for (std::size_t j = first; j < e; ++j) {
       const Obs& o = obs[idx[j]];
-      residual_and_jacobian(o, f.p, f.fitted, r, A[j - first]);
+      residual_and_jacobian(o, f.p, R, f.fitted, r, A[j - first]);
       A[j - first] = o.W * A[j - first];
     }
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(u, u);

@@ -33,41 +33,44 @@ void clamp(NoiseScale& s) {
   for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
 }
 
-/// The inliers of a fit, its parameters and residuals: what each step
-/// needs (the Jacobians are evaluated again in each pass rather than
-/// stored, so memory does not grow with the sightings).
+/// The inliers of a fit, their residuals and Jacobians (2 × u each, one
+/// flat array: 16u bytes a sighting, freed after the estimate).
 struct Design {
   std::vector<std::size_t> idx;    // inliers
   std::vector<Eigen::Vector2d> v;  // residuals per inlier
-  const Params* p = nullptr;
-  FreeSet fitted;
+  std::vector<double> A;           // Jacobian of inlier j at A[2u j], column-major
   int u = 0;
 };
 
 Design design_of(const std::vector<Obs>& obs, const Fit& f) {
   Design d;
-  const Mat3 R = f.p.R();
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!f.inlier[k]) continue;
-    d.idx.push_back(k);
-    d.v.push_back(residual_of(obs[k], R, f.p.terms));
-  }
-  d.p = &f.p;
-  d.fitted = f.fitted;
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (f.inlier[k]) d.idx.push_back(k);
   d.u = f.fitted.count();
+  d.v.resize(d.idx.size());
+  d.A.resize(2 * static_cast<std::size_t>(d.u) * d.idx.size());
+  const Mat3 R = f.p.R();
+  reduce_chunks(d.idx.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+    JacobianRows J;
+    for (std::size_t j = b; j < e; ++j) {
+      residual_and_jacobian(obs[d.idx[j]], f.p, R, f.fitted, d.v[j], J);
+      Eigen::Map<Eigen::MatrixXd>(d.A.data() + 2 * static_cast<std::size_t>(d.u) * j, 2, d.u) = J;
+    }
+  });
   return d;
 }
 
 /// One pass of a step: N = Σ AᵀPA, and per group M_g = Σ AᵀP Σ_g P A,
-/// the quadratic form Σ vᵀP Σ_g P v and the trace Σ tr(P Σ_g).
+/// the quadratic form Σ vᵀP Σ_g P v and the trace Σ tr(P Σ_g). (M_1 is
+/// N − M_0 in exact arithmetic, but not when one group is nearly nil.)
 struct VceSums {
-  Eigen::MatrixXd N;
-  std::array<Eigen::MatrixXd, kNoiseGroups> M;
+  Eigen::MatrixXd N, M0, M1;
   std::array<double, kNoiseGroups> num{0, 0}, tr{0, 0};
   VceSums& operator+=(const VceSums& o) {
     N += o.N;
+    M0 += o.M0;
+    M1 += o.M1;
     for (int g = 0; g < kNoiseGroups; ++g) {
-      M[g] += o.M[g];
       num[g] += o.num[g];
       tr[g] += o.tr[g];
     }
@@ -81,28 +84,27 @@ NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseSca
                     std::array<double, kNoiseGroups>& red, bool& ok) {
   const int u = d.u;
   const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
-  const VceSums zero{Z, {Z, Z}, {0, 0}, {0, 0}};
-  const VceSums sum = reduce_chunks(d.idx.size(), zero, [&](std::size_t b, std::size_t e,
-                                                            VceSums& acc) {
-    Eigen::Vector2d r;
-    JacobianRows J;
+  VceSums sum = reduce_chunks(d.idx.size(), VceSums{Z, Z, Z, {0, 0}, {0, 0}},
+                              [&](std::size_t b, std::size_t e, VceSums& acc) {
     for (std::size_t j = b; j < e; ++j) {
       const Obs& o = obs[d.idx[j]];
-      residual_and_jacobian(o, *d.p, d.fitted, r, J);
+      const double* J = d.A.data() + 2 * static_cast<std::size_t>(u) * j;
       Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
       for (int g = 0; g < kNoiseGroups; ++g) S += s.theta[g] * o.Q[g];
       const Eigen::Matrix2d P = S.inverse();
-      const JacobianRows PA = P * J;
-      acc.N.noalias() += J.transpose() * PA;
+      add_sandwich(acc.N.data(), u, J, P(0, 0), P(0, 1), P(1, 1));
       for (int g = 0; g < kNoiseGroups; ++g) {
-        const Eigen::Matrix2d Sg = s.theta[g] * o.Q[g];
-        const JacobianRows SPA = Sg * PA;
-        acc.M[g].noalias() += PA.transpose() * SPA;
-        acc.num[g] += d.v[j].dot(P * Sg * P * d.v[j]);
-        acc.tr[g] += (P * Sg).trace();
+        const Eigen::Matrix2d PSP = P * (s.theta[g] * o.Q[g]) * P;
+        add_sandwich((g == 0 ? acc.M0 : acc.M1).data(), u, J, PSP(0, 0), PSP(0, 1), PSP(1, 1));
+        acc.num[g] += d.v[j].dot(PSP * d.v[j]);
+        acc.tr[g] += (P * (s.theta[g] * o.Q[g])).trace();
       }
     }
   });
+  symmetrize_lower(sum.N);
+  symmetrize_lower(sum.M0);
+  symmetrize_lower(sum.M1);
+  const std::array<Eigen::MatrixXd, kNoiseGroups> M{sum.M0, sum.M1};
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(sum.N);
   ok = ldlt.info() == Eigen::Success && ldlt.isPositive();
   NoiseScale next = s;
@@ -110,7 +112,7 @@ NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseSca
   const Eigen::MatrixXd Ninv = ldlt.solve(Eigen::MatrixXd::Identity(u, u));
   for (int g = 0; g < kNoiseGroups; ++g) {
     // tr(N⁻¹ M_g) = Σ_k tr(N⁻¹ A_kᵀ P_k Σ_{k,g} P_k A_k).
-    const double r = sum.tr[g] - (Ninv * sum.M[g]).trace();
+    const double r = sum.tr[g] - (Ninv * M[g]).trace();
     const double num = sum.num[g];
     red[g] = r;
     if (r > 0 && s.theta[g] > 0 && num > 0) next.theta[g] = s.theta[g] * num / r;

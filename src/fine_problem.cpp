@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "tcal/angle.hpp"
@@ -17,15 +18,25 @@
 
 namespace tcal::fine_detail {
 
-Terms Obs::nan_terms() {
-  Terms t;
-  t.fill(std::numeric_limits<double>::quiet_NaN());
-  return t;
+std::uint64_t Obs::fingerprint(const Terms& terms) {
+  // splitmix64's finaliser over the bit patterns, chained.
+  std::uint64_t h = 0x9e3779b97f4a7c15ULL;
+  for (double t : terms) {
+    std::uint64_t x;
+    std::memcpy(&x, &t, sizeof x);
+    h ^= x + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
+    h ^= h >> 31;
+  }
+  return h;
 }
 
 const Obs::Measured& Obs::measured(const Terms& terms) const {
-  if (terms == cached_terms_) return cached_;
-  cached_terms_ = terms;
+  const std::uint64_t key = fingerprint(terms);
+  if (cached_valid_ && key == cached_key_) return cached_;
+  cached_key_ = key;
+  cached_valid_ = true;
   if (std::all_of(terms.begin(), terms.end(), [](double t) { return t == 0.0; })) {
     // Ideal turntable: w = u(A, E), ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
     mount_los(terms.data(), az, el, cached_.w.data());
@@ -226,24 +237,28 @@ void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& 
 
 namespace {
 
-/// residual_and_jacobian() with jets of N ≥ fitted.count() derivatives.
-/// The rotation enters as [1, δ] ⊗ q at δ = 0: to first order the Plus of
-/// Ceres' EigenQuaternionManifold, so ∂/∂δ is the manifold's tangent.
-template <int N>
-void jet_residual(const Obs& o, const Params& p, const FreeSet& fitted, Eigen::Vector2d& r,
-                  JacobianRows& J) {
-  using Jet = ceres::Jet<double, N>;
-  const int n = fitted.count();
-  // The variable `k` of the jets (the caller picks N ≥ n > k).
+/// The rotation's columns: R′ = exp(2[δ]×) R on the left (Ceres'
+/// EigenQuaternionManifold, kTangentToRotation), so ∂(R′u)/∂δ = −2[Ru]×.
+void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
+  Mat3 cross;
+  cross << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  J.leftCols<3>() = -kTangentToRotation * (o.E * cross);
+}
+
+/// residual_and_jacobian() with jets of M ≥ fitted.extra() derivatives
+/// for the packed block (FreeSet order).
+template <int M>
+void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted,
+                     Eigen::Vector2d& r, JacobianRows& J) {
+  using Jet = ceres::Jet<double, M>;
+  const int m = fitted.extra();
+  // The variable `k` of the jets (the caller picks M ≥ m > k).
   auto var = [](double a, int k) {
     Jet j(a);
-    if (k >= 0 && k < N) j.v[k] = 1.0;
+    if (k >= 0 && k < M) j.v[k] = 1.0;
     return j;
   };
-  const Eigen::Quaternion<Jet> d(Jet(1.0), Jet(0.0, 0), Jet(0.0, 1), Jet(0.0, 2));
-  const Eigen::Quaternion<Jet> q0(Jet(p.q[3]), Jet(p.q[0]), Jet(p.q[1]), Jet(p.q[2]));
-  const Eigen::Quaternion<Jet> Q = d * q0;
-  int k = 3;
+  int k = 0;
   std::array<Jet, kMountTermCount> terms;
   bool any_term = false;
   for (int j = 0; j < kMountTermCount; ++j) {
@@ -264,7 +279,8 @@ void jet_residual(const Obs& o, const Params& p, const FreeSet& fitted, Eigen::V
   } else {
     u = o.u_i.cast<Jet>();
   }
-  const Eigen::Matrix<Jet, 3, 1> v = Q * u;
+  Jet v[3];
+  for (int i = 0; i < 3; ++i) v[i] = R(i, 0) * u[0] + R(i, 1) * u[1] + R(i, 2) * u[2];
   Jet w[3];
   if (any_term) {
     mount_los(terms.data(), Jet(o.az), Jet(o.el), w);
@@ -272,14 +288,38 @@ void jet_residual(const Obs& o, const Params& p, const FreeSet& fitted, Eigen::V
     const Vec3& wm = o.measured(p.terms).w;
     for (int c = 0; c < 3; ++c) w[c] = Jet(wm[c]);
   }
-  const Eigen::Matrix<Jet, 3, 1> dv(v[0] - w[0], v[1] - w[1], v[2] - w[2]);
-  J.resize(2, n);
+  J.resize(2, 3 + m);
   for (int row = 0; row < 2; ++row) {
-    const Jet x = o.E(row, 0) * dv[0] + o.E(row, 1) * dv[1] + o.E(row, 2) * dv[2];
+    const Jet x = o.E(row, 0) * (v[0] - w[0]) + o.E(row, 1) * (v[1] - w[1]) +
+                  o.E(row, 2) * (v[2] - w[2]);
     r[row] = x.a;
-    for (int c = 0; c < n && c < N; ++c) J(row, c) = x.v[c];
+    for (int c = 0; c < m && c < M; ++c) J(row, 3 + c) = x.v[c];
   }
+  rotation_columns(o, Vec3(v[0].a, v[1].a, v[2].a), J);
 }
+
+}  // namespace
+
+void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted,
+                           Eigen::Vector2d& r, JacobianRows& J) {
+  const int m = fitted.extra();
+  if (m == 0) {
+    // The rotation alone: closed form, no jets.
+    const Vec3 v = R * o.u_i;
+    r = o.E * (v - o.measured(p.terms).w);
+    J.resize(2, 3);
+    return rotation_columns(o, v, J);
+  }
+  if (m <= 1) return packed_residual<1>(o, p, R, fitted, r, J);
+  if (m <= 2) return packed_residual<2>(o, p, R, fitted, r, J);
+  if (m <= 4) return packed_residual<4>(o, p, R, fitted, r, J);
+  if (m <= 8) return packed_residual<8>(o, p, R, fitted, r, J);
+  if (m <= 12) return packed_residual<12>(o, p, R, fitted, r, J);
+  if (m <= 16) return packed_residual<16>(o, p, R, fitted, r, J);
+  return packed_residual<kMaxFree - 3>(o, p, R, fitted, r, J);
+}
+
+namespace {
 
 /// The residual alone at `p`, the direction moved as residual_and_jacobian() moves it.
 Eigen::Vector2d residual_at(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted) {
@@ -327,22 +367,10 @@ Params plus(const Params& p, const Eigen::VectorXd& delta, const FreeSet& fitted
 
 }  // namespace
 
-void residual_and_jacobian(const Obs& o, const Params& p, const FreeSet& fitted,
-                           Eigen::Vector2d& r, JacobianRows& J) {
-  const int n = fitted.count();
-  if (n <= 3) return jet_residual<3>(o, p, fitted, r, J);
-  if (n <= 4) return jet_residual<4>(o, p, fitted, r, J);
-  if (n <= 6) return jet_residual<6>(o, p, fitted, r, J);
-  if (n <= 8) return jet_residual<8>(o, p, fitted, r, J);
-  if (n <= 12) return jet_residual<12>(o, p, fitted, r, J);
-  if (n <= 16) return jet_residual<16>(o, p, fitted, r, J);
-  return jet_residual<kMaxFree>(o, p, fitted, r, J);
-}
-
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted) {
   Eigen::Vector2d r;
   JacobianRows J;
-  residual_and_jacobian(o, p, fitted, r, J);
+  residual_and_jacobian(o, p, p.R(), fitted, r, J);
   return J;
 }
 
@@ -350,6 +378,7 @@ NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<
                                  const Params& p, const FreeSet& fitted, bool robust_loss) {
   const int n = fitted.count();
   NormalEquations zero{Eigen::MatrixXd::Zero(n, n), Eigen::VectorXd::Zero(n), 0.0};
+  const Mat3 R = p.R();
   NormalEquations ne = reduce_chunks(obs.size(), zero, [&](std::size_t b, std::size_t e,
                                                            NormalEquations& acc) {
     Eigen::Vector2d r;
@@ -357,8 +386,7 @@ NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<
     for (std::size_t k = b; k < e; ++k) {
       if (!mask[k]) continue;
       const Obs& o = obs[k];
-      residual_and_jacobian(o, p, fitted, r, J);
-      const JacobianRows A = o.W * J;
+      residual_and_jacobian(o, p, R, fitted, r, J);
       const Eigen::Vector2d w = o.W * r;
       const double s = w.squaredNorm();
       double rho1 = 1.0;
@@ -370,12 +398,14 @@ NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<
       } else {
         acc.cost += 0.5 * s;
       }
-      acc.H.selfadjointView<Eigen::Lower>().rankUpdate(A.transpose(), rho1);
-      acc.g.noalias() += rho1 * (A.transpose() * w);
+      // (WJ)ᵀ(WJ) = Jᵀ (WᵀW) J.
+      const Eigen::Matrix2d X = rho1 * (o.W.transpose() * o.W);
+      add_sandwich(acc.H.data(), n, J.data(), X(0, 0), X(0, 1), X(1, 1));
+      const Eigen::Vector2d Xr = X * r;
+      for (int c = 0; c < n; ++c) acc.g[c] += J(0, c) * Xr[0] + J(1, c) * Xr[1];
     }
   });
-  const Eigen::MatrixXd full = ne.H.selfadjointView<Eigen::Lower>();
-  ne.H = full;
+  symmetrize_lower(ne.H);
   return ne;
 }
 

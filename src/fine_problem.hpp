@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <string>
@@ -95,9 +96,13 @@ struct Obs {
   const Measured& measured(const Terms& terms) const;
 
  private:
-  mutable Terms cached_terms_ = nan_terms();
+  // The cache is keyed by a 64-bit fingerprint of the terms rather than a
+  // copy of them (128 bytes a sighting): two term sets that differ share a
+  // fingerprint with probability 2⁻⁶⁴.
+  mutable std::uint64_t cached_key_ = 0;
+  mutable bool cached_valid_ = false;
   mutable Measured cached_;
-  static Terms nan_terms();
+  static std::uint64_t fingerprint(const Terms& terms);
 };
 
 /// The sightings prepared at the latency `latency_s` and with the lever arm
@@ -193,10 +198,30 @@ inline constexpr int kMaxFree = 3 + kMountTermCount + 1 + 3;
 using JacobianRows = Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxFree>;
 /// The unwhitened residual of `o` at `p` (the latency and lever arm of `p`
 /// when they are fitted, else `o.u_i`) and residual_jacobian() in one
-/// evaluation of fixed-size jets, no allocation: the inner loop of every
+/// evaluation, no allocation: the inner loop of every
 /// pass over the sightings.
-void residual_and_jacobian(const Obs& o, const Params& p, const FreeSet& fitted,
+/// `R` is p.R(), computed once per pass by the caller. The rotation's
+/// columns are in closed form, the packed block's by jets.
+void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted,
                            Eigen::Vector2d& r, JacobianRows& J);
+
+/// H += Jᵀ X J on the lower triangle of the u × u column-major `H`, for a
+/// 2 × u column-major `J` and the symmetric 2 × 2 X = (x00, x01; x01, x11):
+/// the inner loop of the normal equations, written out because Eigen's
+/// dynamic products cost more than the arithmetic at these sizes.
+inline void add_sandwich(double* H, int u, const double* J, double x00, double x01, double x11) {
+  for (int c = 0; c < u; ++c) {
+    const double y0 = x00 * J[2 * c] + x01 * J[2 * c + 1];
+    const double y1 = x01 * J[2 * c] + x11 * J[2 * c + 1];
+    double* h = H + static_cast<std::ptrdiff_t>(c) * u;
+    for (int r = c; r < u; ++r) h[r] += J[2 * r] * y0 + J[2 * r + 1] * y1;
+  }
+}
+/// The full matrix from its lower triangle.
+inline void symmetrize_lower(Eigen::MatrixXd& H) {
+  for (int c = 0; c < H.cols(); ++c)
+    for (int r = c + 1; r < H.rows(); ++r) H(c, r) = H(r, c);
+}
 
 /// Sightings per chunk of a pass (reduce_chunks).
 inline constexpr std::size_t kChunk = 2048;
