@@ -33,13 +33,20 @@ void clamp(NoiseScale& s) {
   for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
 }
 
-/// The inliers of a fit, their residuals and Jacobians (2 × u each, one
-/// flat array: 16u bytes a sighting, freed after the estimate).
+/// The inliers of a fit, each as one record of a flat array: its
+/// Jacobian (2 × u, column-major), residual (2) and the unique entries of
+/// its group covariances Q_0, Q_1 (3 each): (2u + 8) doubles, streamed by
+/// every step without touching the sightings again, freed after the estimate.
 struct Design {
-  std::vector<std::size_t> idx;    // inliers
-  std::vector<Eigen::Vector2d> v;  // residuals per inlier
-  std::vector<double> A;           // Jacobian of inlier j at A[2u j], column-major
+  std::vector<std::size_t> idx;  // inliers
+  std::vector<double> rec;
   int u = 0;
+  std::size_t stride() const { return 2 * static_cast<std::size_t>(u) + 8; }
+  const double* record(std::size_t j) const { return rec.data() + stride() * j; }
+  Eigen::Vector2d v(std::size_t j) const {
+    const double* r = record(j) + 2 * u;
+    return {r[0], r[1]};
+  }
 };
 
 Design design_of(const std::vector<Obs>& obs, const Fit& f) {
@@ -47,64 +54,78 @@ Design design_of(const std::vector<Obs>& obs, const Fit& f) {
   for (std::size_t k = 0; k < obs.size(); ++k)
     if (f.inlier[k]) d.idx.push_back(k);
   d.u = f.fitted.count();
-  d.v.resize(d.idx.size());
-  d.A.resize(2 * static_cast<std::size_t>(d.u) * d.idx.size());
+  d.rec.resize(d.stride() * d.idx.size());
   const Mat3 R = f.p.R();
   reduce_chunks(d.idx.size(), 0, [&](std::size_t b, std::size_t e, int&) {
     JacobianRows J;
+    Eigen::Vector2d v;
     for (std::size_t j = b; j < e; ++j) {
-      residual_and_jacobian(obs[d.idx[j]], f.p, R, f.fitted, d.v[j], J);
-      Eigen::Map<Eigen::MatrixXd>(d.A.data() + 2 * static_cast<std::size_t>(d.u) * j, 2, d.u) = J;
+      const Obs& o = obs[d.idx[j]];
+      residual_and_jacobian(o, f.p, R, f.fitted, v, J);
+      double* r = d.rec.data() + d.stride() * j;
+      Eigen::Map<Eigen::MatrixXd>(r, 2, d.u) = J;
+      r += 2 * d.u;
+      r[0] = v[0], r[1] = v[1];
+      for (int g = 0; g < kNoiseGroups; ++g) {
+        r[2 + 3 * g] = o.Q[g](0, 0);
+        r[3 + 3 * g] = o.Q[g](0, 1);
+        r[4 + 3 * g] = o.Q[g](1, 1);
+      }
     }
   });
   return d;
 }
 
-/// One pass of a step: N = Σ AᵀPA, and per group M_g = Σ AᵀP Σ_g P A,
-/// the quadratic form Σ vᵀP Σ_g P v and the trace Σ tr(P Σ_g). (M_1 is
-/// N − M_0 in exact arithmetic, but not when one group is nearly nil.)
+/// One pass of a step: N = Σ AᵀPA, M_0 = Σ AᵀP Σ_0 P A, the quadratic
+/// form Σ vᵀP Σ_0 P v, Σ vᵀPv and the trace Σ tr(P Σ_0). The second
+/// group's follow from Σ_0 + Σ_1 = Σ = P⁻¹: M_1 = N − M_0, its quadratic
+/// form Σ vᵀPv − that of group 0, its trace 2n − that of group 0 (the
+/// differences lose only absolute precision, ~1e-16 of the totals).
 struct VceSums {
-  Eigen::MatrixXd N, M0, M1;
-  std::array<double, kNoiseGroups> num{0, 0}, tr{0, 0};
+  Eigen::MatrixXd N, M0;
+  double num0 = 0, vpv = 0, tr0 = 0;
   VceSums& operator+=(const VceSums& o) {
     N += o.N;
     M0 += o.M0;
-    M1 += o.M1;
-    for (int g = 0; g < kNoiseGroups; ++g) {
-      num[g] += o.num[g];
-      tr[g] += o.tr[g];
-    }
+    num0 += o.num0;
+    vpv += o.vpv;
+    tr0 += o.tr0;
     return *this;
   }
 };
 
 /// One Förstner step at the scale `s`; returns the new factors and the
 /// groups' redundancies. `ok` false when N is singular.
-NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseScale& s,
+NoiseScale vce_step(const std::vector<Obs>&, const Design& d, const NoiseScale& s,
                     std::array<double, kNoiseGroups>& red, bool& ok) {
   const int u = d.u;
   const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
-  VceSums sum = reduce_chunks(d.idx.size(), VceSums{Z, Z, Z, {0, 0}, {0, 0}},
+  VceSums sum = reduce_chunks(d.idx.size(), VceSums{Z, Z, 0, 0, 0},
                               [&](std::size_t b, std::size_t e, VceSums& acc) {
     for (std::size_t j = b; j < e; ++j) {
-      const Obs& o = obs[d.idx[j]];
-      const double* J = d.A.data() + 2 * static_cast<std::size_t>(u) * j;
-      Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
-      for (int g = 0; g < kNoiseGroups; ++g) S += s.theta[g] * o.Q[g];
-      const Eigen::Matrix2d P = S.inverse();
+      const double* J = d.record(j);
+      const double* q = J + 2 * u + 2;
+      Eigen::Matrix2d S0, S1;
+      S0 << q[0], q[1], q[1], q[2];
+      S1 << q[3], q[4], q[4], q[5];
+      S0 *= s.theta[0];
+      const Eigen::Matrix2d P = (S0 + s.theta[1] * S1).inverse();
       add_sandwich(acc.N.data(), u, J, P(0, 0), P(0, 1), P(1, 1));
-      for (int g = 0; g < kNoiseGroups; ++g) {
-        const Eigen::Matrix2d PSP = P * (s.theta[g] * o.Q[g]) * P;
-        add_sandwich((g == 0 ? acc.M0 : acc.M1).data(), u, J, PSP(0, 0), PSP(0, 1), PSP(1, 1));
-        acc.num[g] += d.v[j].dot(PSP * d.v[j]);
-        acc.tr[g] += (P * (s.theta[g] * o.Q[g])).trace();
-      }
+      const Eigen::Matrix2d PS0 = P * S0;
+      const Eigen::Matrix2d PSP = PS0 * P;
+      add_sandwich(acc.M0.data(), u, J, PSP(0, 0), 0.5 * (PSP(0, 1) + PSP(1, 0)), PSP(1, 1));
+      const Eigen::Vector2d v = d.v(j);
+      acc.num0 += v.dot(PSP * v);
+      acc.vpv += v.dot(P * v);
+      acc.tr0 += PS0.trace();
     }
   });
   symmetrize_lower(sum.N);
   symmetrize_lower(sum.M0);
-  symmetrize_lower(sum.M1);
-  const std::array<Eigen::MatrixXd, kNoiseGroups> M{sum.M0, sum.M1};
+  const double n2 = 2.0 * static_cast<double>(d.idx.size());
+  const std::array<Eigen::MatrixXd, kNoiseGroups> M{sum.M0, sum.N - sum.M0};
+  const std::array<double, kNoiseGroups> nums{sum.num0, sum.vpv - sum.num0},
+      trs{sum.tr0, n2 - sum.tr0};
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(sum.N);
   ok = ldlt.info() == Eigen::Success && ldlt.isPositive();
   NoiseScale next = s;
@@ -112,8 +133,8 @@ NoiseScale vce_step(const std::vector<Obs>& obs, const Design& d, const NoiseSca
   const Eigen::MatrixXd Ninv = ldlt.solve(Eigen::MatrixXd::Identity(u, u));
   for (int g = 0; g < kNoiseGroups; ++g) {
     // tr(N⁻¹ M_g) = Σ_k tr(N⁻¹ A_kᵀ P_k Σ_{k,g} P_k A_k).
-    const double r = sum.tr[g] - (Ninv * M[g]).trace();
-    const double num = sum.num[g];
+    const double r = trs[g] - (Ninv * M[g]).trace();
+    const double num = nums[g];
     red[g] = r;
     if (r > 0 && s.theta[g] > 0 && num > 0) next.theta[g] = s.theta[g] * num / r;
   }
@@ -132,7 +153,7 @@ NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const Noi
                          int u) {
   double chi2 = 0;
   for (std::size_t j = 0; j < d.idx.size(); ++j) {
-    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v[j];
+    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v(j);
     chi2 += w.squaredNorm();
   }
   const double dof = 2.0 * static_cast<double>(d.idx.size()) - u;

@@ -33,7 +33,15 @@ std::uint64_t Obs::fingerprint(const Terms& terms) {
 }
 
 const Obs::Measured& Obs::measured(const Terms& terms) const {
-  const std::uint64_t key = fingerprint(terms);
+  // A pass asks with the same terms for every sighting: the fingerprint of
+  // the last terms seen on this thread is reused after a plain comparison.
+  thread_local Terms last_terms{};
+  thread_local std::uint64_t last_key = fingerprint(Terms{});
+  if (terms != last_terms) {
+    last_terms = terms;
+    last_key = fingerprint(terms);
+  }
+  const std::uint64_t key = last_key;
   if (cached_valid_ && key == cached_key_) return cached_;
   cached_key_ = key;
   cached_valid_ = true;
