@@ -10,6 +10,7 @@
 // r_g being the group's share of the redundancy (Σ_g r_g = 2n − u). It is
 // the REML estimate at its fixed point.
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 
@@ -33,20 +34,21 @@ void clamp(NoiseScale& s) {
   for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
 }
 
-/// The inliers of a fit, each as one record of a flat array: its
-/// Jacobian (2 × u, column-major), residual (2) and the unique entries of
-/// its group covariances Q_0, Q_1 (3 each): (2u + 8) doubles, streamed by
-/// every step without touching the sightings again, freed after the estimate.
+/// The inliers of a fit in the basis that diagonalises both group
+/// covariances: with L Lᵀ = Q_0 + Q_1 and L⁻¹Q_0L⁻ᵀ = U diag(e) Uᵀ, the
+/// transform T = Uᵀ L⁻¹ gives T Q_0 Tᵀ = diag(e), T Q_1 Tᵀ = diag(1 − e),
+/// so at any scale P = (θ_0 Q_0 + θ_1 Q_1)⁻¹ = Tᵀ diag(w) T with
+/// w_i = 1/(θ_0 e_i + θ_1 (1 − e_i)). Each step then needs per row i of
+/// B = T A only w_i: N = Σ w_i b_i b_iᵀ, M_0 = Σ θ_0 e_i w_i² b_i b_iᵀ. One
+/// record a sighting in one flat array: B (2 × u, column-major), c = T v, e;
+/// (2u + 4) doubles, streamed by every step, freed after the estimate.
 struct Design {
   std::vector<std::size_t> idx;  // inliers
+  std::vector<Eigen::Vector2d> v;  // residuals
   std::vector<double> rec;
   int u = 0;
-  std::size_t stride() const { return 2 * static_cast<std::size_t>(u) + 8; }
+  std::size_t stride() const { return 2 * static_cast<std::size_t>(u) + 4; }
   const double* record(std::size_t j) const { return rec.data() + stride() * j; }
-  Eigen::Vector2d v(std::size_t j) const {
-    const double* r = record(j) + 2 * u;
-    return {r[0], r[1]};
-  }
 };
 
 Design design_of(const std::vector<Obs>& obs, const Fit& f) {
@@ -54,23 +56,27 @@ Design design_of(const std::vector<Obs>& obs, const Fit& f) {
   for (std::size_t k = 0; k < obs.size(); ++k)
     if (f.inlier[k]) d.idx.push_back(k);
   d.u = f.fitted.count();
+  d.v.resize(d.idx.size());
   d.rec.resize(d.stride() * d.idx.size());
   const Mat3 R = f.p.R();
   reduce_chunks(d.idx.size(), 0, [&](std::size_t b, std::size_t e, int&) {
     JacobianRows J;
-    Eigen::Vector2d v;
     for (std::size_t j = b; j < e; ++j) {
       const Obs& o = obs[d.idx[j]];
-      residual_and_jacobian(o, f.p, R, f.fitted, v, J);
+      residual_and_jacobian(o, f.p, R, f.fitted, d.v[j], J);
+      // Q_0 + Q_1 is positive definite wherever the whitening exists.
+      const Eigen::Matrix2d L = (o.Q[0] + o.Q[1]).llt().matrixL();
+      const Eigen::Matrix2d Li = L.inverse();
+      const Eigen::Matrix2d C0 = Li * o.Q[0] * Li.transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (C0 + C0.transpose()));
+      const Eigen::Matrix2d T = es.eigenvectors().transpose() * Li;
       double* r = d.rec.data() + d.stride() * j;
-      Eigen::Map<Eigen::MatrixXd>(r, 2, d.u) = J;
+      Eigen::Map<Eigen::MatrixXd>(r, 2, d.u) = T * J;
+      const Eigen::Vector2d c = T * d.v[j];
       r += 2 * d.u;
-      r[0] = v[0], r[1] = v[1];
-      for (int g = 0; g < kNoiseGroups; ++g) {
-        r[2 + 3 * g] = o.Q[g](0, 0);
-        r[3 + 3 * g] = o.Q[g](0, 1);
-        r[4 + 3 * g] = o.Q[g](1, 1);
-      }
+      r[0] = c[0], r[1] = c[1];
+      r[2] = std::clamp(es.eigenvalues()[0], 0.0, 1.0);
+      r[3] = std::clamp(es.eigenvalues()[1], 0.0, 1.0);
     }
   });
   return d;
@@ -100,24 +106,34 @@ NoiseScale vce_step(const std::vector<Obs>&, const Design& d, const NoiseScale& 
                     std::array<double, kNoiseGroups>& red, bool& ok) {
   const int u = d.u;
   const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
+  const double t0 = s.theta[0], t1 = s.theta[1];
   VceSums sum = reduce_chunks(d.idx.size(), VceSums{Z, Z, 0, 0, 0},
                               [&](std::size_t b, std::size_t e, VceSums& acc) {
+    double* N = acc.N.data();
+    double* M = acc.M0.data();
     for (std::size_t j = b; j < e; ++j) {
-      const double* J = d.record(j);
-      const double* q = J + 2 * u + 2;
-      Eigen::Matrix2d S0, S1;
-      S0 << q[0], q[1], q[1], q[2];
-      S1 << q[3], q[4], q[4], q[5];
-      S0 *= s.theta[0];
-      const Eigen::Matrix2d P = (S0 + s.theta[1] * S1).inverse();
-      add_sandwich(acc.N.data(), u, J, P(0, 0), P(0, 1), P(1, 1));
-      const Eigen::Matrix2d PS0 = P * S0;
-      const Eigen::Matrix2d PSP = PS0 * P;
-      add_sandwich(acc.M0.data(), u, J, PSP(0, 0), 0.5 * (PSP(0, 1) + PSP(1, 0)), PSP(1, 1));
-      const Eigen::Vector2d v = d.v(j);
-      acc.num0 += v.dot(PSP * v);
-      acc.vpv += v.dot(P * v);
-      acc.tr0 += PS0.trace();
+      const double* B = d.record(j);
+      const double* c = B + 2 * u;
+      const double* ev = c + 2;
+      for (int i = 0; i < 2; ++i) {
+        const double w = 1.0 / (t0 * ev[i] + t1 * (1.0 - ev[i]));
+        const double beta = t0 * ev[i] * w * w;
+        acc.vpv += w * c[i] * c[i];
+        acc.num0 += beta * c[i] * c[i];
+        acc.tr0 += t0 * ev[i] * w;
+        // Lower triangles of N += w b bᵀ and M_0 += β b bᵀ, b = row i of B.
+        for (int col = 0; col < u; ++col) {
+          const double bc = B[2 * col + i];
+          const double wc = w * bc, pc = beta * bc;
+          double* n = N + static_cast<std::ptrdiff_t>(col) * u;
+          double* m = M + static_cast<std::ptrdiff_t>(col) * u;
+          for (int row = col; row < u; ++row) {
+            const double br = B[2 * row + i];
+            n[row] += wc * br;
+            m[row] += pc * br;
+          }
+        }
+      }
     }
   });
   symmetrize_lower(sum.N);
@@ -153,7 +169,7 @@ NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const Noi
                          int u) {
   double chi2 = 0;
   for (std::size_t j = 0; j < d.idx.size(); ++j) {
-    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v(j);
+    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v[j];
     chi2 += w.squaredNorm();
   }
   const double dof = 2.0 * static_cast<double>(d.idx.size()) - u;
