@@ -59,6 +59,7 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<unsigned> seed;
     std::optional<std::string> logs;
     double latency_s = 0.02;
+    bool exact_logs = false;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -73,6 +74,9 @@ void register_simulate(CLI::App& app, Action& action) {
                   "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
                   "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
       ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_flag("--exact-logs", o->exact_logs,
+               "with --logs: no sensor errors in the logs (default: the config's noise model, "
+               "INS and tracker errors correlated in time; docs/logs.md)");
   cmd->add_option("--latency", o->latency_s,
                   "with --logs: INS time minus turntable time, s (default 0.02)")
       ->check(finite_in(-1.0, 1.0));
@@ -121,6 +125,9 @@ void register_simulate(CLI::App& app, Action& action) {
         d.format = *o->logs == "nmea" ? InsLogFormat::nmea : InsLogFormat::novatel;
         d.latency_s = o->latency_s;
         d.seed = seed;
+        // The campaign's sensors, as a vehicle's logs carry them.
+        d.sensor_noise = !o->exact_logs;
+        d.noise = cfg.noise;
         ins_file.emplace(ins);
         tt_file.emplace(dir + "drive_turntable.csv");
         n = write_drive_logs(d, cfg.truth.T_i_t, ins_file->stream(), tt_file->stream());

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tcal/angle.hpp"
+#include "tcal/gauss_markov.hpp"
 #include "tcal/nmea.hpp"
 #include "tcal/novatel.hpp"
 #include "tcal/turntable_log.hpp"
@@ -84,7 +85,11 @@ DriveLogCounts write_drive_logs(const DriveLogConfig& c, const Eigen::Matrix3d& 
                                 std::ostream& ins, std::ostream& tt,
                                 std::vector<DriveTruthRow>* truth) {
   std::mt19937_64 rng(c.seed);
+  std::mt19937_64 noise_rng(c.seed + 1);
   std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  GaussMarkov<3> ins_error(c.ins_noise_correlation_s, 1.0 / c.ins_rate_hz);
+  GaussMarkov<2> tracker_error(c.tracker_noise_correlation_s, 1.0 / c.turntable_rate_hz);
   DriveLogCounts n;
   const std::int64_t t0 = start_ns(c);
   const std::int64_t latency_ns = std::llround(c.latency_s * 1e9);
@@ -123,7 +128,12 @@ DriveLogCounts write_drive_logs(const DriveLogConfig& c, const Eigen::Matrix3d& 
       continue;
     }
     const std::int64_t stamp = t0 + std::llround(t * 1e9) + latency_ns;
-    const Attitude a = drive_attitude(c, t);
+    Attitude a = drive_attitude(c, t);
+    if (c.sensor_noise) {
+      const auto& e = ins_error.next(noise_rng);
+      a = {wrap_0_360_deg(a.heading_deg + c.noise.heading_deg * e[0]),
+           a.pitch_deg + c.noise.pitch_deg * e[1], a.roll_deg + c.noise.roll_deg * e[2]};
+    }
     const GeodeticPosition p = vehicle_at(c, t);
     char body[512];
     if (c.format == InsLogFormat::novatel) {
@@ -163,8 +173,17 @@ DriveLogCounts write_drive_logs(const DriveLogConfig& c, const Eigen::Matrix3d& 
   tt << "time_utc,encoder_az_deg,encoder_el_deg,tracker_x_deg,tracker_y_deg,locked,"
         "target_lat_deg,target_lon_deg,target_h_m\n";
   char tgt[96];
-  std::snprintf(tgt, sizeof tgt, "%.10f,%.10f,%.4f", c.target.lat_deg, c.target.lon_deg,
-                c.target.h_m);
+  GeodeticPosition surveyed = c.target;
+  if (c.sensor_noise) {
+    const double e = c.noise.position_m * g(noise_rng), nn = c.noise.position_m * g(noise_rng),
+                 u = c.noise.position_m * g(noise_rng);
+    const double m_per_deg = 111320.0;  // a metre-level survey error: the spherical scale is enough
+    surveyed.lat_deg += nn / m_per_deg;
+    surveyed.lon_deg += e / (m_per_deg * std::cos(deg_to_rad(c.target.lat_deg)));
+    surveyed.h_m += u;
+  }
+  std::snprintf(tgt, sizeof tgt, "%.10f,%.10f,%.4f", surveyed.lat_deg, surveyed.lon_deg,
+                surveyed.h_m);
   const auto n_tt = static_cast<long long>(
       std::floor((c.duration_s - c.turntable_phase_s) * c.turntable_rate_hz));
   for (long long j = 0; j <= n_tt; ++j) {
@@ -182,6 +201,13 @@ DriveLogCounts write_drive_logs(const DriveLogConfig& c, const Eigen::Matrix3d& 
     row.tracker_x_deg = c.tracker_offset_max_deg * std::sin(t / 3.1);
     row.tracker_y_deg = c.tracker_offset_max_deg * std::cos(t / 4.3);
     row.encoder = encoder_for(row.target_t, row.tracker_x_deg, row.tracker_y_deg);
+    if (c.sensor_noise) {
+      const auto& e = tracker_error.next(noise_rng);
+      row.tracker_x_deg += c.noise.tracking_deg * e[0];
+      row.tracker_y_deg += c.noise.tracking_deg * e[1];
+      row.encoder.az_deg = wrap_0_360_deg(row.encoder.az_deg + c.noise.encoder_deg * g(noise_rng));
+      row.encoder.el_deg += c.noise.encoder_deg * g(noise_rng);
+    }
     char line[512];
     if (row.locked)
       std::snprintf(line, sizeof line, "%s,%.9f,%.9f,%.6f,%.6f,1,%s",

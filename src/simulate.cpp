@@ -5,6 +5,7 @@
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
+#include "tcal/gauss_markov.hpp"
 #include "tcal/pointing.hpp"
 
 namespace tcal {
@@ -68,30 +69,12 @@ Attitude track_attitude(const TrackConfig& c, double t, Eigen::Vector3d* rate) {
           c.roll_amplitude_deg * std::sin(wr * t)};
 }
 
-namespace {
-
-/// First-order Gauss–Markov draws of unit variance, one per error source.
-struct GaussMarkov {
-  double rho;
-  std::array<double, 9> x{};
-  bool started = false;
-  std::array<double, 9> next(std::mt19937_64& rng) {
-    std::normal_distribution<double> g(0.0, 1.0);
-    const double innov = std::sqrt(1.0 - rho * rho);
-    for (double& v : x) v = started ? rho * v + innov * g(rng) : g(rng);
-    started = true;
-    return x;
-  }
-};
-
-}  // namespace
-
 std::vector<Sighting> simulate_track(const Calibration& truth, const TrackConfig& c,
                                      std::mt19937_64& rng, std::vector<TruePose>* poses) {
   if (!(c.rate_hz > 0) || !(c.duration_s > 0) || c.targets.empty() || !(c.segment_s > 0))
     throw InputError("simulate_track: rate, duration and segment must be positive, targets given");
   const double dt = 1.0 / c.rate_hz;
-  GaussMarkov gm{c.correlation_time_s > 0 ? std::exp(-dt / c.correlation_time_s) : 0.0};
+  GaussMarkov<9> gm(c.correlation_time_s, dt);
   std::normal_distribution<double> g(0.0, 1.0);
   const NoiseModel& nm = c.noise;
   std::vector<Sighting> out;

@@ -22,6 +22,7 @@
 #include "tcal/direction.hpp"
 #include "tcal/geodesy.hpp"
 #include "tcal/ins_log.hpp"
+#include "tcal/noise_model.hpp"
 #include "tcal/rotation.hpp"
 
 namespace tcal {
@@ -47,18 +48,30 @@ struct DriveLogConfig {
   double lock_loss_period_s = 20.0, lock_loss_duration_s = 1.0;
   double ins_outage_at_s = 50.0, ins_outage_s = 0.5;  ///< one outage longer than --max-gap
   int nmea_angle_decimals = 2;  ///< $PASHR writes HHH.HH (NovAtel); more for tests
+  /// Sensor errors, off by default (the parsers are tested on exact
+  /// values): the INS attitude (heading, pitch, roll 1σ of `noise`) and the
+  /// tracker's reported offset (tracking 1σ) as Gauss–Markov processes
+  /// (gauss_markov.hpp; an INS attitude error drifts over seconds, its
+  /// sample-to-sample steps are what the rates from the log see), white
+  /// encoder noise, and the
+  /// target position off by `noise.position_m` per axis for the whole drive
+  /// (a survey error). Drawn from their own generator (seed + 1), so the
+  /// dropped and corrupt lines are the same with and without.
+  bool sensor_noise = false;
+  NoiseModel noise;
+  double ins_noise_correlation_s = 5.0, tracker_noise_correlation_s = 0.5;
   unsigned seed = 1;
 };
 
 /// The truth of one turntable row.
 struct DriveTruthRow {
   std::int64_t t_utc_ns = 0;  ///< turntable stamp = true instant
-  Attitude attitude;          ///< true INS attitude at that instant
+  Attitude attitude;          ///< true INS attitude at that instant (before INS errors)
   GeodeticPosition vehicle;
   AzElDeg target_n;  ///< true geographic angles of the target
   AzElDeg target_t;  ///< true target direction in t (the corrected LOS)
   AzElDeg encoder;   ///< encoder reading as logged (LOS, off the target)
-  double tracker_x_deg = 0.0, tracker_y_deg = 0.0;
+  double tracker_x_deg = 0.0, tracker_y_deg = 0.0;  ///< as logged (with the tracker's error)
   bool locked = true;
   bool corrupt = false;  ///< the row was written cut short
 };

@@ -18,6 +18,7 @@ expect_exit() {
 expect_err() { grep -qF -- "$1" err || { cat err >&2; fail "stderr lacks: $1"; }; }
 # Absolute difference check: near A B TOL
 near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }' || fail "$1 vs $2 (tol $3)"; }
+json_get() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))$2)" "$1"; }
 col() { # col FILE NAME ROW -> value of column NAME in data row ROW (1-based)
   awk -F, -v name="$2" -v row="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next }
     NR == row + 1 { print $c }' "$1"
@@ -745,7 +746,7 @@ case_output_to_a_pipe_keeps_the_pipe() {
 case_simulated_drive_logs_through_sightings() {
   # Raw logs from the truth, without latency: the sightings' display values
   # must match the known targets to the interpolation error.
-  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0 --exact-logs
   grep -q "drive_turntable.csv (6000 rows" out || fail "turntable rows"
   expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv -o drive.csv
   expect_err "(NovAtel OEM ASCII)"
@@ -758,6 +759,29 @@ case_simulated_drive_logs_through_sightings() {
   expect_exit 0 "$TCAL" simulate -o sim2 --logs nmea
   expect_exit 0 "$TCAL" sightings --ins sim2/drive_ins.nmea --turntable sim2/drive_turntable.csv -o d2.csv
   expect_err "PASHR: bad checksum"
+}
+
+case_drive_logs_calibrate_with_their_latency() {
+  # Noisy logs of a 120 s drive with a 30 ms latency: the fine fit finds the
+  # latency from the INS rates (within a few ms) and the rotation of the
+  # truth (alpha -1.088, beta 0.186, gamma -0.051) to a few hundredths.
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0.03
+  expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv \
+    --rate-window 0.1 -o drive.csv
+  expect_exit 0 "$TCAL" fine drive.csv --terms none -o cal.json
+  grep -q "latency_s" out || fail "no latency in the report"
+  grep -q "successive sightings share their errors" out || fail "no serial correlation in the report"
+  local lat sig
+  lat=$(json_get cal.json "['time']['latency_s']")
+  sig=$(json_get cal.json "['time']['latency_sigma_s']")
+  near "$lat" 0.03 0.005
+  awk -v s="$sig" 'BEGIN { exit !(s > 1e-4 && s < 0.005) }' || fail "latency sigma $sig"
+  near "$(json_get cal.json "['angles_deg']['alpha']")" -1.088 0.05
+  near "$(json_get cal.json "['angles_deg']['gamma']")" -0.051 0.05
+  # Fixed at 0 it is not in the file's time block, and the fit is worse.
+  expect_exit 0 "$TCAL" fine drive.csv --terms none --latency 0 -o cal0.json
+  /usr/bin/python3 -c "import json,sys; sys.exit('time' in json.load(open('cal0.json')))" ||
+    fail "time block at latency 0"
 }
 
 case_sightings_bad_logs() {
