@@ -2,7 +2,9 @@
 // simulated campaigns of the two kinds the paper cannot do:
 //  * a night on stars alone (SPEC 5.3), verified on other stars;
 //  * near targets at 300 m – 2 km with a 2 m lever arm (SPEC 5.2), the arm
-//    known (surveyed) and, to show what it is worth, ignored.
+//    known (surveyed), estimated (--estimate-lever-arm, the sightings read
+//    without it; the error |L̂ − L| is reported) and, to show what it is
+//    worth, ignored.
 // For each campaign: `fine_calibrate` with tcal fine's defaults (maximum
 // likelihood, robust, mount terms automatic), the RMS pointing error on the
 // campaign's verification drive against the true target angles, and its
@@ -47,6 +49,7 @@ struct Row {
   std::string name;
   CampaignConfig cfg;  // the defaults of tcal simulate: paper-like truth
   bool ignore_lever = false;
+  bool estimate_lever = false;
 };
 Row make_row(const std::string& name) {
   Row r;
@@ -81,6 +84,10 @@ int main(int argc, char** argv) {
     m.name = "near targets, 2 m arm known, positions 1 m";
     m.cfg.noise.position_m = 1.0;
     rows.push_back(m);
+    Row est = r;
+    est.name = "near targets, the same arm estimated";
+    est.ignore_lever = est.estimate_lever = true;
+    rows.push_back(est);
     Row ig = r;
     ig.name = "near targets, the same arm ignored";
     ig.ignore_lever = true;
@@ -92,7 +99,7 @@ int main(int argc, char** argv) {
              "fine/true", "worst");
   for (auto& row : rows) {
     row.cfg.sightings = n;
-    double t2 = 0, f2 = 0, worst = 0;
+    double t2 = 0, f2 = 0, worst = 0, arm_worst = 0, arm2 = 0;
     int used = 0;
     for (int c = 0; c < campaigns; ++c) {
       Campaign camp = simulate_campaign(row.cfg, 1000 + c);
@@ -102,6 +109,7 @@ int main(int argc, char** argv) {
       FineOptions opt;
       opt.terms = TermSelection::automatic;
       opt.noise = row.cfg.noise;
+      opt.estimate_lever_arm = row.estimate_lever;
       try {
         const FineResult r = fine_calibrate(camp.calibration.sightings, opt);
         const double et = rms_error(row.cfg.truth, camp.verification);
@@ -109,6 +117,9 @@ int main(int argc, char** argv) {
         t2 += et * et;
         f2 += ef * ef;
         worst = std::max(worst, ef / et);
+        const double arm = (r.calibration.lever_arm_i_m - row.cfg.truth.lever_arm_i_m).norm();
+        arm_worst = std::max(arm_worst, arm);
+        arm2 += arm * arm;
         ++used;
       } catch (const std::exception& e) {
         fmt::print("  campaign {}: {}\n", c, e.what());
@@ -117,6 +128,9 @@ int main(int argc, char** argv) {
     const double t = std::sqrt(t2 / used), f = std::sqrt(f2 / used);
     fmt::print("{:<46} {:>12.5f} {:>12.5f} {:>10.3f} {:>10.3f}   ({} campaigns)\n", row.name, t, f,
                f / t, worst, used);
+    if (row.estimate_lever)
+      fmt::print("{:<46} lever arm error: RMS {:.3f} m, worst {:.3f} m\n", "", std::sqrt(arm2 / used),
+                 arm_worst);
   }
   return 0;
 }

@@ -229,8 +229,9 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
                 std::optional<double> sigma_roll, std::optional<double> sigma_tracking,
                 std::optional<double> sigma_encoder, std::optional<double> sigma_target,
                 std::optional<double> sigma_position, double refraction_k,
-                const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um,
-                const std::string& format, unsigned seed) {
+                const std::optional<std::array<double, 3>>& lever_arm, bool estimate_lever_arm,
+                std::optional<double> latency, double wavelength_um, const std::string& format,
+                unsigned seed) {
   using tcal::InputError;
   // The options as `tcal fine` builds them from its flags.
   tcal::FineOptions fo;
@@ -271,6 +272,11 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
   tcal::SightingRequirements req{true, true, refraction_k};
   req.lever_arm_i_m = lever_arm_or(lever_arm, Eigen::Vector3d::Zero());
   tcal::validate_lever_arm(req.lever_arm_i_m, "lever_arm");
+  fo.lever_arm_i_m = req.lever_arm_i_m;
+  fo.estimate_lever_arm = estimate_lever_arm;
+  if (latency && !(std::isfinite(*latency) && std::abs(*latency) <= 10))
+    throw InputError(fmt::format("latency: {} s is not in [-10, 10]", *latency));
+  fo.latency_s = latency;
   req.wavelength_um = wavelength_um;
   const Input in = read_input(input, req, format);
   FineOutput out;
@@ -280,7 +286,6 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
   }
   out.calibration = tcal::fine_calibration_file(out.result, fo, in.sightings.size(),
                                                 {"fine", in.source, in.sha256, ""});
-  out.calibration.lever_arm_i_m = req.lever_arm_i_m;
   return out;
 }
 
@@ -614,14 +619,16 @@ PYBIND11_MODULE(_tcal, m) {
         py::arg("sigma_roll") = py::none(), py::arg("sigma_tracking") = py::none(),
         py::arg("sigma_encoder") = py::none(), py::arg("sigma_target") = py::none(),
         py::arg("sigma_position") = py::none(), py::arg("refraction_k") = 0.0,
-        py::arg("lever_arm") = py::none(), py::arg("wavelength_um") = tcal::kDefaultWavelengthUm,
+        py::arg("lever_arm") = py::none(), py::arg("estimate_lever_arm") = false,
+        py::arg("latency") = py::none(), py::arg("wavelength_um") = tcal::kDefaultWavelengthUm,
         py::arg("format") = "csv", py::arg("seed") = 1u,
         "Fine calibration (as `tcal fine`). `sightings` is a path to a sightings CSV (SPEC 3; a\n"
         "TPOINT file with format='tpoint') or a dict of columns named as in the CSV (arrays or\n"
         "lists; None/NaN for empty cells). Options as the CLI's flags: method ml|svd|paper,\n"
         "terms auto|none|all|'IE,CA,...', robust (False = --no-robust), given_noise, noise (a\n"
         "profile path or dict), coarse (a path or Calibration seeding IE), sigma_* (deg; m for\n"
-        "position), refraction_k, lever_arm (x, y, z) m, wavelength_um. Returns a FineResult:\n"
+        "position), refraction_k, lever_arm (x, y, z) m, estimate_lever_arm, latency (s; None:\n"
+        "estimated when the sightings have INS rates), wavelength_um. Returns a FineResult:\n"
         ".calibration, .covariance, .residuals, ...");
   m.def("verify", &verify, py::arg("calibration"), py::arg("sightings"), py::kw_only(),
         py::arg("fov") = 1.0, py::arg("threshold") = py::none(), py::arg("refraction_k") = 0.0,

@@ -225,6 +225,13 @@ void report_time_and_lever(FineResult& out, const FineOptions& opt, const Fit& f
   cal.lever_arm_i_m = Eigen::Vector3d(f.p.lever_i_m[0], f.p.lever_i_m[1], f.p.lever_i_m[2]);
   const Eigen::MatrixXd C = out.parameters.covariance_of({"lever_x_m", "lever_y_m", "lever_z_m"});
   cal.lever_arm_sigma_m = C.diagonal().cwiseMax(0.0).cwiseSqrt();
+  // Far targets carry a lever arm only as ρ⁻¹: a 1 m arm is 0.006° at 10 km.
+  const double worst = cal.lever_arm_sigma_m->maxCoeff();
+  if (worst > 0.5)
+    out.warnings.push_back(fmt::format(
+        "the lever arm is determined only to ±{:.2f} m (1σ): it shows in targets within a few km, "
+        "in several directions; give it with --lever-arm if it was measured",
+        worst));
 }
 
 }  // namespace

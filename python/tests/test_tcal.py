@@ -238,3 +238,25 @@ def test_python_workflow_equals_the_cli(campaign, tmp_path):
     for k, v in cols.items():
         if k != "id":
             assert list(s["calibration"][k]) == [float(x) for x in v], k
+
+
+def test_fine_latency_and_lever_arm_options_equal_the_cli(tmp_path):
+    """The drive logs' latency, estimated and fixed, as `tcal fine` finds it."""
+    run("simulate", "-o", tmp_path, "--logs", "novatel", "--latency", "0.03")
+    drive = tmp_path / "drive.csv"
+    run("sightings", "--ins", tmp_path / "drive_ins.log", "--turntable",
+        tmp_path / "drive_turntable.csv", "--rate-window", "0.1", "-o", drive)
+    for flags, kw in (([], {}), (["--latency", "0.025"], {"latency": 0.025})):
+        run("fine", drive, "--terms", "none", *flags, "-o", tmp_path / "cli.json")
+        cli = json.load(open(tmp_path / "cli.json"))
+        r = tcal.fine(str(drive), terms="none", **kw)
+        assert r.calibration.latency_s == pytest.approx(cli["time"]["latency_s"], abs=1e-12)
+        np.testing.assert_allclose(r.calibration.T_i_t, np.array(cli["T_i_t"]), rtol=0, atol=1e-12)
+    assert cli["time"]["latency_s"] == 0.025
+    # One target 23 km away: the arm is estimated, and said to be undetermined.
+    r = tcal.fine(str(drive), terms="none", estimate_lever_arm=True, lever_arm=(0.5, 0, 0))
+    run("fine", drive, "--terms", "none", "--estimate-lever-arm", "--lever-arm", "0.5,0,0",
+        "-o", tmp_path / "cli.json")
+    cli = json.load(open(tmp_path / "cli.json"))
+    np.testing.assert_allclose(r.calibration.lever_arm_i_m, cli["lever_arm_i_m"], rtol=0, atol=1e-9)
+    assert any("lever arm is determined only" in w for w in r.warnings)

@@ -1038,5 +1038,28 @@ case_report_renders_in_chromium() {
   ! /usr/bin/python3 "$TESTS/report/check_png.py" blank.png 1000 2>/dev/null || fail "blank page passed"
 }
 
+case_fine_latency_and_lever_arm_flags() {
+  # Flags of the time and lever-arm blocks: bad values are refused at the
+  # flag, a lever arm needs target positions, and the angle-target file has
+  # none.
+  local ex="$EXAMPLES"
+  expect_exit 2 "$TCAL" fine "$ex/sightings.csv" --latency 11 -o cal.json
+  expect_err "--latency"
+  expect_exit 2 "$TCAL" fine "$ex/sightings.csv" --latency nan -o cal.json
+  [ ! -e cal.json ] || fail "a calibration was written"
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n' > a.csv
+  for h in 0 60 120 180 240 300; do
+    printf '%s,1,0,%s,0.5,0,0.5\n%s,-1,0,%s,10.5,0,10\n' "$h" "$((360 - h))" "$h" "$((360 - h))" >> a.csv
+  done
+  expect_exit 2 "$TCAL" fine a.csv --estimate-lever-arm -o cal.json
+  expect_err "finite range"
+  expect_exit 2 "$TCAL" fine a.csv --estimate-lever-arm --method svd -o cal.json
+  expect_err "--method ml"
+  [ ! -e cal.json ] || fail "a calibration was written"
+  # The example's positions: the arm is estimated and written with its σ.
+  expect_exit 0 "$TCAL" fine "$ex/sightings.csv" --estimate-lever-arm -o cal.json
+  json_get cal.json "['lever_arm_sigma_m']" > /dev/null || fail "no lever_arm_sigma_m"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
