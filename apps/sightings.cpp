@@ -1,7 +1,9 @@
 // tcal sightings: sightings CSV from an INS log and a turntable log (SPEC 5.1).
 #include <fmt/format.h>
 
+#include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <optional>
 
@@ -29,13 +31,17 @@ std::string kinds(const std::map<std::string, std::size_t>& m) {
 }
 
 int run(const SightingsOptions& o) {
-  const InsLog ins = read_ins_log(o.ins);
+  // Both logs are streamed (constant memory for any length): the INS log
+  // through a window of the samples the next turntable rows can need.
+  std::ifstream ins_file(o.ins, std::ios::binary);
+  if (!ins_file) throw InputError(o.ins, 0, 0, "cannot open file");
+  InsLogReader ins_reader(ins_file, o.ins, /*background=*/true);
   std::optional<std::map<std::string, TargetEntry>> targets;
   if (o.targets) targets = read_target_table(*o.targets);
   const auto in_file = open_input(o.turntable);
   TurntableLogReader tt(*in_file, o.turntable);
   const CsvReader& csv = tt.csv();
-  const bool ins_positions = !ins.position.empty();
+  const bool ins_positions = ins_reader.has_positions();
 
   if (tt.target_column() && !targets)
     csv.fail_header(*tt.target_column(), "the log names its targets ('target'): give --targets");
@@ -78,12 +84,12 @@ int run(const SightingsOptions& o) {
       header.push_back(name);
     }
   }
-  const InsInterpolator interp(ins, o.max_gap_s, o.max_position_gap_s, o.rate_window_s);
+  InsStreamInterpolator interp(ins_reader, o.max_gap_s, o.max_position_gap_s, o.rate_window_s);
   Output out(o.output);
   CsvWriter writer(out.stream());
   writer.write_row(header);
 
-  std::size_t locked = 0, written = 0, outside = 0, att_gap = 0, pos_gap = 0;
+  std::size_t locked = 0, written = 0, outside = 0, att_gap = 0, pos_gap = 0, unordered = 0;
   std::int64_t t_first = 0, t_last = 0, s_first = 0, s_last = 0;
   bool any_row = false;
   CsvRow row;
@@ -96,6 +102,10 @@ int run(const SightingsOptions& o) {
     t_last = std::max(t_last, s.t_utc_ns);
     if (!s.locked) continue;
     ++locked;
+    if (!interp.can_query(s.t_utc_ns)) {  // the INS stream has moved on
+      ++unordered;
+      continue;
+    }
     const InsQuery q = interp.at(s.t_utc_ns);
     if (q.status == InsLookup::outside) {
       ++outside;
@@ -150,6 +160,7 @@ int run(const SightingsOptions& o) {
     s_last = s.t_utc_ns;
     ++written;
   }
+  const InsLog& ins = interp.finish();
   const std::size_t good = tt.rows_read() - tt.corrupt_total();
   if (good == 0)
     throw InputError(o.turntable, 0, 0,
@@ -161,24 +172,32 @@ int run(const SightingsOptions& o) {
     throw InputError(
         o.turntable, 0, 0,
         fmt::format("no sighting written: of {} locked rows, {} fall outside the INS "
-                    "log, {} in attitude gaps > {} s, {} in position gaps > {} s",
-                    locked, outside, att_gap, o.max_gap_s, pos_gap, o.max_position_gap_s));
+                    "log, {} in attitude gaps > {} s, {} in position gaps > {} s{}",
+                    locked, outside, att_gap, o.max_gap_s, pos_gap, o.max_position_gap_s,
+                    unordered ? fmt::format(", {} more than {:g} s back in time", unordered,
+                                            InsStreamInterpolator::kRetentionS)
+                              : ""));
   auto& err = std::cerr;
-  const double att_span = ns_to_s(ins.attitude.back().t_utc_ns - ins.attitude.front().t_utc_ns);
+  const double att_span = ns_to_s(interp.last_attitude_ns() - interp.first_attitude_ns());
   err << fmt::format("INS log {} ({}): {} lines, {} attitude samples", o.ins, to_string(ins.format),
-                     ins.lines, ins.attitude.size());
-  if (att_span > 0) err << fmt::format(" ({:.1f} Hz)", (ins.attitude.size() - 1) / att_span);
-  err << fmt::format(", {} position fixes, {} to {}\n", ins.position.size(),
-                     format_iso8601_utc(ins.attitude.front().t_utc_ns, 3),
-                     format_iso8601_utc(ins.attitude.back().t_utc_ns, 3));
+                     ins.lines, interp.attitude_samples());
+  if (att_span > 0)
+    err << fmt::format(" ({:.1f} Hz)", static_cast<double>(interp.attitude_samples() - 1) / att_span);
+  err << fmt::format(", {} position fixes, {} to {}\n", interp.position_samples(),
+                     format_iso8601_utc(interp.first_attitude_ns(), 3),
+                     format_iso8601_utc(interp.last_attitude_ns(), 3));
   err << fmt::format("  corrupt lines: {}\n", kinds(ins.corrupt));
   err << fmt::format("  not used: {}\n", kinds(ins.ignored));
   err << fmt::format("turntable log {}: {} rows read, {} locked, {} written", o.turntable,
                      tt.rows_read(), locked, written);
   err << fmt::format(
       "; dropped by gaps: {} (attitude gap > {} s: {}, position gap > {} s: {}, "
-      "outside the INS log: {})\n",
-      att_gap + pos_gap + outside, o.max_gap_s, att_gap, o.max_position_gap_s, pos_gap, outside);
+      "outside the INS log: {}{})\n",
+      att_gap + pos_gap + outside + unordered, o.max_gap_s, att_gap, o.max_position_gap_s, pos_gap,
+      outside,
+      unordered ? fmt::format(", more than {:g} s back in time: {}",
+                              InsStreamInterpolator::kRetentionS, unordered)
+                : "");
   err << fmt::format("  corrupt rows: {}{}\n", kinds(tt.corrupt()),
                      tt.first_problem().empty() ? "" : " (first at " + tt.first_problem() + ")");
   err << fmt::format("  time span {} to {} ({:.3f} s", format_iso8601_utc(t_first, 3),

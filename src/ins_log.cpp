@@ -3,8 +3,12 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <fstream>
 #include <istream>
+#include <mutex>
+#include <thread>
 
 #include "tcal/angle.hpp"
 #include "tcal/csv.hpp"
@@ -72,173 +76,248 @@ void sort_unique(std::vector<S>& v, InsLog& log, const char* what) {
   v.erase(end, v.end());
 }
 
-void read_nmea(std::istream& in, InsLog& log) {
-  // Timed lines in log order: their time of day, the sample they become.
-  struct Pending {
-    enum Kind { attitude, position, date } kind;
-    Attitude att;
-    GeodeticPosition pos;
-  };
-  std::vector<nmea::TimeOfDayStamp> stamps;
-  std::vector<Pending> pending;
+/// Whether the first lines of an NMEA log have a position fix ($GPGGA with
+/// quality > 0): the output columns are chosen before the rows are read.
+bool nmea_has_positions(std::istream& in) {
   std::string line;
-  std::size_t hdt = 0;
-  while (std::getline(in, line)) {
+  for (int seen = 0; seen < kPositionLookaheadLines && std::getline(in, line); ++seen) {
     strip(line);
-    if (line.empty()) continue;
-    ++log.lines;
     const nmea::ParseResult r = nmea::parse_sentence(line);
-    if (r.status == nmea::Status::corrupt) {
-      ++log.corrupt[r.type + ": " + r.problem];
-      continue;
-    }
-    if (r.status == nmea::Status::unsupported) {
-      ++log.ignored[r.type + ": not used"];
-      continue;
-    }
-    if (const auto* p = std::get_if<nmea::Pashr>(&*r.sentence)) {
-      if (p->ins_status && *p->ins_status == 0) {
-        ++log.ignored["PASHR: INS not aligned (status 0)"];
-        continue;
-      }
-      stamps.push_back({p->time_of_day_s, std::nullopt});
-      pending.push_back({Pending::attitude, {p->heading_deg, p->pitch_deg, p->roll_deg}, {}});
-    } else if (const auto* g = std::get_if<nmea::Gga>(&*r.sentence)) {
-      if (g->quality == 0) {
-        ++log.ignored["GGA: no fix"];
-        continue;
-      }
-      stamps.push_back({g->time_of_day_s, std::nullopt});
-      pending.push_back(
-          {Pending::position, {}, {g->lat_deg, g->lon_deg, g->ellipsoidal_height_m()}});
-    } else if (const auto* z = std::get_if<nmea::Zda>(&*r.sentence)) {
-      stamps.push_back({z->time_of_day_s, *z});
-      pending.push_back({Pending::date, {}, {}});
-    } else {
-      ++hdt;  // heading only, no time: the attitude comes from $PASHR
-    }
+    if (r.status != nmea::Status::ok) continue;
+    if (const auto* g = std::get_if<nmea::Gga>(&*r.sentence); g && g->quality != 0) return true;
   }
-  if (hdt > 0) log.ignored["HDT: heading taken from $PASHR"] += hdt;
-  const auto utc = nmea::assign_utc(stamps);
-  if (!utc) {
-    if (stamps.empty()) return;  // reported as "no usable line"
-    throw InputError(log.source, 0, 0,
-                     "no $GPZDA sentence with a valid checksum: the date of the NMEA times is "
-                     "unknown (SPEC 5.1)");
-  }
-  for (std::size_t k = 0; k < pending.size(); ++k) {
-    if (pending[k].kind == Pending::attitude)
-      log.attitude.push_back({(*utc)[k], pending[k].att});
-    else if (pending[k].kind == Pending::position)
-      log.position.push_back({(*utc)[k], pending[k].pos});
-  }
-}
-
-void read_novatel(std::istream& in, InsLog& log) {
-  std::string line;
-  while (std::getline(in, line)) {
-    strip(line);
-    if (line.empty()) continue;
-    ++log.lines;
-    const novatel::ParseResult r = novatel::parse_line(line);
-    if (r.status == novatel::Status::corrupt) {
-      ++log.corrupt[r.type + ": " + r.problem];
-      continue;
-    }
-    if (r.status == novatel::Status::unsupported) {
-      ++log.ignored[r.type + ": not used"];
-      continue;
-    }
-    const novatel::Inspva& v = *r.inspva;
-    if (!v.attitude_valid()) {
-      ++log.ignored[r.type + ": " + v.status];
-      continue;
-    }
-    const std::int64_t t = v.utc_ns();
-    // NovAtel azimuth = heading, pitch and roll as SPEC section 1
-    // (novatel.hpp).
-    log.attitude.push_back({t, {wrap_0_360_deg(v.azimuth_deg), v.pitch_deg, v.roll_deg}});
-    log.position.push_back({t, {v.lat_deg, v.lon_deg, v.height_m}});
-  }
-}
-
-void read_csv(std::istream& in, InsLog& log) {
-  CsvReader r(in, log.source);
-  const auto time = r.find("time_utc");
-  const auto h = r.find("ins_heading_deg"), p = r.find("ins_pitch_deg"),
-             ro = r.find("ins_roll_deg");
-  const auto la = r.find("vehicle_lat_deg"), lo = r.find("vehicle_lon_deg"),
-             hm = r.find("vehicle_h_m");
-  for (const auto& [col, name] : {std::pair{time, "time_utc"}, std::pair{h, "ins_heading_deg"},
-                                  std::pair{p, "ins_pitch_deg"}, std::pair{ro, "ins_roll_deg"}})
-    if (!col) r.fail_header(CsvReader::kNoColumn, std::string("missing column '") + name + "'");
-  const int npos = la.has_value() + lo.has_value() + hm.has_value();
-  if (npos != 0 && npos != 3)
-    r.fail_header(CsvReader::kNoColumn,
-                  "give all three of 'vehicle_lat_deg', 'vehicle_lon_deg', 'vehicle_h_m' or none");
-  CsvRow row;
-  while (true) {
-    try {
-      if (!r.next(row)) break;
-    } catch (const InputError&) {
-      ++log.lines;
-      ++log.corrupt["CSV: malformed row"];
-      continue;
-    }
-    ++log.lines;
-    const auto t = parse_iso8601_utc(row.fields[*time]);
-    if (!t) {
-      ++log.corrupt["CSV: bad time_utc"];
-      continue;
-    }
-    try {
-      const Attitude a{r.number(row, *h), r.number(row, *p), r.number(row, *ro)};
-      if (std::abs(a.pitch_deg) > 90 || std::abs(a.roll_deg) > 180) {
-        ++log.corrupt["CSV: attitude out of range"];
-        continue;
-      }
-      log.attitude.push_back({*t, a});
-      if (npos == 3) {
-        const auto plat = r.optional_number(row, *la), plon = r.optional_number(row, *lo),
-                   ph = r.optional_number(row, *hm);
-        if (plat && plon && ph && std::abs(*plat) <= 90)
-          log.position.push_back({*t, {*plat, *plon, *ph}});
-        else
-          ++log.ignored["CSV: row without a (valid) position"];
-      }
-    } catch (const InputError&) {
-      ++log.corrupt["CSV: bad number"];
-    }
-  }
+  return false;
 }
 
 }  // namespace
 
-InsLog read_ins_log(std::istream& in, const std::string& source) {
-  InsLog log;
-  log.source = source;
-  log.format = detect(in);
+struct InsLogReader::Prefetch {
+  std::thread thread;
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::vector<InsSample>> batches;
+  bool done = false, stop = false;
+  std::exception_ptr error;
+  static constexpr std::size_t kBatch = 4096, kMaxBatches = 4;
+};
+
+InsLogReader::~InsLogReader() {
+  if (!bg_) return;
+  {
+    std::lock_guard<std::mutex> lock(bg_->m);
+    bg_->stop = true;
+  }
+  bg_->cv.notify_all();
+  if (bg_->thread.joinable()) bg_->thread.join();
+}
+
+void InsLogReader::produce() {
+  Prefetch& b = *bg_;
+  try {
+    std::vector<InsSample> batch;
+    InsSample s;
+    bool more = true;
+    while (more) {
+      batch.clear();
+      while (batch.size() < Prefetch::kBatch && (more = next_here(s))) batch.push_back(s);
+      std::unique_lock<std::mutex> lock(b.m);
+      b.cv.wait(lock, [&] { return b.stop || b.batches.size() < Prefetch::kMaxBatches; });
+      if (b.stop) return;
+      if (!batch.empty()) b.batches.push_back(std::move(batch));
+      batch = {};
+      lock.unlock();
+      b.cv.notify_all();
+    }
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(b.m);
+    b.error = std::current_exception();
+  }
+  {
+    std::lock_guard<std::mutex> lock(b.m);
+    b.done = true;
+  }
+  b.cv.notify_all();
+}
+
+InsLogReader::InsLogReader(std::istream& in, const std::string& source, bool background)
+    : in_(in) {
+  summary_.source = source;
+  summary_.format = detect(in);
   in.clear();
   in.seekg(0);
   if (!in) throw InputError(source, 0, 0, "cannot rewind the INS log");
-  switch (log.format) {
-    case InsLogFormat::nmea:
-      read_nmea(in, log);
-      break;
-    case InsLogFormat::novatel:
-      read_novatel(in, log);
-      break;
-    case InsLogFormat::csv:
-      read_csv(in, log);
-      break;
+  if (summary_.format == InsLogFormat::nmea) {
+    has_positions_ = nmea_has_positions(in);
+    in.clear();
+    in.seekg(0);
+  } else if (summary_.format == InsLogFormat::novatel) {
+    has_positions_ = true;  // INSPVA carries the position in every record
+  } else {
+    csv_.emplace(in, source);
+    const CsvReader& r = *csv_;
+    time_ = r.find("time_utc");
+    h_ = r.find("ins_heading_deg"), p_ = r.find("ins_pitch_deg"), ro_ = r.find("ins_roll_deg");
+    la_ = r.find("vehicle_lat_deg"), lo_ = r.find("vehicle_lon_deg"), hm_ = r.find("vehicle_h_m");
+    for (const auto& [col, name] :
+         {std::pair{time_, "time_utc"}, std::pair{h_, "ins_heading_deg"},
+          std::pair{p_, "ins_pitch_deg"}, std::pair{ro_, "ins_roll_deg"}})
+      if (!col) r.fail_header(CsvReader::kNoColumn, std::string("missing column '") + name + "'");
+    const int npos = la_.has_value() + lo_.has_value() + hm_.has_value();
+    if (npos != 0 && npos != 3)
+      r.fail_header(CsvReader::kNoColumn,
+                    "give all three of 'vehicle_lat_deg', 'vehicle_lon_deg', 'vehicle_h_m' or none");
+    has_positions_ = npos == 3;
   }
+  if (background) {
+    bg_ = std::make_unique<Prefetch>();
+    bg_->thread = std::thread([this] { produce(); });
+  }
+}
+
+bool InsLogReader::next(InsSample& out) {
+  if (!bg_) return next_here(out);
+  while (batch_pos_ == batch_.size()) {
+    std::unique_lock<std::mutex> lock(bg_->m);
+    bg_->cv.wait(lock, [&] { return !bg_->batches.empty() || bg_->done; });
+    if (bg_->batches.empty()) {
+      lock.unlock();
+      if (bg_->thread.joinable()) bg_->thread.join();
+      if (bg_->error) std::rethrow_exception(bg_->error);
+      return false;
+    }
+    batch_ = std::move(bg_->batches.front());
+    bg_->batches.pop_front();
+    batch_pos_ = 0;
+    lock.unlock();
+    bg_->cv.notify_all();
+  }
+  out = batch_[batch_pos_++];
+  return true;
+}
+
+bool InsLogReader::next_here(InsSample& out) {
+  while (ready_.empty()) {
+    if (done_) return false;
+    if (!read_more()) {
+      done_ = true;
+      if (summary_.format == InsLogFormat::nmea && !dater_.has_date() && dater_.waiting() > 0)
+        throw InputError(summary_.source, 0, 0,
+                         "no $GPZDA sentence with a valid checksum: the date of the NMEA times is "
+                         "unknown (SPEC 5.1)");
+    }
+  }
+  out = ready_.front();
+  ready_.pop_front();
+  return true;
+}
+
+bool InsLogReader::read_more() {
+  if (csv_) return read_csv_row();
+  std::string& line = line_;
+  while (std::getline(in_, line)) {
+    strip(line);
+    if (line.empty()) continue;
+    ++summary_.lines;
+    if (summary_.format == InsLogFormat::nmea)
+      nmea_line(line);
+    else
+      novatel_line(line);
+    return true;
+  }
+  return false;
+}
+
+void InsLogReader::nmea_line(const std::string& line) {
+  const nmea::ParseResult r = nmea::parse_sentence(line);
+  if (r.status == nmea::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
+  if (r.status == nmea::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
+  InsSample pending;
+  nmea::TimeOfDayStamp stamp;
+  if (const auto* p = std::get_if<nmea::Pashr>(&*r.sentence)) {
+    if (p->ins_status && *p->ins_status == 0)
+      return void(++summary_.ignored["PASHR: INS not aligned (status 0)"]);
+    stamp.time_of_day_s = p->time_of_day_s;
+    pending.attitude = Attitude{p->heading_deg, p->pitch_deg, p->roll_deg};
+  } else if (const auto* g = std::get_if<nmea::Gga>(&*r.sentence)) {
+    if (g->quality == 0) return void(++summary_.ignored["GGA: no fix"]);
+    stamp.time_of_day_s = g->time_of_day_s;
+    pending.position = GeodeticPosition{g->lat_deg, g->lon_deg, g->ellipsoidal_height_m()};
+  } else if (const auto* z = std::get_if<nmea::Zda>(&*r.sentence)) {
+    stamp = {z->time_of_day_s, *z};
+  } else {
+    // $GPHDT: heading only, no time; the attitude comes from $PASHR.
+    return void(++summary_.ignored["HDT: heading taken from $PASHR"]);
+  }
+  waiting_.push_back(pending);  // a ZDA waits too (as a sample of nothing)
+  dated_.clear();
+  dater_.push(stamp, dated_);
+  for (const std::int64_t t : dated_) {
+    InsSample s = waiting_.front();
+    waiting_.pop_front();
+    s.t_utc_ns = t;
+    if (s.attitude || s.position) ready_.push_back(s);
+  }
+}
+
+void InsLogReader::novatel_line(const std::string& line) {
+  const novatel::ParseResult r = novatel::parse_line(line);
+  if (r.status == novatel::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
+  if (r.status == novatel::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
+  const novatel::Inspva& v = *r.inspva;
+  if (!v.attitude_valid()) return void(++summary_.ignored[r.type + ": " + v.status]);
+  // NovAtel azimuth = heading, pitch and roll as SPEC section 1 (novatel.hpp).
+  ready_.push_back({v.utc_ns(), Attitude{wrap_0_360_deg(v.azimuth_deg), v.pitch_deg, v.roll_deg},
+                    GeodeticPosition{v.lat_deg, v.lon_deg, v.height_m}});
+}
+
+bool InsLogReader::read_csv_row() {
+  CsvReader& r = *csv_;
+  CsvRow& row = row_;
+  try {
+    if (!r.next(row)) return false;
+  } catch (const InputError&) {
+    ++summary_.lines;
+    ++summary_.corrupt["CSV: malformed row"];
+    return true;
+  }
+  ++summary_.lines;
+  const auto t = parse_iso8601_utc(row.fields[*time_]);
+  if (!t) return ++summary_.corrupt["CSV: bad time_utc"], true;
+  try {
+    const Attitude a{r.number(row, *h_), r.number(row, *p_), r.number(row, *ro_)};
+    if (std::abs(a.pitch_deg) > 90 || std::abs(a.roll_deg) > 180)
+      return ++summary_.corrupt["CSV: attitude out of range"], true;
+    InsSample s{*t, a, std::nullopt};
+    if (has_positions_) {
+      const auto plat = r.optional_number(row, *la_), plon = r.optional_number(row, *lo_),
+                 ph = r.optional_number(row, *hm_);
+      if (plat && plon && ph && std::abs(*plat) <= 90)
+        s.position = GeodeticPosition{*plat, *plon, *ph};
+      else
+        ++summary_.ignored["CSV: row without a (valid) position"];
+    }
+    ready_.push_back(s);
+  } catch (const InputError&) {
+    ++summary_.corrupt["CSV: bad number"];
+  }
+  return true;
+}
+
+InsLog read_ins_log(std::istream& in, const std::string& source) {
+  InsLogReader reader(in, source);
+  std::vector<AttitudeSample> att;
+  std::vector<PositionSample> pos;
+  InsSample s;
+  while (reader.next(s)) {
+    if (s.attitude) att.push_back({s.t_utc_ns, *s.attitude});
+    if (s.position) pos.push_back({s.t_utc_ns, *s.position});
+  }
+  InsLog log = reader.summary();
+  log.attitude = std::move(att);
+  log.position = std::move(pos);
   sort_unique(log.attitude, log, "attitude");
   sort_unique(log.position, log, "position");
-  if (log.attitude.empty())
-    throw InputError(source, 0, 0,
-                     std::string("no usable attitude line in the INS log (") +
-                         to_string(log.format) + ", " + std::to_string(log.lines) + " lines, " +
-                         std::to_string(log.corrupt_total()) + " corrupt)");
+  if (log.attitude.empty()) throw no_attitude(log);
   return log;
 }
 
@@ -246,6 +325,13 @@ InsLog read_ins_log(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, 0, "cannot open file");
   return read_ins_log(in, path);
+}
+
+InputError no_attitude(const InsLog& log) {
+  return InputError(log.source, 0, 0,
+                    std::string("no usable attitude line in the INS log (") + to_string(log.format) +
+                        ", " + std::to_string(log.lines) + " lines, " +
+                        std::to_string(log.corrupt_total()) + " corrupt)");
 }
 
 Attitude slerp_attitude(const Attitude& a, const Attitude& b, double f) {
@@ -265,24 +351,30 @@ InsInterpolator::InsInterpolator(const InsLog& log, double max_gap_s, double max
 
 namespace {
 // Index k with v[k].t ≤ t ≤ v[k+1].t; nullopt when t is outside.
-template <class S>
-std::optional<std::size_t> bracket(const std::vector<S>& v, std::int64_t t) {
+template <class V>
+std::optional<std::size_t> bracket(const V& v, std::int64_t t) {
   if (v.size() < 2 || t < v.front().t_utc_ns || t > v.back().t_utc_ns) return std::nullopt;
   auto it = std::upper_bound(v.begin(), v.end(), t,
-                             [](std::int64_t x, const S& s) { return x < s.t_utc_ns; });
+                             [](std::int64_t x, const auto& s) { return x < s.t_utc_ns; });
   std::size_t k = static_cast<std::size_t>(it - v.begin());
   if (k == v.size()) --k;  // t equals the last time
   return k - 1;
 }
-}  // namespace
 
-InsQuery InsInterpolator::at(std::int64_t t) const {
+struct Limits {
+  std::int64_t max_gap_ns, max_position_gap_ns, rate_half_window_ns;
+};
+
+/// The state at `t` from attitude samples `v` and position samples `p`
+/// (vectors or deques, sorted, distinct times).
+template <class VA, class VP>
+InsQuery query(const VA& v, const VP& p, bool positions, const Limits& lim, std::int64_t t) {
   InsQuery q;
-  const auto k = bracket(log_.attitude, t);
+  const auto k = bracket(v, t);
   if (!k) return q;
-  const AttitudeSample &a = log_.attitude[*k], &b = log_.attitude[*k + 1];
+  const AttitudeSample &a = v[*k], &b = v[*k + 1];
   const std::int64_t dt_ns = b.t_utc_ns - a.t_utc_ns;
-  if (dt_ns > max_gap_ns_) {
+  if (dt_ns > lim.max_gap_ns) {
     q.status = InsLookup::attitude_gap;
     return q;
   }
@@ -293,12 +385,11 @@ InsQuery InsInterpolator::at(std::int64_t t) const {
   // beyond t ∓ window/2 (heading and roll unwrapped step by step). The
   // window stops at a gap, so it never differences across one.
   std::size_t ia = *k, ib = *k + 1;
-  const auto& v = log_.attitude;
-  while (ia > 0 && v[ia].t_utc_ns > t - rate_half_window_ns_ &&
-         v[ia].t_utc_ns - v[ia - 1].t_utc_ns <= max_gap_ns_)
+  while (ia > 0 && v[ia].t_utc_ns > t - lim.rate_half_window_ns &&
+         v[ia].t_utc_ns - v[ia - 1].t_utc_ns <= lim.max_gap_ns)
     --ia;
-  while (ib + 1 < v.size() && v[ib].t_utc_ns < t + rate_half_window_ns_ &&
-         v[ib + 1].t_utc_ns - v[ib].t_utc_ns <= max_gap_ns_)
+  while (ib + 1 < v.size() && v[ib].t_utc_ns < t + lim.rate_half_window_ns &&
+         v[ib + 1].t_utc_ns - v[ib].t_utc_ns <= lim.max_gap_ns)
     ++ib;
   Eigen::Vector3d change = Eigen::Vector3d::Zero();
   for (std::size_t m = ia; m < ib; ++m)
@@ -308,15 +399,15 @@ InsQuery InsInterpolator::at(std::int64_t t) const {
         wrap_pm180_deg(v[m + 1].attitude.roll_deg - v[m].attitude.roll_deg));
   q.state.rate_deg_s =
       ib - ia == 1 ? change / dt : change / ns_to_s(v[ib].t_utc_ns - v[ia].t_utc_ns);
-  if (!log_.position.empty()) {
-    const auto j = bracket(log_.position, t);
+  if (positions) {
+    const auto j = bracket(p, t);
     if (!j) {
       q.status = InsLookup::outside;
       return q;
     }
-    const PositionSample &pa = log_.position[*j], &pb = log_.position[*j + 1];
+    const PositionSample &pa = p[*j], &pb = p[*j + 1];
     const std::int64_t pdt = pb.t_utc_ns - pa.t_utc_ns;
-    if (pdt > max_position_gap_ns_) {
+    if (pdt > lim.max_position_gap_ns) {
       q.status = InsLookup::position_gap;
       return q;
     }
@@ -329,6 +420,91 @@ InsQuery InsInterpolator::at(std::int64_t t) const {
   }
   q.status = InsLookup::ok;
   return q;
+}
+
+}  // namespace
+
+InsQuery InsInterpolator::at(std::int64_t t) const {
+  return query(log_.attitude, log_.position, !log_.position.empty(),
+               {max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_}, t);
+}
+
+InsStreamInterpolator::InsStreamInterpolator(InsLogReader& reader, double max_gap_s,
+                                             double max_position_gap_s, double rate_window_s)
+    : reader_(reader),
+      max_gap_ns_(std::llround(max_gap_s * 1e9)),
+      max_position_gap_ns_(std::llround(max_position_gap_s * 1e9)),
+      rate_half_window_ns_(std::llround(rate_window_s * 0.5e9)),
+      retention_ns_(std::llround(kRetentionS * 1e9) + rate_half_window_ns_ +
+                    std::max(max_gap_ns_, max_position_gap_ns_)) {}
+
+bool InsStreamInterpolator::can_query(std::int64_t t) const {
+  return last_query_ == std::numeric_limits<std::int64_t>::min() ||
+         t >= last_query_ - std::llround(kRetentionS * 1e9);
+}
+
+void InsStreamInterpolator::fill_to(std::int64_t t) {
+  // Enough ahead of t for the bracket and the rate window's far end (one
+  // sample beyond t + window/2), and for the position bracket.
+  auto att_ready = [&] { return !att_.empty() && att_.back().t_utc_ns > t + rate_half_window_ns_; };
+  auto pos_ready = [&] { return !reader_.has_positions() || (!pos_.empty() && pos_.back().t_utc_ns >= t); };
+  InsSample s;
+  while (!eof_ && !(att_ready() && pos_ready())) {
+    if (!reader_.next(s)) {
+      eof_ = true;
+      break;
+    }
+    if (s.attitude) {
+      if (!att_.empty() && s.t_utc_ns <= att_.back().t_utc_ns)
+        ++skipped_["attitude: repeated or out-of-order time stamp"];
+      else
+        att_.push_back({s.t_utc_ns, *s.attitude}), first_att_ = n_att_++ ? first_att_ : s.t_utc_ns;
+    }
+    if (s.position) {
+      if (!pos_.empty() && s.t_utc_ns <= pos_.back().t_utc_ns)
+        ++skipped_["position: repeated or out-of-order time stamp"];
+      else
+        pos_.push_back({s.t_utc_ns, *s.position}), ++n_pos_;
+    }
+  }
+}
+
+InsQuery InsStreamInterpolator::at(std::int64_t t) {
+  if (!can_query(t))
+    throw std::invalid_argument("InsStreamInterpolator: query further back than the retention");
+  last_query_ = std::max(last_query_, t);
+  fill_to(t);
+  const InsQuery q = query(att_, pos_, reader_.has_positions(),
+                           {max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_}, t);
+  // Samples older than the retention serve no query that can_query()
+  // allows (one is kept before the boundary, for the brackets).
+  const std::int64_t keep = last_query_ - retention_ns_;
+  while (att_.size() > 2 && att_[1].t_utc_ns < keep) att_.pop_front();
+  while (pos_.size() > 2 && pos_[1].t_utc_ns < keep) pos_.pop_front();
+  return q;
+}
+
+const InsLog& InsStreamInterpolator::finish() {
+  // The rest of the log, counted as fill_to() would have kept it.
+  std::int64_t ta = att_.empty() ? std::numeric_limits<std::int64_t>::min() : att_.back().t_utc_ns;
+  std::int64_t tp = pos_.empty() ? std::numeric_limits<std::int64_t>::min() : pos_.back().t_utc_ns;
+  InsSample s;
+  while (!eof_ && reader_.next(s)) {
+    if (s.attitude) {
+      if (s.t_utc_ns <= ta) ++skipped_["attitude: repeated or out-of-order time stamp"];
+      else ta = s.t_utc_ns, first_att_ = n_att_++ ? first_att_ : s.t_utc_ns;
+    }
+    if (s.position) {
+      if (s.t_utc_ns <= tp) ++skipped_["position: repeated or out-of-order time stamp"];
+      else tp = s.t_utc_ns, ++n_pos_;
+    }
+  }
+  eof_ = true;
+  last_att_ = ta;
+  summary_ = reader_.summary();
+  for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
+  if (n_att_ == 0) throw no_attitude(summary_);
+  return summary_;
 }
 
 }  // namespace tcal

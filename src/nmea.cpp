@@ -225,37 +225,43 @@ ParseResult parse_sentence(std::string_view line) {
   return r;
 }
 
+namespace {
+std::int64_t midnight_ns(const Zda& z) { return days_from_civil(z.year, z.month, z.day) * 86400 * kNsPerS; }
+std::int64_t tod_ns(double tod_s) { return std::llround(tod_s * 1e9); }
+constexpr std::int64_t kDayNs = 86400 * kNsPerS;
+}  // namespace
+
+void UtcDater::push(const TimeOfDayStamp& s, std::vector<std::int64_t>& dated) {
+  const double tod = s.time_of_day_s;
+  if (!dated_) {
+    if (!s.zda) {
+      waiting_.push_back(tod);
+      return;
+    }
+    // Lines before the first ZDA take its date, the day before when their
+    // time of day is later than the ZDA's.
+    const Zda& z0 = *s.zda;
+    for (const double w : waiting_)
+      dated.push_back(midnight_ns(z0) + tod_ns(w) - (w > z0.time_of_day_s ? kDayNs : 0));
+    waiting_.clear();
+    dated_ = true;
+    day_start_ = midnight_ns(z0);
+    prev_tod_ = z0.time_of_day_s;
+  }
+  if (s.zda)
+    day_start_ = midnight_ns(*s.zda);
+  else if (tod < prev_tod_ - 12 * 3600.0)
+    day_start_ += kDayNs;  // midnight passed
+  dated.push_back(day_start_ + tod_ns(tod));
+  prev_tod_ = tod;
+}
+
 std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps) {
-  std::size_t first_zda = stamps.size();
-  for (std::size_t k = 0; k < stamps.size(); ++k)
-    if (stamps[k].zda) {
-      first_zda = k;
-      break;
-    }
-  if (first_zda == stamps.size()) return std::nullopt;
-  std::vector<std::int64_t> out(stamps.size());
-  auto midnight = [](const Zda& z) {
-    return days_from_civil(z.year, z.month, z.day) * 86400 * kNsPerS;
-  };
-  auto ns = [](double tod_s) { return std::llround(tod_s * 1e9); };
-  constexpr std::int64_t kDayNs = 86400 * kNsPerS;
-  const Zda& z0 = *stamps[first_zda].zda;
-  for (std::size_t k = 0; k < first_zda; ++k) {
-    const double tod = stamps[k].time_of_day_s;
-    out[k] = midnight(z0) + ns(tod) - (tod > z0.time_of_day_s ? kDayNs : 0);
-  }
-  std::int64_t day_start = midnight(z0);
-  double prev_tod = z0.time_of_day_s;
-  for (std::size_t k = first_zda; k < stamps.size(); ++k) {
-    const double tod = stamps[k].time_of_day_s;
-    if (stamps[k].zda) {
-      day_start = midnight(*stamps[k].zda);
-    } else if (tod < prev_tod - 12 * 3600.0) {
-      day_start += kDayNs;
-    }
-    out[k] = day_start + ns(tod);
-    prev_tod = tod;
-  }
+  UtcDater dater;
+  std::vector<std::int64_t> out;
+  out.reserve(stamps.size());
+  for (const auto& s : stamps) dater.push(s, out);
+  if (!dater.has_date()) return std::nullopt;
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "tcal/angle.hpp"
+#include "tcal/drive_log.hpp"
 #include "tcal/error.hpp"
 #include "tcal/ins_log.hpp"
 #include "tcal/novatel.hpp"
@@ -254,6 +255,55 @@ TEST(InsLog, RateWindow) {
   EXPECT_NEAR(w.at(t0 + ns(0.305)).state.rate_deg_s[0], 5.0, 1e-9);
   EXPECT_NEAR(w.at(t0 + ns(0.485)).state.rate_deg_s[0], 5.0, 1e-9);
   EXPECT_EQ(w.at(t0 + ns(0.55)).status, InsLookup::attitude_gap);
+}
+
+TEST(InsLog, StreamedInterpolationEqualsTheWholeLogs) {
+  // The streaming window (constant memory) against the log read whole, on
+  // simulated drive logs with lost, corrupt and truncated lines, an outage,
+  // both formats, rates over a window, and turntable times that step back
+  // by up to a second: the same states, bit for bit.
+  for (const InsLogFormat format : {InsLogFormat::nmea, InsLogFormat::novatel}) {
+    DriveLogConfig c;
+    c.format = format;
+    c.duration_s = 60;
+    c.sensor_noise = true;
+    std::stringstream ins, tt;
+    std::vector<DriveTruthRow> truth;
+    write_drive_logs(c, Eigen::Matrix3d::Identity(), ins, tt, &truth);
+    const std::string text = ins.str();
+    std::istringstream whole_in(text), stream_in(text);
+    const InsLog whole = read_ins_log(whole_in, "a");
+    const InsInterpolator ref(whole, 0.1, 1.0, 0.1);
+    InsLogReader reader(stream_in, "a");
+    InsStreamInterpolator streamed(reader, 0.1, 1.0, 0.1);
+    std::mt19937_64 rng(test::kSeed);
+    std::size_t compared = 0, ok = 0;
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+      std::int64_t t = truth[k].t_utc_ns;
+      if (k % 97 == 0) t -= static_cast<std::int64_t>(test::uniform(rng, 0, 1e9));  // back in time
+      ASSERT_TRUE(streamed.can_query(t));
+      const InsQuery a = ref.at(t), b = streamed.at(t);
+      ASSERT_EQ(a.status, b.status) << "row " << k;
+      ++compared;
+      if (a.status != InsLookup::ok) continue;
+      ++ok;
+      EXPECT_EQ(a.state.attitude.heading_deg, b.state.attitude.heading_deg);
+      EXPECT_EQ(a.state.attitude.pitch_deg, b.state.attitude.pitch_deg);
+      EXPECT_EQ(a.state.rate_deg_s, b.state.rate_deg_s);
+      ASSERT_TRUE(b.state.position);
+      EXPECT_EQ(a.state.position->lat_deg, b.state.position->lat_deg);
+    }
+    EXPECT_GT(ok, compared * 9 / 10);
+    const InsLog& s = streamed.finish();
+    EXPECT_EQ(streamed.attitude_samples(), whole.attitude.size());
+    EXPECT_EQ(streamed.position_samples(), whole.position.size());
+    EXPECT_EQ(s.corrupt, whole.corrupt);
+    EXPECT_EQ(s.lines, whole.lines);
+    EXPECT_EQ(streamed.first_attitude_ns(), whole.attitude.front().t_utc_ns);
+    EXPECT_EQ(streamed.last_attitude_ns(), whole.attitude.back().t_utc_ns);
+    // Further back than the retention is refused, not answered wrongly.
+    EXPECT_FALSE(streamed.can_query(truth.back().t_utc_ns - 3'000'000'000LL));
+  }
 }
 
 }  // namespace

@@ -15,13 +15,19 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <iosfwd>
+#include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "tcal/csv.hpp"
+#include "tcal/error.hpp"
 #include "tcal/geodesy.hpp"
+#include "tcal/nmea.hpp"
 #include "tcal/rotation.hpp"
 
 namespace tcal {
@@ -67,6 +73,69 @@ struct InsLog {
 InsLog read_ins_log(std::istream& in, const std::string& source);
 InsLog read_ins_log(const std::string& path);
 
+/// One sample of an INS log: an attitude, a position, or both (NovAtel's
+/// INSPVA and the CSV rows carry both).
+struct InsSample {
+  std::int64_t t_utc_ns = 0;
+  std::optional<Attitude> attitude;
+  std::optional<GeodeticPosition> position;
+};
+
+/// Lines of a log per position check: an NMEA log has positions when a
+/// `$GPGGA` with a fix comes within its first this many lines.
+inline constexpr int kPositionLookaheadLines = 5000;
+
+/// An INS log read as a stream, in file order and in constant memory (the
+/// reader behind read_ins_log(), and what `tcal sightings` uses on logs of
+/// any length). Formats and rules as read_ins_log(); NMEA lines before the
+/// first `$GPZDA` wait for it. `in` must be seekable and outlive the reader.
+class InsLogReader {
+ public:
+  /// With `background`, the log is parsed on a second thread, a few
+  /// thousand samples ahead of next() (bounded: memory stays constant):
+  /// parsing is half of `tcal sightings`' work.
+  InsLogReader(std::istream& in, const std::string& source, bool background = false);
+  ~InsLogReader();
+  InsLogReader(const InsLogReader&) = delete;
+  InsLogReader& operator=(const InsLogReader&) = delete;
+  /// The next sample in file order; false at the end. Throws at the end of
+  /// an NMEA log without `$GPZDA` (and what the background thread threw).
+  bool next(InsSample& s);
+  /// Source, format and the counts so far (its vectors stay empty; with
+  /// `background`, complete once next() returned false).
+  const InsLog& summary() const { return summary_; }
+  /// Whether the log gives positions (NovAtel and CSV with vehicle columns:
+  /// from the format; NMEA: kPositionLookaheadLines).
+  bool has_positions() const { return has_positions_; }
+
+ private:
+  bool read_more();
+  bool next_here(InsSample& s);
+  void produce();
+  void nmea_line(const std::string& line);
+  void novatel_line(const std::string& line);
+  bool read_csv_row();
+
+  std::istream& in_;
+  InsLog summary_;
+  bool has_positions_ = false, done_ = false;
+  std::string line_;
+  std::deque<InsSample> ready_, waiting_;
+  nmea::UtcDater dater_;
+  std::vector<std::int64_t> dated_;
+  std::optional<CsvReader> csv_;
+  CsvRow row_;
+  std::optional<std::size_t> time_, h_, p_, ro_, la_, lo_, hm_;
+  // Background parsing: batches handed over under the lock.
+  struct Prefetch;
+  std::unique_ptr<Prefetch> bg_;
+  std::vector<InsSample> batch_;
+  std::size_t batch_pos_ = 0;
+};
+
+/// The error read_ins_log() throws for a log without a usable attitude.
+InputError no_attitude(const InsLog& log);
+
 /// The INS state at one time.
 struct InsState {
   Attitude attitude;
@@ -106,6 +175,46 @@ class InsInterpolator {
  private:
   const InsLog& log_;
   std::int64_t max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_;
+};
+
+/// InsInterpolator over a stream: the same states, keeping only the
+/// samples of the last kRetentionS seconds before the latest query (and
+/// what the rate window and the gaps need), so a log of any length takes
+/// constant memory. A query may go back in time by up to kRetentionS
+/// (turntable rows a little out of order); further back it throws
+/// std::invalid_argument (check can_query()). INS samples not later than
+/// the one before them are skipped and counted (`ignored`: "attitude:
+/// repeated or out-of-order time stamp").
+class InsStreamInterpolator {
+ public:
+  explicit InsStreamInterpolator(InsLogReader& reader, double max_gap_s = 0.1,
+                                 double max_position_gap_s = 1.0, double rate_window_s = 0.0);
+  static constexpr double kRetentionS = 2.0;
+  InsQuery at(std::int64_t t_utc_ns);
+  /// Whether `t_utc_ns` is not further back than kRetentionS before the latest query.
+  bool can_query(std::int64_t t_utc_ns) const;
+  /// Reads the rest of the log (so that its counts are complete) and
+  /// returns the summary, with the number of attitude and position samples
+  /// in `attitude_samples`, `position_samples`.
+  const InsLog& finish();
+  std::size_t attitude_samples() const { return n_att_; }
+  std::size_t position_samples() const { return n_pos_; }
+  /// Times of the first and the last attitude sample (after finish()).
+  std::int64_t first_attitude_ns() const { return first_att_; }
+  std::int64_t last_attitude_ns() const { return last_att_; }
+
+ private:
+  void fill_to(std::int64_t t);
+  InsLogReader& reader_;
+  std::int64_t max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_, retention_ns_;
+  std::deque<AttitudeSample> att_;
+  std::deque<PositionSample> pos_;
+  bool eof_ = false;
+  std::int64_t last_query_ = std::numeric_limits<std::int64_t>::min();
+  std::size_t n_att_ = 0, n_pos_ = 0;
+  std::int64_t first_att_ = 0, last_att_ = 0;
+  std::map<std::string, std::size_t> skipped_;
+  InsLog summary_;
 };
 
 /// SLERP between two attitudes at fraction `f` in [0, 1] (0 gives `a`):

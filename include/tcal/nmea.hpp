@@ -106,4 +106,23 @@ struct TimeOfDayStamp {
 /// nullopt when there is no ZDA (the date is unknown).
 std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps);
 
+/// assign_utc() one line at a time, for logs read as a stream: the lines
+/// before the first ZDA wait (their date comes from it), every later line
+/// is dated as it comes.
+class UtcDater {
+ public:
+  /// Feeds the next timed line; appends to `dated` the UTC of every line
+  /// whose date is now known, in line order.
+  void push(const TimeOfDayStamp& s, std::vector<std::int64_t>& dated);
+  bool has_date() const { return dated_; }
+  /// Lines waiting for the first ZDA.
+  std::size_t waiting() const { return waiting_.size(); }
+
+ private:
+  bool dated_ = false;
+  std::vector<double> waiting_;  // times of day before the first ZDA
+  std::int64_t day_start_ = 0;
+  double prev_tod_ = 0.0;
+};
+
 }  // namespace tcal::nmea
