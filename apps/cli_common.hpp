@@ -30,6 +30,7 @@ void register_simulate(CLI::App& app, Action& action);
 void register_study(CLI::App& app, Action& action);
 void register_sightings(CLI::App& app, Action& action);
 void register_report(CLI::App& app, Action& action);
+void register_plan(CLI::App& app, Action& action);
 
 /// Opens a file for reading; throws InputError.
 std::unique_ptr<std::istream> open_input(const std::string& path);

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
                    tcal::cli::register_display, tcal::cli::register_target,
                    tcal::cli::register_verify, tcal::cli::register_simulate,
                    tcal::cli::register_study, tcal::cli::register_sightings,
-                   tcal::cli::register_report})
+                   tcal::cli::register_report, tcal::cli::register_plan})
     reg(app, action);
   try {
     app.parse(argc, argv);

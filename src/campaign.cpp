@@ -20,12 +20,14 @@ namespace {
 
 using json = nlohmann::json;
 
-SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
-                              const std::vector<GeodeticPosition>& targets, std::mt19937_64& rng,
-                              const std::string& prefix) {
-  const GeographicLib::LocalCartesian enu(cfg.site.lat_deg, cfg.site.lon_deg, cfg.site.h_m);
+/// The measurement of one stop: the true target direction from the true
+/// vehicle position, then the sighting with its noise, the noisy vehicle
+/// and target positions (or the star re-observed from the noisy vehicle
+/// position). The draws are in the order simulate_drive() always made them.
+void measure_stop(const CampaignConfig& cfg, const CampaignStop& stop,
+                  const std::vector<GeodeticPosition>& targets, std::mt19937_64& rng,
+                  const std::string& id, SimulatedDrive& d) {
   std::normal_distribution<double> g(0.0, 1.0);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   NoiseModel sight_noise = cfg.noise;
   sight_noise.target_angle_deg = 0;  // the positions carry the target error
   const double sp = cfg.noise.position_m;
@@ -36,60 +38,80 @@ SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
     at.Reverse(e, n, up, q.lat_deg, q.lon_deg, q.h_m);
     return q;
   };
-  SimulatedDrive d;
   const Eigen::Vector3d& lever = cfg.truth.lever_arm_i_m;
+  TruePose pose;
+  pose.attitude = stop.attitude;
+  ObservingConditions sky;
+  const Star* star = cfg.stars.empty() ? nullptr : &cfg.stars.at(stop.target);
+  if (!star) {
+    pose.target_n = target_angles_from_centre(stop.vehicle, pose.attitude, lever,
+                                              targets.at(stop.target))
+                        .azel();
+  } else {
+    sky.utc = {std::floor(stop.jd - 0.5) + 0.5, stop.jd - (std::floor(stop.jd - 0.5) + 0.5)};
+    sky.site = stop.vehicle;
+    sky.weather = standard_atmosphere(stop.vehicle.h_m);
+    pose.target_n = observe_star(*star, sky).azel();
+  }
+  Sighting s = simulate_sighting(cfg.truth, pose, sight_noise, rng, id);
+  s.vehicle_position = noisy(stop.vehicle);
+  if (star) {
+    sky.site = *s.vehicle_position;
+    sky.weather = standard_atmosphere(sky.site.h_m);
+    s.target_n = observe_star(*star, sky).azel();
+    s.target_source = TargetSource::star;
+  } else {
+    s.target_position = noisy(targets[stop.target]);
+    // The sightings know the lever arm (a surveyed one), with the measured attitude.
+    const TargetAngles measured =
+        target_angles_from_centre(*s.vehicle_position, s.attitude, lever, *s.target_position);
+    s.target_n = measured.azel();
+    s.range_m = measured.range_m;
+    s.target_source = TargetSource::positions;
+  }
+  d.sightings.push_back(std::move(s));
+  d.true_targets.push_back(pose.target_n);
+  d.stops.push_back(stop);
+}
+
+SimulatedDrive simulate_drive(const CampaignConfig& cfg, int count,
+                              const std::vector<GeodeticPosition>& targets, std::mt19937_64& rng,
+                              const std::string& prefix) {
+  const GeographicLib::LocalCartesian enu(cfg.site.lat_deg, cfg.site.lon_deg, cfg.site.h_m);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  SimulatedDrive d;
   const double t0 = cfg.stars.empty() ? 0.0 : [&] {
     const UtcTime t = parse_utc(cfg.night_start_utc);
     return t.jd1 + t.jd2;
   }();
   for (int k = 0; k < count; ++k) {
-    GeodeticPosition veh;
+    CampaignStop stop;
     const double x = cfg.vehicle_move_m * u(rng), y = cfg.vehicle_move_m * u(rng), z = 2.0 * u(rng);
-    enu.Reverse(x, y, z, veh.lat_deg, veh.lon_deg, veh.h_m);
-    TruePose pose;
-    pose.attitude.heading_deg = wrap_0_360_deg(360.0 * k / count + 25.0 * u(rng));
-    pose.attitude.pitch_deg = cfg.tilt_deg * u(rng);
-    pose.attitude.roll_deg = cfg.tilt_deg * u(rng);
-    const GeodeticPosition& tg = targets[static_cast<std::size_t>(k) % targets.size()];
-    ObservingConditions sky;
-    const Star* star = nullptr;
+    enu.Reverse(x, y, z, stop.vehicle.lat_deg, stop.vehicle.lon_deg, stop.vehicle.h_m);
+    stop.attitude.heading_deg = wrap_0_360_deg(360.0 * k / count + 25.0 * u(rng));
+    stop.attitude.pitch_deg = cfg.tilt_deg * u(rng);
+    stop.attitude.roll_deg = cfg.tilt_deg * u(rng);
     if (cfg.stars.empty()) {
-      pose.target_n = target_angles_from_centre(veh, pose.attitude, lever, tg).azel();
+      stop.target = static_cast<std::size_t>(k) % targets.size();
     } else {
       // The quasi-JD's fraction never crosses a leap second here: campaigns
       // last hours, and a leap second would only shift the time by 1 s.
-      const double jd = t0 + cfg.night_duration_s * k / count / 86400.0;
-      sky.utc = {std::floor(jd - 0.5) + 0.5, jd - (std::floor(jd - 0.5) + 0.5)};
-      sky.site = veh;
-      sky.weather = standard_atmosphere(veh.h_m);
-      for (std::size_t j = 0; j < cfg.stars.size() && !star; ++j) {
-        const Star& cand = cfg.stars[(k + j) % cfg.stars.size()];
-        const AzElDeg p = observe_star(cand, sky).azel();
-        if (p.el_deg >= cfg.min_star_el_deg) star = &cand, pose.target_n = p;
+      stop.jd = t0 + cfg.night_duration_s * k / count / 86400.0;
+      ObservingConditions sky;
+      sky.utc = {std::floor(stop.jd - 0.5) + 0.5, stop.jd - (std::floor(stop.jd - 0.5) + 0.5)};
+      sky.site = stop.vehicle;
+      sky.weather = standard_atmosphere(stop.vehicle.h_m);
+      bool found = false;
+      for (std::size_t j = 0; j < cfg.stars.size() && !found; ++j) {
+        const std::size_t idx = (static_cast<std::size_t>(k) + j) % cfg.stars.size();
+        if (observe_star(cfg.stars[idx], sky).azel().el_deg >= cfg.min_star_el_deg)
+          stop.target = idx, found = true;
       }
-      if (!star)
+      if (!found)
         throw InputError("campaign: no star above " + format_fixed(cfg.min_star_el_deg, 1) +
                          "° at sighting " + std::to_string(k + 1));
     }
-    Sighting s =
-        simulate_sighting(cfg.truth, pose, sight_noise, rng, prefix + std::to_string(k + 1));
-    s.vehicle_position = noisy(veh);
-    if (star) {
-      sky.site = *s.vehicle_position;
-      sky.weather = standard_atmosphere(sky.site.h_m);
-      s.target_n = observe_star(*star, sky).azel();
-      s.target_source = TargetSource::star;
-    } else {
-      s.target_position = noisy(tg);
-      // The sightings know the lever arm (a surveyed one), with the measured attitude.
-      const TargetAngles measured =
-          target_angles_from_centre(*s.vehicle_position, s.attitude, lever, *s.target_position);
-      s.target_n = measured.azel();
-      s.range_m = measured.range_m;
-      s.target_source = TargetSource::positions;
-    }
-    d.sightings.push_back(std::move(s));
-    d.true_targets.push_back(pose.target_n);
+    measure_stop(cfg, stop, targets, rng, prefix + std::to_string(k + 1), d);
   }
   return d;
 }
@@ -223,6 +245,33 @@ CampaignConfig read_campaign_config(const std::optional<std::string>& path) {
   return campaign_config_from_json(j, JsonChecker(*path, std::move(positions)));
 }
 
+std::vector<GeodeticPosition> campaign_target_positions(const CampaignConfig& cfg) {
+  const auto& geod = GeographicLib::Geodesic::WGS84();
+  std::vector<GeodeticPosition> targets;
+  for (const auto& t : cfg.targets) {
+    GeodeticPosition p;
+    geod.Direct(cfg.site.lat_deg, cfg.site.lon_deg, t.az_deg, t.range_m, p.lat_deg, p.lon_deg);
+    p.h_m = cfg.site.h_m + t.dh_m;
+    targets.push_back(p);
+  }
+  return targets;
+}
+
+SimulatedDrive simulate_stops(const CampaignConfig& cfg, const std::vector<CampaignStop>& stops,
+                              unsigned seed, const std::string& prefix) {
+  std::mt19937_64 rng(seed);
+  const std::vector<GeodeticPosition> targets = campaign_target_positions(cfg);
+  SimulatedDrive d;
+  for (std::size_t k = 0; k < stops.size(); ++k) {
+    const std::size_t n = cfg.stars.empty() ? targets.size() : cfg.stars.size();
+    if (stops[k].target >= n)
+      throw InputError("campaign stop " + std::to_string(k + 1) + ": target " +
+                       std::to_string(stops[k].target + 1) + " of " + std::to_string(n));
+    measure_stop(cfg, stops[k], targets, rng, prefix + std::to_string(k + 1), d);
+  }
+  return d;
+}
+
 Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed) {
   std::mt19937_64 rng(seed);
   Campaign c;
@@ -234,14 +283,7 @@ Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed) {
   c.ins_pitch_deg = cfg.level_attitude.pitch_deg + cfg.noise.pitch_deg * g(rng);
   c.ins_roll_deg = cfg.level_attitude.roll_deg + cfg.noise.roll_deg * g(rng);
 
-  const auto& geod = GeographicLib::Geodesic::WGS84();
-  std::vector<GeodeticPosition> targets;
-  for (const auto& t : cfg.targets) {
-    GeodeticPosition p;
-    geod.Direct(cfg.site.lat_deg, cfg.site.lon_deg, t.az_deg, t.range_m, p.lat_deg, p.lon_deg);
-    p.h_m = cfg.site.h_m + t.dh_m;
-    targets.push_back(p);
-  }
+  const std::vector<GeodeticPosition> targets = campaign_target_positions(cfg);
   c.calibration = simulate_drive(cfg, cfg.sightings, targets, rng, "s");
   c.verification = simulate_drive(cfg, cfg.verification, targets, rng, "v");
   return c;

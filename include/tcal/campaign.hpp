@@ -73,10 +73,23 @@ CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::str
 /// The description in a JSON file, or every default when `path` is empty.
 CampaignConfig read_campaign_config(const std::optional<std::string>& path);
 
-/// One drive: measured sightings and the true target angles of each.
+/// Where and how one sighting is taken (a stop of the vehicle): the true
+/// vehicle position and INS attitude and which target is sighted.
+struct CampaignStop {
+  GeodeticPosition vehicle;
+  Attitude attitude;
+  /// Index into the config's `targets`, or into its `stars` when it has them.
+  std::size_t target = 0;
+  /// Stars only: the instant, a quasi Julian date of UTC (jd1 + jd2 of utc_time.hpp).
+  double jd = 0.0;
+};
+
+/// One drive: measured sightings and the true target angles of each, and
+/// the stops they were taken at.
 struct SimulatedDrive {
   std::vector<Sighting> sightings;
   std::vector<AzElDeg> true_targets;
+  std::vector<CampaignStop> stops;
 };
 
 struct Campaign {
@@ -90,6 +103,18 @@ struct Campaign {
 /// Simulates the campaign with `seed` (the same seed gives the same
 /// campaign, bit for bit).
 Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed);
+
+/// The geodetic positions of the config's `targets` (from the site, on the
+/// WGS84 ellipsoid).
+std::vector<GeodeticPosition> campaign_target_positions(const CampaignConfig& cfg);
+
+/// The drive of given stops (e.g. a plan, plan.hpp), measured with the
+/// campaign's truth and noise exactly as simulate_campaign() measures its
+/// own stops; sighting ids are `prefix` + 1, 2, …. With zero noise the
+/// sightings are the true values (to ~1e-9°). Throws tcal::InputError for a
+/// stop whose target is not in the config.
+SimulatedDrive simulate_stops(const CampaignConfig& cfg, const std::vector<CampaignStop>& stops,
+                              unsigned seed, const std::string& prefix = "s");
 
 /// The campaign's level session as the input of coarse_calibrate().
 CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c);

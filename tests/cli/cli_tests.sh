@@ -31,7 +31,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study sightings report; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings report plan; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -1012,6 +1012,96 @@ case_report_renders_in_chromium() {
   timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --user-data-dir="$WORK/chromium" \
     --screenshot="$WORK/blank.png" --window-size=1280,4000 "file://$WORK/blank.html" 2>/dev/null
   ! /usr/bin/python3 "$TESTS/report/check_png.py" blank.png 1000 2>/dev/null || fail "blank page passed"
+}
+
+case_plan_predicts_the_bundled_campaign() {
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --json -o plan.csv
+  cp out one.json
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("one.json"))
+assert d["parameters"] == ["rot_x", "rot_y", "rot_z", "IE"], d["parameters"]
+# bench_plan: 0.0078° predicted, the Monte Carlo of 200 fits agrees within 15 %.
+assert 0.005 < d["predicted_pointing_sigma_deg"] < 0.012, d
+assert all(s > 0 for s in d["sigma"]) and d["determined"]
+assert d["calibration_stops"] == 12 and d["verification_directions"] == 20
+P
+  [ "$(grep -c ',calibration,' plan.csv)" -eq 12 ] || fail "12 calibration rows"
+  [ "$(grep -c ',verification,' plan.csv)" -eq 20 ] || fail "20 verification rows"
+  # The stops are those of the simulated campaign: the truth's guidance on
+  # the plan lands on the campaign's (noisy) encoder readings.
+  expect_exit 0 "$TCAL" guide -c "$EXAMPLES/truth.json" plan.csv -o g.csv
+  for r in 1 6 12; do
+    near "$(col g.csv command_az_deg "$r")" "$(col "$EXAMPLES/sightings.csv" encoder_az_deg "$r")" 0.1
+    near "$(col g.csv command_el_deg "$r")" "$(col "$EXAMPLES/sightings.csv" encoder_el_deg "$r")" 0.05
+    near "$(col plan.csv ins_heading_deg "$r")" "$(col "$EXAMPLES/sightings.csv" ins_heading_deg "$r")" 0.1
+  done
+  # Twice the noise, twice the predicted error.
+  sed 's/"heading_deg": 0.02, "pitch_deg": 0.005, "roll_deg": 0.005, "tracking_deg": 0.003,/"heading_deg": 0.04, "pitch_deg": 0.01, "roll_deg": 0.01, "tracking_deg": 0.006,/; s/"encoder_deg": 0.001, "position_m": 1.0/"encoder_deg": 0.002, "position_m": 2.0/' \
+    "$EXAMPLES/config.json" > twice.json
+  cmp -s twice.json "$EXAMPLES/config.json" && fail "the noise was not doubled"
+  expect_exit 0 "$TCAL" plan --config twice.json --json
+  /usr/bin/python3 -c 'import json,sys; a=json.load(open("one.json"))["predicted_pointing_sigma_deg"]; b=json.load(open("out"))["predicted_pointing_sigma_deg"]; sys.exit(abs(b/a-2)>1e-6)' || fail "noise x2"
+  # Terms the geometry cannot separate are named.
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --terms IE,TF
+  grep -q "warning: IE and TF correlated" out || fail "IE/TF degeneracy"
+}
+
+case_plan_chooses_stops() {
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 --json -o plan.csv --png fig.png
+  [ "$(head -c 8 fig.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "not a PNG"
+  /usr/bin/python3 - <<'P'
+import csv, json
+d = json.load(open("out"))
+a = d["predicted_after_each_stop"]
+assert len(a) == 6 and a[0] is None and all(x is not None for x in a[2:]), a
+assert all(a[k] <= a[k - 1] for k in range(3, 6)), a
+assert a[-1] == d["predicted_pointing_sigma_deg"]
+rows = list(csv.DictReader(open("plan.csv")))
+cal = [r for r in rows if r["role"] == "calibration"]
+assert len(cal) == 72 and sum(r["role"] == "verification" for r in rows) == 20
+order = sorted((int(r["order"]), r["id"]) for r in cal if r["order"])
+assert [o for o, _ in order] == [1, 2, 3, 4, 5, 6], order
+assert [i for _, i in order] == d["chosen"], (order, d["chosen"])
+P
+  # The plan's own rows as candidates give the same choice.
+  cut -d, -f1,2,4- plan.csv > cand.csv
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 --candidates cand.csv --json
+  /usr/bin/python3 -c 'import json,sys; d=json.load(open("out")); sys.exit(d["candidates"] != 72)' || fail "candidates"
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 3
+  grep -q "^    3  c" out || fail "driving order table"
+}
+
+case_plan_bad_input() {
+  echo keep > plan.csv
+  printf '{"seed": 1,\n "sightngs": 3}\n' > typo.json
+  expect_exit 2 "$TCAL" plan --config typo.json -o plan.csv
+  expect_err "typo.json:2:2: unknown key 'sightngs' (did you mean 'sightings'?)"
+  printf '{"seed": 1,\n  ]' > broken.json
+  expect_exit 2 "$TCAL" plan --config broken.json -o plan.csv
+  expect_err "broken.json:2:3: malformed JSON"
+  [ "$(cat plan.csv)" = keep ] || fail "existing output changed"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 0
+  expect_err "--choose"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 100 -o new.csv --png new.png
+  expect_err "--choose: 100 stops from 72 candidates"
+  [ ! -e new.csv ] && [ ! -e new.png ] || fail "output left behind"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --terms auto
+  expect_err "--terms: 'auto'"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --terms XYZ
+  expect_err "--terms"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --png f.png
+  expect_err "--png needs --choose"
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\na,10,0,0,20,1\nb,100,0,abc,30,2\n' > cand.csv
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 1 --candidates cand.csv -o new.csv
+  expect_err "cand.csv:3:"
+  expect_err "'abc' is not a number"
+  printf 'id,role,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\na,drive,10,0,0,20,1\n' > role.csv
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 1 --candidates role.csv
+  expect_err "role.csv:2:3: role 'drive'"
+  [ ! -e new.csv ] || fail "output left behind"
+  expect_exit 2 "$TCAL" plan --config missing.json
+  expect_err "missing.json"
 }
 
 "case_$case_name"
