@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "tcal/campaign.hpp"
+#include "tcal/error.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/plan.hpp"
 #include "tcal/pointing.hpp"
@@ -93,6 +94,28 @@ PlanOptions options_for(const CampaignConfig& cfg) {
   return po;
 }
 
+/// Stops a crew can reach on a real site: 60 along a road that runs
+/// north-east (headings 20°–50°, nearly level) and 12 at turnouts where the
+/// vehicle can face any way and stand on a ramp (tilts to 2.5°); each sights
+/// the config's targets in turn (the same as tests/test_plan.cpp).
+std::vector<CampaignStop> road_stops(const CampaignConfig& cfg, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<CampaignStop> out;
+  for (int k = 0; k < 72; ++k) {
+    CampaignStop s;
+    const bool turnout = k % 6 == 5;
+    s.vehicle = {cfg.site.lat_deg + 0.0002 * k, cfg.site.lon_deg + 0.0002 * k, cfg.site.h_m};
+    s.attitude.heading_deg = turnout ? 30.0 * (k / 6) + 10.0 * u(rng) : 35.0 + 15.0 * u(rng);
+    const double tilt = turnout ? 2.5 : 0.3;
+    s.attitude.pitch_deg = tilt * u(rng);
+    s.attitude.roll_deg = tilt * u(rng);
+    s.target = static_cast<std::size_t>(k) % cfg.targets.size();
+    out.push_back(s);
+  }
+  return out;
+}
+
 struct Case {
   std::string name;
   CampaignConfig cfg;
@@ -151,41 +174,48 @@ int main(int argc, char** argv) {
     for (const auto& w : p.warnings) fmt::print("    warning: {}\n", w);
   }
 
-  // Chosen against random 6-stop plans from the same 72 candidates of the
-  // bundled campaign's ranges.
+  // Chosen against random 6-stop plans from the same 72 candidates: those
+  // of the bundled campaign's ranges (every heading, tilts to 2.5°), and the
+  // stops a road allows (road_stops()).
   const CampaignConfig& cfg = cases.front().cfg;
   CampaignConfig wide = quiet(cfg);
   wide.sightings = 72;
   const Campaign q = simulate_campaign(quiet(cfg), cfg.seed);
-  const SimulatedDrive cand = simulate_campaign(wide, cfg.seed).calibration;
   const PlanOptions po = options_for(cfg);
-  const PlanChoice ch =
-      choose_stops(cand.sightings, q.verification.sightings, cfg.truth, cfg.noise, po, 6);
-  std::vector<CampaignStop> chosen;
-  for (std::size_t k : ch.order) chosen.push_back(cand.stops[k]);
-  const std::vector<double> mc_chosen = monte_carlo(cfg, chosen, q.verification, po, seeds, 5000, true);
-  std::mt19937_64 rng(99);
-  std::vector<double> mc_random;
-  std::size_t refused = 0;
-  const int per_plan = std::max(1, seeds / 10);
-  for (int r = 0; r < random_plans; ++r) {
-    std::vector<std::size_t> idx(cand.stops.size());
-    std::iota(idx.begin(), idx.end(), 0);
-    std::shuffle(idx.begin(), idx.end(), rng);
-    std::vector<CampaignStop> pick;
-    for (int k = 0; k < 6; ++k) pick.push_back(cand.stops[idx[static_cast<std::size_t>(k)]]);
-    for (double e : monte_carlo(cfg, pick, q.verification, po, per_plan, 9000 + 100 * r, true)) {
-      mc_random.push_back(e);
-      refused += !std::isfinite(e);
+  const SimulatedDrive ranges = simulate_campaign(wide, cfg.seed).calibration;
+  const SimulatedDrive road = simulate_stops(quiet(cfg), road_stops(cfg, 4), 1, "c");
+  for (const auto& [what, cand] : {std::pair<const char*, const SimulatedDrive*>{"the config's ranges", &ranges},
+                                   {"a road (60 stops heading 20-50 deg, 12 turnouts)", &road}}) {
+    const PlanChoice ch =
+        choose_stops(cand->sightings, q.verification.sightings, cfg.truth, cfg.noise, po, 6);
+    std::vector<CampaignStop> chosen;
+    for (std::size_t k : ch.order) chosen.push_back(cand->stops[k]);
+    const std::vector<double> mc_chosen =
+        monte_carlo(cfg, chosen, q.verification, po, seeds, 5000, true);
+    std::mt19937_64 rng(99);
+    std::vector<double> mc_random;
+    std::size_t refused = 0;
+    const int per_plan = std::max(1, seeds / 10);
+    for (int r = 0; r < random_plans; ++r) {
+      std::vector<std::size_t> idx(cand->stops.size());
+      std::iota(idx.begin(), idx.end(), 0);
+      std::shuffle(idx.begin(), idx.end(), rng);
+      std::vector<CampaignStop> pick;
+      for (int k = 0; k < 6; ++k) pick.push_back(cand->stops[idx[static_cast<std::size_t>(k)]]);
+      for (double e : monte_carlo(cfg, pick, q.verification, po, per_plan,
+                                  9000 + 100 * static_cast<unsigned>(r), true)) {
+        mc_random.push_back(e);
+        refused += !std::isfinite(e);
+      }
     }
+    fmt::print("\n6 stops from 72 candidates, {} ({}): chosen", what, cases.front().name);
+    for (std::size_t k : ch.order) fmt::print(" {}", cand->sightings[k].id);
+    fmt::print("\npredicted after each stop (deg):");
+    for (double v : ch.predicted_after_each_stop_deg) fmt::print(" {:.5f}", v);
+    const double mc = median(mc_chosen), mr = median(mc_random);
+    fmt::print("\nmedian calibration error: chosen {:.6f} deg ({} campaigns), random {:.6f} deg "
+               "({} plans x {} campaigns, {} refused); random / chosen = {:.2f}\n",
+               mc, mc_chosen.size(), mr, random_plans, per_plan, refused, mr / mc);
   }
-  fmt::print("\n6 stops from 72 candidates ({}): chosen order", cases.front().name);
-  for (std::size_t k : ch.order) fmt::print(" {}", cand.sightings[k].id);
-  fmt::print("\npredicted after each stop (deg):");
-  for (double v : ch.predicted_after_each_stop_deg) fmt::print(" {:.5f}", v);
-  const double mc = median(mc_chosen), mr = median(mc_random);
-  fmt::print("\nmedian calibration error: chosen {:.6f} deg ({} campaigns), random {:.6f} deg "
-             "({} plans x {} campaigns, {} refused); random / chosen = {:.2f}\n",
-             mc, mc_chosen.size(), mr, random_plans, per_plan, refused, mr / mc);
   return 0;
 }
