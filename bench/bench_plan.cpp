@@ -30,6 +30,9 @@
 #include "tcal/fine.hpp"
 #include "tcal/plan.hpp"
 #include "tcal/pointing.hpp"
+#include "tcal/rotation.hpp"
+#include "tcal/simulate.hpp"
+#include "tcal/angle.hpp"
 
 using namespace tcal;
 using json = nlohmann::json;
@@ -172,6 +175,48 @@ int main(int argc, char** argv) {
                p.predicted_pointing_sigma_deg, given, given / p.predicted_pointing_sigma_deg, dflt,
                dflt / p.predicted_pointing_sigma_deg);
     for (const auto& w : p.warnings) fmt::print("    warning: {}\n", w);
+  }
+
+  {
+    // A track with INS rates (SPEC 5.1): the latency is fitted. White
+    // errors and no rate noise, so that the fit's model holds.
+    Calibration truth;
+    truth.T_i_t = euler_to_matrix({deg_to_rad(2.0), deg_to_rad(-0.3), deg_to_rad(0.4)});
+    TrackConfig tc;
+    tc.rate_hz = 4.0;
+    tc.correlation_time_s = 0.0;
+    tc.rate_noise_deg_s = 0.0;
+    truth.latency_s = tc.latency_s;
+    TrackConfig still = tc;
+    still.noise = NoiseModel{0, 0, 0, 0, 0, 0, 0};
+    std::mt19937_64 rng0(1);
+    std::vector<TruePose> poses;
+    const std::vector<Sighting> plan = simulate_track(truth, still, rng0, &poses);
+    const PlanPrediction p = predict_calibration(plan, plan, truth, tc.noise, PlanOptions{});
+    double s2 = 0, l2 = 0;
+    std::size_t n = 0;
+    for (int k = 0; k < seeds; ++k) {
+      std::mt19937_64 rng(100 + static_cast<unsigned>(k));
+      FineOptions fo;
+      fo.noise = tc.noise;
+      const FineResult r = fine_calibrate(simulate_track(truth, tc, rng), fo);
+      l2 += std::pow(r.calibration.latency_s - tc.latency_s, 2);
+      for (std::size_t v = 0; v < plan.size(); ++v) {
+        const double e =
+            pointing_error(display(r.calibration, attitude_at(plan[v], r.calibration.latency_s),
+                                   *plan[v].encoder),
+                           poses[v].target_n)
+                .total_deg;
+        s2 += e * e, ++n;
+      }
+    }
+    const double mc = std::sqrt(s2 / static_cast<double>(n)), ml = std::sqrt(l2 / seeds);
+    const double pl = p.parameters.find("latency_s")->sigma;
+    fmt::print("{:<48} {:>12.6f} {:>12} {:>7} {:>12.6f} {:>7.3f}\n",
+               "track 120 s at 4 Hz, latency fitted", p.predicted_pointing_sigma_deg, "-", "-", mc,
+               mc / p.predicted_pointing_sigma_deg);
+    fmt::print("    latency sigma: predicted {:.6f} s, Monte Carlo {:.6f} s, ratio {:.3f}\n", pl, ml,
+               ml / pl);
   }
 
   // Chosen against random 6-stop plans from the same 72 candidates: those

@@ -16,6 +16,7 @@
 #include "tcal/plan.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/rotation.hpp"
+#include "tcal/simulate.hpp"
 
 using namespace tcal;
 using json = nlohmann::json;
@@ -270,4 +271,57 @@ TEST(Plan, QuietStopsAreTheTruth) {
   CampaignStop bad = q.calibration.stops[0];
   bad.target = 7;
   EXPECT_THROW(simulate_stops(cfg, {bad}, 1), InputError);
+}
+
+// A track with INS rates (SPEC 5.1): the latency joins the fitted
+// parameters, and its predicted σ and the predicted pointing error agree
+// with fits of noisy tracks (white errors, no rate noise: the fit's model).
+TEST(Plan, PredictsTheLatencyOfATrack) {
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix({deg_to_rad(2.0), deg_to_rad(-0.3), deg_to_rad(0.4)});
+  TrackConfig tc;
+  tc.duration_s = 120.0;
+  tc.rate_hz = 4.0;
+  tc.correlation_time_s = 0.0;
+  tc.rate_noise_deg_s = 0.0;
+  truth.latency_s = tc.latency_s;
+  TrackConfig still = tc;
+  still.noise = NoiseModel{0, 0, 0, 0, 0, 0, 0};
+  std::mt19937_64 rng0(1);
+  std::vector<TruePose> poses;
+  const std::vector<Sighting> plan = simulate_track(truth, still, rng0, &poses);
+  PlanOptions po;
+  const PlanPrediction p = predict_calibration(plan, plan, truth, tc.noise, po);
+  ASSERT_TRUE(p.determined);
+  ASSERT_TRUE(p.parameters.index("latency_s"));
+  const double sigma_latency = p.parameters.find("latency_s")->sigma;
+  PlanOptions no_latency = po;
+  no_latency.latency = false;
+  EXPECT_FALSE(predict_calibration(plan, plan, truth, tc.noise, no_latency).parameters.index("latency_s"));
+  double s2 = 0, l2 = 0;
+  std::size_t n = 0;
+  const int seeds = 30;
+  for (int k = 0; k < seeds; ++k) {
+    std::mt19937_64 rng(100 + k);
+    FineOptions fo;
+    fo.noise = tc.noise;
+    const FineResult r = fine_calibrate(simulate_track(truth, tc, rng), fo);
+    ASSERT_TRUE(r.latency_fitted);
+    l2 += std::pow(r.calibration.latency_s - tc.latency_s, 2);
+    for (std::size_t v = 0; v < plan.size(); ++v) {
+      const Sighting& s = plan[v];
+      const double e = pointing_error(display(r.calibration, attitude_at(s, r.calibration.latency_s),
+                                              *s.encoder),
+                                      poses[v].target_n)
+                           .total_deg;
+      s2 += e * e;
+      ++n;
+    }
+  }
+  const double mc = std::sqrt(s2 / static_cast<double>(n));
+  const double mc_latency = std::sqrt(l2 / seeds);
+  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75) << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25) << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_GT(mc_latency / sigma_latency, 0.7) << mc_latency << " vs " << sigma_latency;
+  EXPECT_LT(mc_latency / sigma_latency, 1.3) << mc_latency << " vs " << sigma_latency;
 }
