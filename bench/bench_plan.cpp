@@ -193,30 +193,48 @@ int main(int argc, char** argv) {
     std::vector<TruePose> poses;
     const std::vector<Sighting> plan = simulate_track(truth, still, rng0, &poses);
     const PlanPrediction p = predict_calibration(plan, plan, truth, tc.noise, PlanOptions{});
-    double s2 = 0, l2 = 0;
-    std::size_t n = 0;
-    for (int k = 0; k < seeds; ++k) {
-      std::mt19937_64 rng(100 + static_cast<unsigned>(k));
-      FineOptions fo;
-      fo.noise = tc.noise;
-      const FineResult r = fine_calibrate(simulate_track(truth, tc, rng), fo);
-      l2 += std::pow(r.calibration.latency_s - tc.latency_s, 2);
-      for (std::size_t v = 0; v < plan.size(); ++v) {
-        const double e =
-            pointing_error(display(r.calibration, attitude_at(plan[v], r.calibration.latency_s),
-                                   *plan[v].encoder),
-                           poses[v].target_n)
-                .total_deg;
-        s2 += e * e, ++n;
+    double mc[2], ml[2];
+    for (int variant = 0; variant < 2; ++variant) {
+      double s2 = 0, l2 = 0;
+      std::size_t n = 0;
+      for (int k = 0; k < seeds; ++k) {
+        std::mt19937_64 rng(100 + static_cast<unsigned>(k));
+        FineOptions fo;
+        fo.noise = tc.noise;
+        if (variant == 0) fo.robust = false, fo.estimate_noise = false;
+        const FineResult r = fine_calibrate(simulate_track(truth, tc, rng), fo);
+        l2 += std::pow(r.calibration.latency_s - tc.latency_s, 2);
+        for (std::size_t v = 0; v < plan.size(); ++v) {
+          const double e =
+              pointing_error(display(r.calibration, attitude_at(plan[v], r.calibration.latency_s),
+                                     *plan[v].encoder),
+                             poses[v].target_n)
+                  .total_deg;
+          s2 += e * e, ++n;
+        }
       }
+      mc[variant] = std::sqrt(s2 / static_cast<double>(n)), ml[variant] = std::sqrt(l2 / seeds);
     }
-    const double mc = std::sqrt(s2 / static_cast<double>(n)), ml = std::sqrt(l2 / seeds);
+    // The first-order latency model's own error (½ × attitude acceleration
+    // × latency²): a bias of every fit, which no covariance includes.
+    double b2 = 0;
+    for (std::size_t v = 0; v < plan.size(); ++v)
+      b2 += std::pow(pointing_error(display(truth, attitude_at(plan[v], truth.latency_s),
+                                            *plan[v].encoder),
+                                    poses[v].target_n)
+                         .total_deg,
+                     2);
+    const double bias = std::sqrt(b2 / static_cast<double>(plan.size()));
+    const double pp = p.predicted_pointing_sigma_deg;
     const double pl = p.parameters.find("latency_s")->sigma;
-    fmt::print("{:<48} {:>12.6f} {:>12} {:>7} {:>12.6f} {:>7.3f}\n",
-               "track 120 s at 4 Hz, latency fitted", p.predicted_pointing_sigma_deg, "-", "-", mc,
-               mc / p.predicted_pointing_sigma_deg);
-    fmt::print("    latency sigma: predicted {:.6f} s, Monte Carlo {:.6f} s, ratio {:.3f}\n", pl, ml,
-               ml / pl);
+    fmt::print("{:<48} {:>12.6f} {:>12.6f} {:>7.3f} {:>12.6f} {:>7.3f}\n",
+               "track 120 s at 4 Hz, latency fitted", pp, mc[0], mc[0] / pp, mc[1], mc[1] / pp);
+    fmt::print("    latency sigma: predicted {:.6f} s, Monte Carlo given {:.6f} s ({:.3f}), "
+               "default {:.6f} s ({:.3f})\n",
+               pl, ml[0], ml[0] / pl, ml[1], ml[1] / pl);
+    fmt::print("    the truth's own error (latency model, second order): {:.6f} deg; "
+               "sqrt(predicted^2 + that^2) = {:.6f} deg, ratio to MC default {:.3f}\n",
+               bias, std::hypot(pp, bias), mc[1] / std::hypot(pp, bias));
   }
 
   // Chosen against random 6-stop plans from the same 72 candidates: those
