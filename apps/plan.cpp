@@ -1,5 +1,7 @@
 // tcal plan: before driving out, the calibration error a campaign will give
 // (SPEC 5.4, docs/plan.md), and which stops to drive.
+#include "tcal/plan.hpp"
+
 #include <fmt/format.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,7 +20,6 @@
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
-#include "tcal/plan.hpp"
 #include "tcal/pointing.hpp"
 
 namespace tcal::cli {
@@ -66,7 +67,8 @@ std::string render_png(const json& data) {
     dup2(out[1], 1);
     close(out[0]);
     close(out[1]);
-    execl("/usr/bin/python3", "python3", "-c", kPlotScript, arg.c_str(), static_cast<char*>(nullptr));
+    execl("/usr/bin/python3", "python3", "-c", kPlotScript, arg.c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   close(out[1]);
@@ -85,8 +87,9 @@ std::string render_png(const json& data) {
   }
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || png.size() < 8 ||
       png.compare(1, 3, "PNG") != 0)
-    throw Error("--png: /usr/bin/python3 with python3-matplotlib (scripts/setup) did not draw "
-                "the figure");
+    throw Error(
+        "--png: /usr/bin/python3 with python3-matplotlib (scripts/setup) did not draw "
+        "the figure");
   return png;
 }
 
@@ -103,8 +106,9 @@ std::array<bool, kMountTermCount> terms_from(const std::string& text, const Camp
   TermSelection sel = TermSelection::none;
   parse_term_selection(text, sel, t, "--terms");
   if (sel == TermSelection::automatic)
-    throw InputError("--terms: 'auto' is chosen by the data, which a plan does not have; give "
-                     "truth, physical, none, all or a list");
+    throw InputError(
+        "--terms: 'auto' is chosen by the data, which a plan does not have; give "
+        "truth, physical, none, all or a list");
   if (sel == TermSelection::all) t.fill(true);
   if (sel == TermSelection::none) t.fill(false);
   return t;
@@ -147,16 +151,17 @@ void write_plan(std::ostream& os, const std::vector<Sighting>& cal,
   CsvWriter w(os);
   std::vector<std::string> header{"id", "role"};
   if (order) header.push_back("order");
-  header.insert(header.end(), {"ins_heading_deg", "ins_pitch_deg", "ins_roll_deg",
-                               "vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",
-                               "target_lat_deg", "target_lon_deg", "target_h_m", "target_az_deg",
-                               "target_el_deg"});
+  header.insert(header.end(),
+                {"ins_heading_deg", "ins_pitch_deg", "ins_roll_deg", "vehicle_lat_deg",
+                 "vehicle_lon_deg", "vehicle_h_m", "target_lat_deg", "target_lon_deg", "target_h_m",
+                 "target_az_deg", "target_el_deg"});
   w.write_row(header);
   auto row = [&](const Sighting& s, const char* role, std::size_t r) {
     std::vector<std::string> f{s.id, role};
     if (order) f.push_back(r ? std::to_string(r) : "");
-    f.insert(f.end(), {format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
-                       format_fixed(s.attitude.roll_deg, 6)});
+    f.insert(f.end(),
+             {format_fixed(s.attitude.heading_deg, 6), format_fixed(s.attitude.pitch_deg, 6),
+              format_fixed(s.attitude.roll_deg, 6)});
     const auto pos = [&](const std::optional<GeodeticPosition>& p) {
       if (!p) return std::vector<std::string>{"", "", ""};
       return std::vector<std::string>{format_fixed(p->lat_deg, 9), format_fixed(p->lon_deg, 9),
@@ -176,7 +181,9 @@ void write_plan(std::ostream& os, const std::vector<Sighting>& cal,
   for (const auto& s : ver) row(s, "verification", 0);
 }
 
-json sigma_json(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json sigma_json(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
 
 }  // namespace
 
@@ -236,8 +243,8 @@ void register_plan(CLI::App& app, Action& action) {
           for (std::size_t k = 0; k < cal.size(); ++k) cal[k].id = "c" + std::to_string(k + 1);
         }
         if (static_cast<std::size_t>(*o->choose) > cal.size())
-          throw InputError(fmt::format("--choose: {} stops from {} candidates", *o->choose,
-                                       cal.size()));
+          throw InputError(
+              fmt::format("--choose: {} stops from {} candidates", *o->choose, cal.size()));
       }
       PlanOptions po;
       po.terms = terms_from(o->terms, cfg, cal);
@@ -245,8 +252,8 @@ void register_plan(CLI::App& app, Action& action) {
       std::optional<PlanChoice> choice;
       std::vector<Sighting> chosen = cal;
       if (o->choose) {
-        choice = choose_stops(cal, ver, cfg.truth, cfg.noise, po,
-                              static_cast<std::size_t>(*o->choose));
+        choice =
+            choose_stops(cal, ver, cfg.truth, cfg.noise, po, static_cast<std::size_t>(*o->choose));
         chosen.clear();
         for (std::size_t k : choice->order) chosen.push_back(cal[k]);
       }
@@ -280,9 +287,8 @@ void register_plan(CLI::App& app, Action& action) {
         j["predicted_after_each_stop"] = after;
         j["chosen"] = ids;
         j["candidates"] = cal.size();
-        j["predicted_pointing_sigma_deg_all"] =
-            sigma_json(predict_calibration(cal, ver, cfg.truth, cfg.noise, po)
-                           .predicted_pointing_sigma_deg);
+        j["predicted_pointing_sigma_deg_all"] = sigma_json(
+            predict_calibration(cal, ver, cfg.truth, cfg.noise, po).predicted_pointing_sigma_deg);
       }
 
       // Everything computed: now the files, all or nothing.
@@ -327,10 +333,9 @@ void register_plan(CLI::App& app, Action& action) {
         out << "order  id  heading_deg  pitch_deg  roll_deg  target_az_deg  predicted_deg\n";
         for (std::size_t k = 0; k < chosen.size(); ++k) {
           const double v = choice->predicted_after_each_stop_deg[k];
-          out << fmt::format("{:>5}  {}  {:.1f}  {:.2f}  {:.2f}  {:.2f}  {}\n", k + 1,
-                             chosen[k].id, chosen[k].attitude.heading_deg,
-                             chosen[k].attitude.pitch_deg, chosen[k].attitude.roll_deg,
-                             chosen[k].target_n->az_deg,
+          out << fmt::format("{:>5}  {}  {:.1f}  {:.2f}  {:.2f}  {:.2f}  {}\n", k + 1, chosen[k].id,
+                             chosen[k].attitude.heading_deg, chosen[k].attitude.pitch_deg,
+                             chosen[k].attitude.roll_deg, chosen[k].target_n->az_deg,
                              std::isfinite(v) ? fmt::format("{:.6f}", v) : "undetermined");
         }
       }

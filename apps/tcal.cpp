@@ -13,11 +13,11 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tcal ") + tcal::kVersion);
   app.require_subcommand(1);
   tcal::cli::Action action;
-  for (auto reg : {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
-                   tcal::cli::register_display, tcal::cli::register_target,
-                   tcal::cli::register_verify, tcal::cli::register_simulate,
-                   tcal::cli::register_study, tcal::cli::register_sightings,
-                   tcal::cli::register_report, tcal::cli::register_plan})
+  for (auto reg :
+       {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
+        tcal::cli::register_display, tcal::cli::register_target, tcal::cli::register_verify,
+        tcal::cli::register_simulate, tcal::cli::register_study, tcal::cli::register_sightings,
+        tcal::cli::register_report, tcal::cli::register_plan})
     reg(app, action);
   try {
     app.parse(argc, argv);

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "tcal/angle.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
@@ -32,7 +33,6 @@
 #include "tcal/pointing.hpp"
 #include "tcal/rotation.hpp"
 #include "tcal/simulate.hpp"
-#include "tcal/angle.hpp"
 
 using namespace tcal;
 using json = nlohmann::json;
@@ -92,7 +92,8 @@ double median(std::vector<double> v) {
 PlanOptions options_for(const CampaignConfig& cfg) {
   PlanOptions po;
   for (int t = 0; t < kMountTermCount; ++t)
-    po.terms[static_cast<std::size_t>(t)] = cfg.truth.mount.term_rad[static_cast<std::size_t>(t)] != 0;
+    po.terms[static_cast<std::size_t>(t)] =
+        cfg.truth.mount.term_rad[static_cast<std::size_t>(t)] != 0;
   po.lever_arm_i_m = cfg.truth.lever_arm_i_m;
   return po;
 }
@@ -129,17 +130,21 @@ std::vector<Case> builtin_cases() {
   c.push_back({"bundled (examples/campaign, IE)",
                read_campaign_config(std::string("examples/campaign/config.json"))});
   // Axis errors with targets spread in elevation (IE, CA, NPAE separable).
-  c.push_back({"axis terms IE CA NPAE, targets to 30 deg", campaign_config_from_json(json::parse(R"({
+  c.push_back(
+      {"axis terms IE CA NPAE, targets to 30 deg", campaign_config_from_json(json::parse(R"({
     "seed": 7, "truth": {"mount": {"IE_deg": 0.02, "CA_deg": -0.015, "NPAE_deg": 0.01}},
     "targets": [{"az_deg": 30, "range_m": 8000, "dh_m": 0}, {"az_deg": 150, "range_m": 3000, "dh_m": 1700},
                 {"az_deg": 260, "range_m": 5000, "dh_m": 900}],
-    "sightings": 24, "tilt_deg": 4})"), "axis")});
+    "sightings": 24, "tilt_deg": 4})"),
+                                                                             "axis")});
   // Near targets with a known lever arm, larger INS noise.
-  c.push_back({"near targets 400-900 m, lever arm, INS 0.05 deg", campaign_config_from_json(json::parse(R"({
+  c.push_back(
+      {"near targets 400-900 m, lever arm, INS 0.05 deg", campaign_config_from_json(json::parse(R"({
     "seed": 11, "truth": {"alpha_deg": 3.0, "beta_deg": -0.4, "gamma_deg": 0.7, "lever_arm_i_m": [0.3, -0.5, 1.2]},
     "noise": {"heading_deg": 0.05, "pitch_deg": 0.01, "roll_deg": 0.01, "position_m": 0.5},
     "targets": [{"az_deg": 10, "range_m": 400, "dh_m": 30}, {"az_deg": 200, "range_m": 900, "dh_m": 5}],
-    "sightings": 16, "vehicle_move_m": 50})"), "near")});
+    "sightings": 16, "vehicle_move_m": 50})"),
+                                                                                    "near")});
   // A night on stars, elevation index and collimation.
   c.push_back({"stars, IE CA", campaign_config_from_json(json::parse(R"({
     "seed": 5, "truth": {"mount": {"IE_deg": -0.01, "CA_deg": 0.02}},
@@ -147,7 +152,8 @@ std::vector<Case> builtin_cases() {
     "stars": [{"ra_deg": 101.287, "dec_deg": -16.716}, {"ra_deg": 279.235, "dec_deg": 38.784},
               {"ra_deg": 213.915, "dec_deg": 19.182}, {"ra_deg": 37.955, "dec_deg": 89.264},
               {"ra_deg": 88.793, "dec_deg": 7.407}, {"ra_deg": 310.358, "dec_deg": 45.280}],
-    "sightings": 18, "tilt_deg": 1})"), "stars")});
+    "sightings": 18, "tilt_deg": 1})"),
+                                                         "stars")});
   return c;
 }
 
@@ -157,20 +163,23 @@ int main(int argc, char** argv) {
   const int seeds = argc > 1 ? std::atoi(argv[1]) : 200;
   const int random_plans = argc > 2 ? std::atoi(argv[2]) : 40;
   std::vector<Case> cases;
-  for (int a = 3; a < argc; ++a) cases.push_back({argv[a], read_campaign_config(std::string(argv[a]))});
+  for (int a = 3; a < argc; ++a)
+    cases.push_back({argv[a], read_campaign_config(std::string(argv[a]))});
   if (cases.empty()) cases = builtin_cases();
 
-  fmt::print("Predicted vs Monte Carlo calibration error ({} noisy campaigns of each plan)\n", seeds);
+  fmt::print("Predicted vs Monte Carlo calibration error ({} noisy campaigns of each plan)\n",
+             seeds);
   fmt::print("{:<48} {:>12} {:>12} {:>7} {:>12} {:>7}\n", "plan", "predicted°", "MC given°",
              "ratio", "MC default°", "ratio");
   for (const Case& c : cases) {
     const Campaign q = simulate_campaign(quiet(c.cfg), c.cfg.seed);
     const PlanOptions po = options_for(c.cfg);
-    const PlanPrediction p =
-        predict_calibration(q.calibration.sightings, q.verification.sightings, c.cfg.truth,
-                            c.cfg.noise, po);
-    const double given = rms(monte_carlo(c.cfg, q.calibration.stops, q.verification, po, seeds, 1000, false));
-    const double dflt = rms(monte_carlo(c.cfg, q.calibration.stops, q.verification, po, seeds, 1000, true));
+    const PlanPrediction p = predict_calibration(q.calibration.sightings, q.verification.sightings,
+                                                 c.cfg.truth, c.cfg.noise, po);
+    const double given =
+        rms(monte_carlo(c.cfg, q.calibration.stops, q.verification, po, seeds, 1000, false));
+    const double dflt =
+        rms(monte_carlo(c.cfg, q.calibration.stops, q.verification, po, seeds, 1000, true));
     fmt::print("{:<48} {:>12.6f} {:>12.6f} {:>7.3f} {:>12.6f} {:>7.3f}\n", c.name,
                p.predicted_pointing_sigma_deg, given, given / p.predicted_pointing_sigma_deg, dflt,
                dflt / p.predicted_pointing_sigma_deg);
@@ -219,22 +228,24 @@ int main(int argc, char** argv) {
     // × latency²): a bias of every fit, which no covariance includes.
     double b2 = 0;
     for (std::size_t v = 0; v < plan.size(); ++v)
-      b2 += std::pow(pointing_error(display(truth, attitude_at(plan[v], truth.latency_s),
-                                            *plan[v].encoder),
-                                    poses[v].target_n)
-                         .total_deg,
-                     2);
+      b2 += std::pow(
+          pointing_error(display(truth, attitude_at(plan[v], truth.latency_s), *plan[v].encoder),
+                         poses[v].target_n)
+              .total_deg,
+          2);
     const double bias = std::sqrt(b2 / static_cast<double>(plan.size()));
     const double pp = p.predicted_pointing_sigma_deg;
     const double pl = p.parameters.find("latency_s")->sigma;
     fmt::print("{:<48} {:>12.6f} {:>12.6f} {:>7.3f} {:>12.6f} {:>7.3f}\n",
                "track 120 s at 4 Hz, latency fitted", pp, mc[0], mc[0] / pp, mc[1], mc[1] / pp);
-    fmt::print("    latency sigma: predicted {:.6f} s, Monte Carlo given {:.6f} s ({:.3f}), "
-               "default {:.6f} s ({:.3f})\n",
-               pl, ml[0], ml[0] / pl, ml[1], ml[1] / pl);
-    fmt::print("    the truth's own error (latency model, second order): {:.6f} deg; "
-               "sqrt(predicted^2 + that^2) = {:.6f} deg, ratio to MC default {:.3f}\n",
-               bias, std::hypot(pp, bias), mc[1] / std::hypot(pp, bias));
+    fmt::print(
+        "    latency sigma: predicted {:.6f} s, Monte Carlo given {:.6f} s ({:.3f}), "
+        "default {:.6f} s ({:.3f})\n",
+        pl, ml[0], ml[0] / pl, ml[1], ml[1] / pl);
+    fmt::print(
+        "    the truth's own error (latency model, second order): {:.6f} deg; "
+        "sqrt(predicted^2 + that^2) = {:.6f} deg, ratio to MC default {:.3f}\n",
+        bias, std::hypot(pp, bias), mc[1] / std::hypot(pp, bias));
   }
 
   // Chosen against random 6-stop plans from the same 72 candidates: those
@@ -247,8 +258,9 @@ int main(int argc, char** argv) {
   const PlanOptions po = options_for(cfg);
   const SimulatedDrive ranges = simulate_campaign(wide, cfg.seed).calibration;
   const SimulatedDrive road = simulate_stops(quiet(cfg), road_stops(cfg, 4), 1, "c");
-  for (const auto& [what, cand] : {std::pair<const char*, const SimulatedDrive*>{"the config's ranges", &ranges},
-                                   {"a road (60 stops heading 20-50 deg, 12 turnouts)", &road}}) {
+  for (const auto& [what, cand] :
+       {std::pair<const char*, const SimulatedDrive*>{"the config's ranges", &ranges},
+        {"a road (60 stops heading 20-50 deg, 12 turnouts)", &road}}) {
     const PlanChoice ch =
         choose_stops(cand->sightings, q.verification.sightings, cfg.truth, cfg.noise, po, 6);
     std::vector<CampaignStop> chosen;
@@ -276,9 +288,10 @@ int main(int argc, char** argv) {
     fmt::print("\npredicted after each stop (deg):");
     for (double v : ch.predicted_after_each_stop_deg) fmt::print(" {:.5f}", v);
     const double mc = median(mc_chosen), mr = median(mc_random);
-    fmt::print("\nmedian calibration error: chosen {:.6f} deg ({} campaigns), random {:.6f} deg "
-               "({} plans x {} campaigns, {} refused); random / chosen = {:.2f}\n",
-               mc, mc_chosen.size(), mr, random_plans, per_plan, refused, mr / mc);
+    fmt::print(
+        "\nmedian calibration error: chosen {:.6f} deg ({} campaigns), random {:.6f} deg "
+        "({} plans x {} campaigns, {} refused); random / chosen = {:.2f}\n",
+        mc, mc_chosen.size(), mr, random_plans, per_plan, refused, mr / mc);
   }
   return 0;
 }

@@ -44,9 +44,9 @@ void measure_stop(const CampaignConfig& cfg, const CampaignStop& stop,
   ObservingConditions sky;
   const Star* star = cfg.stars.empty() ? nullptr : &cfg.stars.at(stop.target);
   if (!star) {
-    pose.target_n = target_angles_from_centre(stop.vehicle, pose.attitude, lever,
-                                              targets.at(stop.target))
-                        .azel();
+    pose.target_n =
+        target_angles_from_centre(stop.vehicle, pose.attitude, lever, targets.at(stop.target))
+            .azel();
   } else {
     sky.utc = {std::floor(stop.jd - 0.5) + 0.5, stop.jd - (std::floor(stop.jd - 0.5) + 0.5)};
     sky.site = stop.vehicle;

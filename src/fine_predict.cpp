@@ -105,7 +105,9 @@ std::vector<Eigen::VectorXd> null_directions(const Eigen::MatrixXd& F, Eigen::Ve
 
 /// The weak prior information of choose_stops(): (1 rad)⁻² or (1 s)⁻² per
 /// parameter, internal units.
-Eigen::MatrixXd weak_prior(int u) { return Eigen::MatrixXd::Identity(u, u); }
+Eigen::MatrixXd weak_prior(int u) {
+  return Eigen::MatrixXd::Identity(u, u);
+}
 
 }  // namespace
 
@@ -133,7 +135,8 @@ PlanPrediction predict_calibration(const std::vector<Sighting>& planned,
   for (const auto& v : nulls) {
     std::string who;
     for (int i = 0; i < u; ++i)
-      if (std::abs(v[i]) > 0.2) who += (who.empty() ? "" : ", ") + names[static_cast<std::size_t>(i)].name;
+      if (std::abs(v[i]) > 0.2)
+        who += (who.empty() ? "" : ", ") + names[static_cast<std::size_t>(i)].name;
     out.warnings.push_back("rank deficient: the plan does not determine a combination of " + who);
   }
   out.determined = nulls.empty();
@@ -142,8 +145,8 @@ PlanPrediction predict_calibration(const std::vector<Sighting>& planned,
     // Inverse through the unit-diagonal scaling: the raw information mixes
     // rad⁻² and s⁻² and would lose digits.
     const Eigen::MatrixXd Fs = scale.asDiagonal() * F * scale.asDiagonal();
-    cov = scale.asDiagonal() * Fs.ldlt().solve(Eigen::MatrixXd::Identity(u, u)) *
-          scale.asDiagonal();
+    cov =
+        scale.asDiagonal() * Fs.ldlt().solve(Eigen::MatrixXd::Identity(u, u)) * scale.asDiagonal();
     cov = 0.5 * (cov + cov.transpose());
   }
   out.parameters = fine_detail::parameter_set(l.p, l.fitted, cov, l.rates, false);
@@ -216,8 +219,9 @@ std::array<bool, kMountTermCount> physical_terms_supported(const std::vector<Sig
     if (d.family != TermFamily::physical) continue;
     bool taken = false;  // another law of the same mechanism already in
     for (int v = 0; v < t; ++v)
-      taken = taken || (out[static_cast<std::size_t>(v)] && *d.mechanism &&
-                        std::string(d.mechanism) == kMountTermTable[static_cast<std::size_t>(v)].mechanism);
+      taken = taken ||
+              (out[static_cast<std::size_t>(v)] && *d.mechanism &&
+               std::string(d.mechanism) == kMountTermTable[static_cast<std::size_t>(v)].mechanism);
     if (!taken && fine_detail::term_supported(obs, static_cast<MountTerm>(t)))
       out[static_cast<std::size_t>(t)] = true;
   }

@@ -142,11 +142,11 @@ TEST(Plan, ScalesWithTheNoise) {
   const CampaignConfig cfg = bundled();
   const Campaign q = simulate_campaign(quiet(cfg), cfg.seed);
   const PlanOptions po = options_for(cfg);
-  const double a = predict_calibration(q.calibration.sightings, q.verification.sightings,
-                                       cfg.truth, cfg.noise, po)
+  const double a = predict_calibration(q.calibration.sightings, q.verification.sightings, cfg.truth,
+                                       cfg.noise, po)
                        .predicted_pointing_sigma_deg;
-  const double b = predict_calibration(q.calibration.sightings, q.verification.sightings,
-                                       cfg.truth, cfg.noise.scaled(2, 2), po)
+  const double b = predict_calibration(q.calibration.sightings, q.verification.sightings, cfg.truth,
+                                       cfg.noise.scaled(2, 2), po)
                        .predicted_pointing_sigma_deg;
   EXPECT_NEAR(b / a, 2.0, 1e-6);
 }
@@ -163,10 +163,13 @@ TEST(Plan, AgreesWithMonteCarloOnTheBundledCampaign) {
   const PlanPrediction p = predict_calibration(q.calibration.sightings, q.verification.sightings,
                                                cfg.truth, cfg.noise, po);
   ASSERT_TRUE(p.determined);
-  EXPECT_EQ(p.parameters.fitted_names(), (std::vector<std::string>{"rot_x", "rot_y", "rot_z", "IE"}));
+  EXPECT_EQ(p.parameters.fitted_names(),
+            (std::vector<std::string>{"rot_x", "rot_y", "rot_z", "IE"}));
   const double mc = monte_carlo(cfg, q.calibration.stops, q.verification, po, 60, 100);
-  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75) << mc << " vs " << p.predicted_pointing_sigma_deg;
-  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25) << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
 }
 
 TEST(Plan, AgreesWithMonteCarloWithAxisTerms) {
@@ -178,8 +181,10 @@ TEST(Plan, AgreesWithMonteCarloWithAxisTerms) {
   ASSERT_TRUE(p.determined);
   EXPECT_EQ(p.parameters.fitted().size(), 6u);
   const double mc = monte_carlo(cfg, q.calibration.stops, q.verification, po, 40, 200);
-  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75) << mc << " vs " << p.predicted_pointing_sigma_deg;
-  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25) << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
 }
 
 TEST(Plan, WarnsOfWhatThePlanCannotDetermine) {
@@ -195,9 +200,8 @@ TEST(Plan, WarnsOfWhatThePlanCannotDetermine) {
     named = named || (w.find("IE") != std::string::npos && w.find("TF") != std::string::npos);
   EXPECT_TRUE(named);
   // One stop: two directions are needed for a rotation.
-  const PlanPrediction one = predict_calibration({q.calibration.sightings[0]},
-                                                 q.verification.sightings, cfg.truth, cfg.noise,
-                                                 PlanOptions{});
+  const PlanPrediction one = predict_calibration(
+      {q.calibration.sightings[0]}, q.verification.sightings, cfg.truth, cfg.noise, PlanOptions{});
   EXPECT_FALSE(one.determined);
   EXPECT_TRUE(std::isinf(one.predicted_pointing_sigma_deg));
   EXPECT_FALSE(one.warnings.empty());
@@ -232,9 +236,8 @@ TEST(Plan, ChosenStopsBeatRandomOnes) {
     std::shuffle(idx.begin(), idx.end(), rng);
     std::vector<Sighting> pick;
     for (int k = 0; k < 6; ++k) pick.push_back(cand.sightings[idx[static_cast<std::size_t>(k)]]);
-    random.push_back(
-        predict_calibration(pick, q.verification.sightings, cfg.truth, cfg.noise, po)
-            .predicted_pointing_sigma_deg);
+    random.push_back(predict_calibration(pick, q.verification.sightings, cfg.truth, cfg.noise, po)
+                         .predicted_pointing_sigma_deg);
   }
   std::sort(random.begin(), random.end());
   EXPECT_LT(1.5 * last, random[random.size() / 2]) << last << " vs " << random[random.size() / 2];
@@ -256,16 +259,17 @@ TEST(Plan, QuietStopsAreTheTruth) {
   ASSERT_EQ(q.verification.stops.size(), q.verification.sightings.size());
   for (std::size_t v = 0; v < q.verification.sightings.size(); ++v) {
     const Sighting& s = q.verification.sightings[v];
-    EXPECT_LT(pointing_error(display(cfg.truth, s.attitude, *s.encoder), q.verification.true_targets[v])
-                  .total_deg,
-              1e-8);
+    EXPECT_LT(
+        pointing_error(display(cfg.truth, s.attitude, *s.encoder), q.verification.true_targets[v])
+            .total_deg,
+        1e-8);
   }
   // simulate_stops measures the stops again: same geometry, fresh noise.
   const SimulatedDrive d = simulate_stops(cfg, q.calibration.stops, 5);
   ASSERT_EQ(d.sightings.size(), q.calibration.sightings.size());
   for (std::size_t k = 0; k < d.sightings.size(); ++k) {
-    EXPECT_NEAR(d.sightings[k].attitude.heading_deg, q.calibration.sightings[k].attitude.heading_deg,
-                0.2);
+    EXPECT_NEAR(d.sightings[k].attitude.heading_deg,
+                q.calibration.sightings[k].attitude.heading_deg, 0.2);
     EXPECT_NEAR(d.true_targets[k].az_deg, q.calibration.true_targets[k].az_deg, 1e-9);
   }
   CampaignStop bad = q.calibration.stops[0];
@@ -297,7 +301,8 @@ TEST(Plan, PredictsTheLatencyOfATrack) {
   const double sigma_latency = p.parameters.find("latency_s")->sigma;
   PlanOptions no_latency = po;
   no_latency.latency = false;
-  EXPECT_FALSE(predict_calibration(plan, plan, truth, tc.noise, no_latency).parameters.index("latency_s"));
+  EXPECT_FALSE(
+      predict_calibration(plan, plan, truth, tc.noise, no_latency).parameters.index("latency_s"));
   double s2 = 0, l2 = 0;
   std::size_t n = 0;
   const int seeds = 30;
@@ -310,8 +315,8 @@ TEST(Plan, PredictsTheLatencyOfATrack) {
     l2 += std::pow(r.calibration.latency_s - tc.latency_s, 2);
     for (std::size_t v = 0; v < plan.size(); ++v) {
       const Sighting& s = plan[v];
-      const double e = pointing_error(display(r.calibration, attitude_at(s, r.calibration.latency_s),
-                                              *s.encoder),
+      const double e = pointing_error(display(r.calibration,
+                                              attitude_at(s, r.calibration.latency_s), *s.encoder),
                                       poses[v].target_n)
                            .total_deg;
       s2 += e * e;
@@ -320,8 +325,10 @@ TEST(Plan, PredictsTheLatencyOfATrack) {
   }
   const double mc = std::sqrt(s2 / static_cast<double>(n));
   const double mc_latency = std::sqrt(l2 / seeds);
-  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75) << mc << " vs " << p.predicted_pointing_sigma_deg;
-  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25) << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_GT(mc / p.predicted_pointing_sigma_deg, 0.75)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
+  EXPECT_LT(mc / p.predicted_pointing_sigma_deg, 1.25)
+      << mc << " vs " << p.predicted_pointing_sigma_deg;
   EXPECT_GT(mc_latency / sigma_latency, 0.7) << mc_latency << " vs " << sigma_latency;
   EXPECT_LT(mc_latency / sigma_latency, 1.3) << mc_latency << " vs " << sigma_latency;
 }
