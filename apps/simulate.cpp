@@ -60,6 +60,7 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<std::string> logs;
     double latency_s = 0.02;
     bool exact_logs = false;
+    std::optional<std::string> plan;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -74,6 +75,9 @@ void register_simulate(CLI::App& app, Action& action) {
                   "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
                   "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
       ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_option("--plan", o->plan,
+                  "PLAN.csv of `tcal plan`: simulate its calibration stops (the chosen ones, in "
+                  "order) and its verification rows instead of the config's random stops");
   cmd->add_flag("--exact-logs", o->exact_logs,
                "with --logs: no sensor errors in the logs (default: the config's noise model, "
                "INS and tracker errors correlated in time; docs/logs.md)");
@@ -84,7 +88,15 @@ void register_simulate(CLI::App& app, Action& action) {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
-      const Campaign c = simulate_campaign(cfg, seed);
+      Campaign c = simulate_campaign(cfg, seed);
+      if (o->plan) {
+        // The plan's stops instead of the config's random ones (SPEC 5.4).
+        const auto in = open_input(*o->plan);
+        const PlanStops stops = plan_stops_from_csv(*in, *o->plan, cfg);
+        c.calibration = simulate_stops(cfg, stops.calibration, seed, "s");
+        if (!stops.verification.empty())
+          c.verification = simulate_stops(cfg, stops.verification, seed + 1, "v");
+      }
       // Never write a campaign that tcal itself would refuse: the level
       // session must fit the level's display range (coarse checks it).
       try {

@@ -1,8 +1,10 @@
 #include "tcal/campaign.hpp"
 
+#include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -10,6 +12,7 @@
 #include <sstream>
 
 #include "tcal/angle.hpp"
+#include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
@@ -295,6 +298,63 @@ CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c) {
           c.ins_pitch_deg,
           c.ins_roll_deg,
           cfg.level_encoder_el_deg};
+}
+
+PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
+                              const CampaignConfig& cfg) {
+  CsvReader r(in, source);
+  if (!cfg.stars.empty())
+    r.fail_header(CsvReader::kNoColumn,
+                  "a plan of a star campaign cannot be simulated from its rows (they give no "
+                  "target position); simulate the config itself");
+  const char* names[] = {"role",            "ins_heading_deg", "ins_pitch_deg",  "ins_roll_deg",
+                         "vehicle_lat_deg", "vehicle_lon_deg", "vehicle_h_m",    "target_lat_deg",
+                         "target_lon_deg",  "target_h_m"};
+  std::array<std::size_t, 10> col{};
+  for (std::size_t k = 0; k < col.size(); ++k) {
+    const auto c = r.find(names[k]);
+    if (!c) r.fail_header(CsvReader::kNoColumn, std::string("missing column '") + names[k] + "'");
+    col[k] = *c;
+  }
+  const auto order_col = r.find("order");
+  const std::vector<GeodeticPosition> targets = campaign_target_positions(cfg);
+  const GeographicLib::Geocentric& earth = GeographicLib::Geocentric::WGS84();
+  std::vector<std::pair<double, CampaignStop>> cal;
+  PlanStops out;
+  CsvRow row;
+  while (r.next(row)) {
+    const std::string& role = row.fields[col[0]];
+    if (role != "calibration" && role != "verification")
+      r.fail(row, col[0], "role must be 'calibration' or 'verification', got '" + role + "'");
+    CampaignStop s;
+    s.attitude = {r.number(row, col[1]), r.number(row, col[2]), r.number(row, col[3])};
+    s.vehicle = {r.number(row, col[4]), r.number(row, col[5]), r.number(row, col[6])};
+    validate_position(s.vehicle, source + ": the vehicle");
+    const GeodeticPosition t{r.number(row, col[7]), r.number(row, col[8]), r.number(row, col[9])};
+    double x = 0, y = 0, z = 0, best = std::numeric_limits<double>::infinity();
+    earth.Forward(t.lat_deg, t.lon_deg, t.h_m, x, y, z);
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      double a = 0, b = 0, c = 0;
+      earth.Forward(targets[k].lat_deg, targets[k].lon_deg, targets[k].h_m, a, b, c);
+      const double d = std::hypot(a - x, b - y, c - z);
+      if (d < best) best = d, s.target = k;
+    }
+    if (!(best <= 1.0))
+      r.fail(row, col[7], "no target of the config within 1 m of this one (nearest " +
+                              format_fixed(best, 1) + " m): the plan is of another config");
+    if (role == "verification") {
+      out.verification.push_back(s);
+    } else if (!order_col) {
+      cal.emplace_back(static_cast<double>(cal.size()), s);
+    } else if (const auto ord = r.optional_number(row, *order_col)) {
+      cal.emplace_back(*ord, s);
+    }
+  }
+  std::stable_sort(cal.begin(), cal.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (auto& [o, s] : cal) out.calibration.push_back(s);
+  if (out.calibration.empty())
+    r.fail_header(CsvReader::kNoColumn, "the plan has no calibration stop to simulate");
+  return out;
 }
 
 }  // namespace tcal

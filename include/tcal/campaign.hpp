@@ -116,6 +116,19 @@ std::vector<GeodeticPosition> campaign_target_positions(const CampaignConfig& cf
 SimulatedDrive simulate_stops(const CampaignConfig& cfg, const std::vector<CampaignStop>& stops,
                               unsigned seed, const std::string& prefix = "s");
 
+/// The stops of a plan (`tcal plan -o PLAN.csv`, SPEC 5.4) as the stops of
+/// `cfg`: its calibration rows (with an `order` column: only those with an
+/// order, in that order) and its verification rows, each row's target the
+/// config target within 1 m of its `target_lat_deg`, `target_lon_deg`,
+/// `target_h_m`. Throws tcal::InputError at file:line:column for a missing
+/// column, a bad number, an unknown role or a target the config lacks;
+/// star campaigns are refused (their plan rows carry no position).
+struct PlanStops {
+  std::vector<CampaignStop> calibration, verification;
+};
+PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
+                              const CampaignConfig& cfg);
+
 /// The campaign's level session as the input of coarse_calibrate().
 CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c);
 

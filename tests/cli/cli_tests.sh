@@ -1151,5 +1151,26 @@ case_plan_bad_input() {
   expect_err "missing.json"
 }
 
+case_simulate_follows_a_plan() {
+  # tcal plan --choose 6 → tcal simulate --plan: the six chosen stops, in
+  # their order (the first sighting at the order-1 row's heading, within
+  # the INS noise), and the plan's verification rows.
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 -o plan.csv
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan plan.csv -o sim
+  [ "$(grep -c . sim/sightings.csv)" -eq 7 ] || fail "six sightings expected"
+  [ "$(grep -c . sim/verify.csv)" -eq "$(grep -c ',verification,' plan.csv | awk '{ print $1 + 1 }')" ] ||
+    fail "the plan's verification rows"
+  local first
+  first=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    $h["order"] == 1 { print $h["ins_heading_deg"] }' plan.csv)
+  near "$(col sim/sightings.csv ins_heading_deg 1)" "$first" 0.2
+  expect_exit 0 "$TCAL" fine sim/sightings.csv -o cal.json
+  # A plan of other targets is refused at the row and column, nothing written.
+  awk -F, -v OFS=, 'NR == 2 { $10 = $10 + 0.01 } { print }' plan.csv > other.csv
+  expect_exit 2 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan other.csv -o sim2
+  expect_err "other.csv:2:82: no target of the config within 1 m"
+  [ ! -e sim2/sightings.csv ] || fail "a campaign was written"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
