@@ -139,3 +139,30 @@ TEST(Tpoint, ReproducesTpointFitOfTheMmtRun) {
   const FineResult m = fine_calibrate(masked, tpoint_like());
   expect_matches(m, read_model(kMmt / "bino_masked.mod"), 0.05, 0.3);
 }
+
+TEST(Tpoint, DefaultFindsTheOutliersAndThePhysicalTermsOfTheMmtRun) {
+  // Issue 17: without any noise figure or term list, the default fit finds
+  // the three sightings the observatory masked, fits IE, CA and TF (NPAE is
+  // not significant; the elevation harmonics are what IE and TF already
+  // explain) and reaches TPOINT's masked sky RMS within 3 %.
+  if (!std::filesystem::exists(kMmt / "bino_20200708.dat"))
+    GTEST_SKIP() << "real data absent: " << kMmt << " (../shared/external)";
+  const auto s = read_tpoint((kMmt / "bino_20200708.dat").string());
+  FineOptions o;
+  o.terms = TermSelection::automatic;
+  const FineResult r = fine_calibrate(s, o);
+  std::vector<std::string> fitted, excluded;
+  for (const auto& d : kMountTermTable)
+    if (r.terms_fitted[static_cast<int>(d.id)]) fitted.push_back(d.name);
+  for (const auto& x : r.residuals)
+    if (x.outlier) excluded.push_back(x.id);
+  EXPECT_EQ(fitted, (std::vector<std::string>{"IE", "CA", "TF"}));
+  EXPECT_EQ(excluded, (std::vector<std::string>{"3", "4", "5"}));
+  const TpointModel masked = read_model(kMmt / "bino_masked.mod");
+  EXPECT_NEAR(arcsec(r.rms_deg), masked.sky_rms_arcsec, 0.03 * masked.sky_rms_arcsec);
+  // The terms where TPOINT's masked fit has them (CA within its large σ).
+  EXPECT_NEAR(arcsec(r.calibration.mount[MountTerm::IE] * 180 / kPi), masked.terms.at("IE").first,
+              3 * masked.terms.at("IE").second);
+  EXPECT_NEAR(arcsec(r.calibration.mount[MountTerm::TF] * 180 / kPi), masked.terms.at("TF").first,
+              3 * masked.terms.at("TF").second);
+}
