@@ -2,6 +2,7 @@
 // selection by the Bayesian information criterion and significance.
 #include <fmt/format.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <string_view>
@@ -61,6 +62,20 @@ std::pair<double, std::string> worst_correlation(const Fit& x, int pos) {
 
 /// Two parameters this correlated cannot be told apart by the data.
 constexpr double kDegenerate = 0.995;
+/// A harmonic (an empirical term) whose shape the parameters already fitted
+/// explain to this multiple correlation (variance inflation 1/(1 − R²) > 25)
+/// is not added: it would trade the physical terms' values for its own
+/// rather than describe something they leave (on the MMT run, HESE against
+/// IE and TF: R = 0.998, and IE would move by 20″).
+constexpr double kShadowed = 0.98;
+
+/// Multiple correlation of parameter `pos` with all the others, from the
+/// covariance: R² = 1 − 1/(C_jj (C⁻¹)_jj).
+double multiple_correlation(const Eigen::MatrixXd& C, int pos) {
+  const Eigen::MatrixXd N = C.ldlt().solve(Eigen::MatrixXd::Identity(C.rows(), C.cols()));
+  const double vif = C(pos, pos) * N(pos, pos);
+  return vif > 1.0 ? std::sqrt(1.0 - 1.0 / vif) : 0.0;
+}
 /// A later term of the table must beat an earlier one by this much BIC to
 /// be preferred (the table lists the physically expected terms first: IE
 /// before TF, which look alike near the horizon).
@@ -107,10 +122,15 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
     const double sigma = x.cov_ok ? std::sqrt(std::max(x.cov(pos, pos), 0.0)) : INFINITY;
     const double z = z_of(x, opt, n_obs, x.p.terms[t] - opt.mount_seed.term_rad[t], sigma);
     const auto [corr, with] = x.cov_ok ? worst_correlation(x, pos) : std::pair{1.0, std::string("?")};
-    log.push_back(fmt::format("+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}, max |corr| {:.3f}{}",
-                              name, x.capped_chi2, b, z, corr,
-                              corr > kDegenerate ? " (degenerate with " + with + ": not fitted)" : ""));
-    if (corr > kDegenerate) continue;
+    const double R = x.cov_ok ? multiple_correlation(x.cov, pos) : 1.0;
+    const bool shadow = family == TermFamily::harmonic && R > kShadowed;
+    log.push_back(fmt::format(
+        "+{}: chi2 {:.2f}, BIC {:.2f}, |value|/sigma {:.1f}, max |corr| {:.3f}, R {:.4f}{}", name,
+        x.capped_chi2, b, z, corr, R,
+        corr > kDegenerate ? " (degenerate with " + with + ": not fitted)"
+        : shadow           ? " (a harmonic the fitted terms explain: not fitted)"
+                           : ""));
+    if (corr > kDegenerate || shadow) continue;
     const double bar = best.term < 0 ? best.bic : best.bic - kPreferEarlier;
     if (b < bar && z > significance_bar(family)) best = {t, std::move(x), b};
   }
