@@ -98,28 +98,6 @@ PlanOptions options_for(const CampaignConfig& cfg) {
   return po;
 }
 
-/// Stops a crew can reach on a real site: 60 along a road that runs
-/// north-east (headings 20°–50°, nearly level) and 12 at turnouts where the
-/// vehicle can face any way and stand on a ramp (tilts to 2.5°); each sights
-/// the config's targets in turn (the same as tests/test_plan.cpp).
-std::vector<CampaignStop> road_stops(const CampaignConfig& cfg, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<CampaignStop> out;
-  for (int k = 0; k < 72; ++k) {
-    CampaignStop s;
-    const bool turnout = k % 6 == 5;
-    s.vehicle = {cfg.site.lat_deg + 0.0002 * k, cfg.site.lon_deg + 0.0002 * k, cfg.site.h_m};
-    s.attitude.heading_deg = turnout ? 30.0 * (k / 6) + 10.0 * u(rng) : 35.0 + 15.0 * u(rng);
-    const double tilt = turnout ? 2.5 : 0.3;
-    s.attitude.pitch_deg = tilt * u(rng);
-    s.attitude.roll_deg = tilt * u(rng);
-    s.target = static_cast<std::size_t>(k) % cfg.targets.size();
-    out.push_back(s);
-  }
-  return out;
-}
-
 struct Case {
   std::string name;
   CampaignConfig cfg;
@@ -250,14 +228,14 @@ int main(int argc, char** argv) {
 
   // Chosen against random 6-stop plans from the same 72 candidates: those
   // of the bundled campaign's ranges (every heading, tilts to 2.5°), and the
-  // stops a road allows (road_stops()).
+  // stops a road allows (road_site_stops()).
   const CampaignConfig& cfg = cases.front().cfg;
   CampaignConfig wide = quiet(cfg);
   wide.sightings = 72;
   const Campaign q = simulate_campaign(quiet(cfg), cfg.seed);
   const PlanOptions po = options_for(cfg);
   const SimulatedDrive ranges = simulate_campaign(wide, cfg.seed).calibration;
-  const SimulatedDrive road = simulate_stops(quiet(cfg), road_stops(cfg, 4), 1, "c");
+  const SimulatedDrive road = simulate_stops(quiet(cfg), road_site_stops(cfg, 4), 1, "c");
   for (const auto& [what, cand] :
        {std::pair<const char*, const SimulatedDrive*>{"the config's ranges", &ranges},
         {"a road (60 stops heading 20-50 deg, 12 turnouts)", &road}}) {

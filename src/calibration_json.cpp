@@ -12,6 +12,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
+#include "tcal/utc_time.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/version.hpp"
 
@@ -213,15 +214,6 @@ namespace {
 
 using ordered_json = nlohmann::ordered_json;
 
-std::string utc_now() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 ordered_json matrix_json(const Eigen::MatrixXd& m, double scale) {
   ordered_json j = ordered_json::array();
   for (int r = 0; r < m.rows(); ++r) {
@@ -236,7 +228,7 @@ ordered_json provenance_json(const Provenance& p) {
   ordered_json j = {{"tool", std::string("tcal ") + kVersion}, {"command", p.command}};
   if (!p.input.empty()) j["input"] = p.input;
   if (!p.input_sha256.empty()) j["input_sha256"] = p.input_sha256;
-  j["time_utc"] = p.time_utc.empty() ? utc_now() : p.time_utc;
+  j["time_utc"] = p.time_utc.empty() ? utc_now_iso8601() : p.time_utc;
   return j;
 }
 

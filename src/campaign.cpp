@@ -300,6 +300,24 @@ CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c) {
           cfg.level_encoder_el_deg};
 }
 
+std::vector<CampaignStop> road_site_stops(const CampaignConfig& cfg, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<CampaignStop> out;
+  for (int k = 0; k < 72; ++k) {
+    CampaignStop s;
+    const bool turnout = k % 6 == 5;
+    s.vehicle = {cfg.site.lat_deg + 0.0002 * k, cfg.site.lon_deg + 0.0002 * k, cfg.site.h_m};
+    s.attitude.heading_deg = turnout ? 30.0 * (k / 6) + 10.0 * u(rng) : 35.0 + 15.0 * u(rng);
+    const double tilt = turnout ? 2.5 : 0.3;
+    s.attitude.pitch_deg = tilt * u(rng);
+    s.attitude.roll_deg = tilt * u(rng);
+    s.target = static_cast<std::size_t>(k) % cfg.targets.size();
+    out.push_back(s);
+  }
+  return out;
+}
+
 PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
                               const CampaignConfig& cfg) {
   CsvReader r(in, source);

@@ -14,6 +14,7 @@
 #include "tcal/angle.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
+#include "tcal/utc_time.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/rotation.hpp"
@@ -421,15 +422,6 @@ std::string key_value_table(const std::vector<std::pair<std::string, std::string
   return s + "</table>\n";
 }
 
-std::string now_utc() {
-  const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 std::string deg(double v, int decimals = 6) {
   return format_fixed(v, decimals);
 }
@@ -817,7 +809,7 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     if (in.residuals) rows.emplace_back("residuals file", in.residuals_source);
     if (in.verify) rows.emplace_back("verification table", in.verify_source);
     rows.emplace_back("report", std::string("tcal ") + kVersion + ", " +
-                                    (in.time_utc.empty() ? now_utc() : in.time_utc));
+                                    (in.time_utc.empty() ? utc_now_iso8601() : in.time_utc));
     body += key_value_table(rows, "provenance");
   }
 

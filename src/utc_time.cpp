@@ -2,6 +2,7 @@
 
 #include <array>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 
@@ -157,6 +158,12 @@ std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week) {
   const std::int64_t gps_ns = gps_epoch_ns + static_cast<std::int64_t>(week) * 604800 * kNsPerS +
                               std::llround(seconds_of_week * 1e9);
   return gps_ns - static_cast<std::int64_t>(gps_minus_utc_s(gps_ns)) * kNsPerS;
+}
+
+std::string utc_now_iso8601() {
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  const std::int64_t s = std::chrono::duration_cast<std::chrono::seconds>(now).count();
+  return format_iso8601_utc(s * kNsPerS, 0);
 }
 
 }  // namespace tcal

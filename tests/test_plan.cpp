@@ -77,28 +77,6 @@ CampaignConfig axis_config() {
                                    "axis");
 }
 
-/// Stops a crew can reach on a real site: 60 along a road that runs
-/// north-east (headings 20°–50°, nearly level) and 12 at turnouts where the
-/// vehicle can face any way and stand on a ramp (tilts to 2.5°); each sights
-/// the config's targets in turn.
-std::vector<CampaignStop> road_stops(const CampaignConfig& cfg, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<CampaignStop> out;
-  for (int k = 0; k < 72; ++k) {
-    CampaignStop s;
-    const bool turnout = k % 6 == 5;
-    s.vehicle = {cfg.site.lat_deg + 0.0002 * k, cfg.site.lon_deg + 0.0002 * k, cfg.site.h_m};
-    s.attitude.heading_deg = turnout ? 30.0 * (k / 6) + 10.0 * u(rng) : 35.0 + 15.0 * u(rng);
-    const double tilt = turnout ? 2.5 : 0.3;
-    s.attitude.pitch_deg = tilt * u(rng);
-    s.attitude.roll_deg = tilt * u(rng);
-    s.target = static_cast<std::size_t>(k) % cfg.targets.size();
-    out.push_back(s);
-  }
-  return out;
-}
-
 }  // namespace
 
 // Only the tracker noise (isotropic σ in the tangent plane), no terms: the
@@ -214,7 +192,7 @@ TEST(Plan, WarnsOfWhatThePlanCannotDetermine) {
 TEST(Plan, ChosenStopsBeatRandomOnes) {
   const CampaignConfig cfg = bundled();
   const Campaign q = simulate_campaign(quiet(cfg), cfg.seed);
-  const SimulatedDrive cand = simulate_stops(quiet(cfg), road_stops(cfg, 4), 1, "c");
+  const SimulatedDrive cand = simulate_stops(quiet(cfg), road_site_stops(cfg, 4), 1, "c");
   const PlanOptions po = options_for(cfg);
   const PlanChoice ch =
       choose_stops(cand.sightings, q.verification.sightings, cfg.truth, cfg.noise, po, 6);

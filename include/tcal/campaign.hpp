@@ -116,6 +116,13 @@ std::vector<GeodeticPosition> campaign_target_positions(const CampaignConfig& cf
 SimulatedDrive simulate_stops(const CampaignConfig& cfg, const std::vector<CampaignStop>& stops,
                               unsigned seed, const std::string& prefix = "s");
 
+/// Candidate stops of a typical site, for planning studies (bench_plan,
+/// test_plan): 60 along a road that runs north-east from the site (headings
+/// 20°–50°, nearly level) and 12 at turnouts where the vehicle can face any
+/// way and stand on a ramp (tilts to 2.5°); each sights the config's
+/// targets in turn. Seeded: the same seed gives the same stops.
+std::vector<CampaignStop> road_site_stops(const CampaignConfig& cfg, unsigned seed);
+
 /// The stops of a plan (`tcal plan -o PLAN.csv`, SPEC 5.4) as the stops of
 /// `cfg`: its calibration rows (with an `order` column: only those with an
 /// order, in that order) and its verification rows, each row's target the

@@ -32,6 +32,10 @@ std::optional<std::int64_t> parse_iso8601_utc(std::string_view text);
 /// after the point, rounded to that digit.
 std::string format_iso8601_utc(std::int64_t unix_ns, int decimals = 6);
 
+/// The present UTC to the whole second, `YYYY-MM-DDThh:mm:ssZ` (the time
+/// stamps of written files).
+std::string utc_now_iso8601();
+
 inline constexpr std::int64_t kNsPerS = 1'000'000'000;
 /// Nanoseconds → seconds as a double (for differences and rates).
 inline constexpr double ns_to_s(std::int64_t ns) {
