@@ -59,6 +59,8 @@ void register_simulate(CLI::App& app, Action& action) {
     std::optional<unsigned> seed;
     std::optional<std::string> logs;
     double latency_s = 0.02;
+    bool exact_logs = false;
+    std::optional<std::string> plan;
   };
   auto o = std::make_shared<Opts>();
   auto* cmd = app.add_subcommand(
@@ -73,6 +75,12 @@ void register_simulate(CLI::App& app, Action& action) {
                   "also write the raw logs of a 120 s drive (drive_ins.nmea or drive_ins.log, "
                   "drive_turntable.csv) for `tcal sightings` (docs/logs.md)")
       ->check(CLI::IsMember({"nmea", "novatel"}));
+  cmd->add_option("--plan", o->plan,
+                  "PLAN.csv of `tcal plan`: simulate its calibration stops (the chosen ones, in "
+                  "order) and its verification rows instead of the config's random stops");
+  cmd->add_flag("--exact-logs", o->exact_logs,
+               "with --logs: no sensor errors in the logs (default: the config's noise model, "
+               "INS and tracker errors correlated in time; docs/logs.md)");
   cmd->add_option("--latency", o->latency_s,
                   "with --logs: INS time minus turntable time, s (default 0.02)")
       ->check(finite_in(-1.0, 1.0));
@@ -80,7 +88,15 @@ void register_simulate(CLI::App& app, Action& action) {
     action = [o] {
       const CampaignConfig cfg = read_campaign_config(o->config);
       const unsigned seed = o->seed.value_or(cfg.seed);
-      const Campaign c = simulate_campaign(cfg, seed);
+      Campaign c = simulate_campaign(cfg, seed);
+      if (o->plan) {
+        // The plan's stops instead of the config's random ones (SPEC 5.4).
+        const auto in = open_input(*o->plan);
+        const PlanStops stops = plan_stops_from_csv(*in, *o->plan, cfg);
+        c.calibration = simulate_stops(cfg, stops.calibration, seed, "s");
+        if (!stops.verification.empty())
+          c.verification = simulate_stops(cfg, stops.verification, seed + 1, "v");
+      }
       // Never write a campaign that tcal itself would refuse: the level
       // session must fit the level's display range (coarse checks it).
       try {
@@ -121,6 +137,9 @@ void register_simulate(CLI::App& app, Action& action) {
         d.format = *o->logs == "nmea" ? InsLogFormat::nmea : InsLogFormat::novatel;
         d.latency_s = o->latency_s;
         d.seed = seed;
+        // The campaign's sensors, as a vehicle's logs carry them.
+        d.sensor_noise = !o->exact_logs;
+        d.noise = cfg.noise;
         ins_file.emplace(ins);
         tt_file.emplace(dir + "drive_turntable.csv");
         n = write_drive_logs(d, cfg.truth.T_i_t, ins_file->stream(), tt_file->stream());

@@ -73,10 +73,23 @@ CampaignConfig campaign_config_from_json(const nlohmann::json& j, const std::str
 /// The description in a JSON file, or every default when `path` is empty.
 CampaignConfig read_campaign_config(const std::optional<std::string>& path);
 
-/// One drive: measured sightings and the true target angles of each.
+/// Where and how one sighting is taken (a stop of the vehicle): the true
+/// vehicle position and INS attitude and which target is sighted.
+struct CampaignStop {
+  GeodeticPosition vehicle;
+  Attitude attitude;
+  /// Index into the config's `targets`, or into its `stars` when it has them.
+  std::size_t target = 0;
+  /// Stars only: the instant, a quasi Julian date of UTC (jd1 + jd2 of utc_time.hpp).
+  double jd = 0.0;
+};
+
+/// One drive: measured sightings and the true target angles of each, and
+/// the stops they were taken at.
 struct SimulatedDrive {
   std::vector<Sighting> sightings;
   std::vector<AzElDeg> true_targets;
+  std::vector<CampaignStop> stops;
 };
 
 struct Campaign {
@@ -90,6 +103,38 @@ struct Campaign {
 /// Simulates the campaign with `seed` (the same seed gives the same
 /// campaign, bit for bit).
 Campaign simulate_campaign(const CampaignConfig& cfg, unsigned seed);
+
+/// The geodetic positions of the config's `targets` (from the site, on the
+/// WGS84 ellipsoid).
+std::vector<GeodeticPosition> campaign_target_positions(const CampaignConfig& cfg);
+
+/// The drive of given stops (e.g. a plan, plan.hpp), measured with the
+/// campaign's truth and noise exactly as simulate_campaign() measures its
+/// own stops; sighting ids are `prefix` + 1, 2, …. With zero noise the
+/// sightings are the true values (to ~1e-9°). Throws tcal::InputError for a
+/// stop whose target is not in the config.
+SimulatedDrive simulate_stops(const CampaignConfig& cfg, const std::vector<CampaignStop>& stops,
+                              unsigned seed, const std::string& prefix = "s");
+
+/// Candidate stops of a typical site, for planning studies (bench_plan,
+/// test_plan): 60 along a road that runs north-east from the site (headings
+/// 20°–50°, nearly level) and 12 at turnouts where the vehicle can face any
+/// way and stand on a ramp (tilts to 2.5°); each sights the config's
+/// targets in turn. Seeded: the same seed gives the same stops.
+std::vector<CampaignStop> road_site_stops(const CampaignConfig& cfg, unsigned seed);
+
+/// The stops of a plan (`tcal plan -o PLAN.csv`, SPEC 5.4) as the stops of
+/// `cfg`: its calibration rows (with an `order` column: only those with an
+/// order, in that order) and its verification rows, each row's target the
+/// config target within 1 m of its `target_lat_deg`, `target_lon_deg`,
+/// `target_h_m`. Throws tcal::InputError at file:line:column for a missing
+/// column, a bad number, an unknown role or a target the config lacks;
+/// star campaigns are refused (their plan rows carry no position).
+struct PlanStops {
+  std::vector<CampaignStop> calibration, verification;
+};
+PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
+                              const CampaignConfig& cfg);
 
 /// The campaign's level session as the input of coarse_calibrate().
 CoarseInput coarse_input(const CampaignConfig& cfg, const Campaign& c);

@@ -18,6 +18,7 @@ expect_exit() {
 expect_err() { grep -qF -- "$1" err || { cat err >&2; fail "stderr lacks: $1"; }; }
 # Absolute difference check: near A B TOL
 near() { awk -v a="$1" -v b="$2" -v t="$3" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= t) }' || fail "$1 vs $2 (tol $3)"; }
+json_get() { /usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))$2)" "$1"; }
 col() { # col FILE NAME ROW -> value of column NAME in data row ROW (1-based)
   awk -F, -v name="$2" -v row="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next }
     NR == row + 1 { print $c }' "$1"
@@ -31,7 +32,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study sightings report; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings report plan; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -745,7 +746,7 @@ case_output_to_a_pipe_keeps_the_pipe() {
 case_simulated_drive_logs_through_sightings() {
   # Raw logs from the truth, without latency: the sightings' display values
   # must match the known targets to the interpolation error.
-  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0 --exact-logs
   grep -q "drive_turntable.csv (6000 rows" out || fail "turntable rows"
   expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv -o drive.csv
   expect_err "(NovAtel OEM ASCII)"
@@ -758,6 +759,29 @@ case_simulated_drive_logs_through_sightings() {
   expect_exit 0 "$TCAL" simulate -o sim2 --logs nmea
   expect_exit 0 "$TCAL" sightings --ins sim2/drive_ins.nmea --turntable sim2/drive_turntable.csv -o d2.csv
   expect_err "PASHR: bad checksum"
+}
+
+case_drive_logs_calibrate_with_their_latency() {
+  # Noisy logs of a 120 s drive with a 30 ms latency: the fine fit finds the
+  # latency from the INS rates (within a few ms) and the rotation of the
+  # truth (alpha -1.088, beta 0.186, gamma -0.051) to a few hundredths.
+  expect_exit 0 "$TCAL" simulate -o sim --logs novatel --latency 0.03
+  expect_exit 0 "$TCAL" sightings --ins sim/drive_ins.log --turntable sim/drive_turntable.csv \
+    --rate-window 0.1 -o drive.csv
+  expect_exit 0 "$TCAL" fine drive.csv --terms none -o cal.json
+  grep -q "latency_s" out || fail "no latency in the report"
+  grep -q "successive sightings share their errors" out || fail "no serial correlation in the report"
+  local lat sig
+  lat=$(json_get cal.json "['time']['latency_s']")
+  sig=$(json_get cal.json "['time']['latency_sigma_s']")
+  near "$lat" 0.03 0.005
+  awk -v s="$sig" 'BEGIN { exit !(s > 1e-4 && s < 0.005) }' || fail "latency sigma $sig"
+  near "$(json_get cal.json "['angles_deg']['alpha']")" -1.088 0.05
+  near "$(json_get cal.json "['angles_deg']['gamma']")" -0.051 0.05
+  # Fixed at 0 it is not in the file's time block, and the fit is worse.
+  expect_exit 0 "$TCAL" fine drive.csv --terms none --latency 0 -o cal0.json
+  /usr/bin/python3 -c "import json,sys; sys.exit('time' in json.load(open('cal0.json')))" ||
+    fail "time block at latency 0"
 }
 
 case_sightings_bad_logs() {
@@ -1012,6 +1036,140 @@ case_report_renders_in_chromium() {
   timeout 120 "$chromium" --headless --no-sandbox --disable-gpu --user-data-dir="$WORK/chromium" \
     --screenshot="$WORK/blank.png" --window-size=1280,4000 "file://$WORK/blank.html" 2>/dev/null
   ! /usr/bin/python3 "$TESTS/report/check_png.py" blank.png 1000 2>/dev/null || fail "blank page passed"
+}
+
+case_fine_latency_and_lever_arm_flags() {
+  # Flags of the time and lever-arm blocks: bad values are refused at the
+  # flag, a lever arm needs target positions, and the angle-target file has
+  # none.
+  local ex="$EXAMPLES"
+  expect_exit 2 "$TCAL" fine "$ex/sightings.csv" --latency 11 -o cal.json
+  expect_err "--latency"
+  expect_exit 2 "$TCAL" fine "$ex/sightings.csv" --latency nan -o cal.json
+  [ ! -e cal.json ] || fail "a calibration was written"
+  printf 'ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n' > a.csv
+  for h in 0 60 120 180 240 300; do
+    printf '%s,1,0,%s,0.5,0,0.5\n%s,-1,0,%s,10.5,0,10\n' "$h" "$((360 - h))" "$h" "$((360 - h))" >> a.csv
+  done
+  expect_exit 2 "$TCAL" fine a.csv --estimate-lever-arm -o cal.json
+  expect_err "finite range"
+  expect_exit 2 "$TCAL" fine a.csv --estimate-lever-arm --method svd -o cal.json
+  expect_err "--method ml"
+  [ ! -e cal.json ] || fail "a calibration was written"
+  # The example's positions: the arm is estimated and written with its σ.
+  expect_exit 0 "$TCAL" fine "$ex/sightings.csv" --estimate-lever-arm -o cal.json
+  json_get cal.json "['lever_arm_sigma_m']" > /dev/null || fail "no lever_arm_sigma_m"
+}
+
+case_plan_predicts_the_bundled_campaign() {
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --json -o plan.csv
+  cp out one.json
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("one.json"))
+assert d["parameters"] == ["rot_x", "rot_y", "rot_z", "IE"], d["parameters"]
+# bench_plan: 0.0078° predicted, the Monte Carlo of 200 fits agrees within 15 %.
+assert 0.005 < d["predicted_pointing_sigma_deg"] < 0.012, d
+assert all(s > 0 for s in d["sigma"]) and d["determined"]
+assert d["calibration_stops"] == 12 and d["verification_directions"] == 20
+P
+  [ "$(grep -c ',calibration,' plan.csv)" -eq 12 ] || fail "12 calibration rows"
+  [ "$(grep -c ',verification,' plan.csv)" -eq 20 ] || fail "20 verification rows"
+  # The stops are those of the simulated campaign: the truth's guidance on
+  # the plan lands on the campaign's (noisy) encoder readings.
+  expect_exit 0 "$TCAL" guide -c "$EXAMPLES/truth.json" plan.csv -o g.csv
+  for r in 1 6 12; do
+    near "$(col g.csv command_az_deg "$r")" "$(col "$EXAMPLES/sightings.csv" encoder_az_deg "$r")" 0.1
+    near "$(col g.csv command_el_deg "$r")" "$(col "$EXAMPLES/sightings.csv" encoder_el_deg "$r")" 0.05
+    near "$(col plan.csv ins_heading_deg "$r")" "$(col "$EXAMPLES/sightings.csv" ins_heading_deg "$r")" 0.1
+  done
+  # Twice the noise, twice the predicted error.
+  sed 's/"heading_deg": 0.02, "pitch_deg": 0.005, "roll_deg": 0.005, "tracking_deg": 0.003,/"heading_deg": 0.04, "pitch_deg": 0.01, "roll_deg": 0.01, "tracking_deg": 0.006,/; s/"encoder_deg": 0.001, "position_m": 1.0/"encoder_deg": 0.002, "position_m": 2.0/' \
+    "$EXAMPLES/config.json" > twice.json
+  cmp -s twice.json "$EXAMPLES/config.json" && fail "the noise was not doubled"
+  expect_exit 0 "$TCAL" plan --config twice.json --json
+  /usr/bin/python3 -c 'import json,sys; a=json.load(open("one.json"))["predicted_pointing_sigma_deg"]; b=json.load(open("out"))["predicted_pointing_sigma_deg"]; sys.exit(abs(b/a-2)>1e-6)' || fail "noise x2"
+  # Terms the geometry cannot separate are named.
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --terms IE,TF
+  grep -q "warning: IE and TF correlated" out || fail "IE/TF degeneracy"
+}
+
+case_plan_chooses_stops() {
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 --json -o plan.csv --png fig.png
+  [ "$(head -c 8 fig.png | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "not a PNG"
+  /usr/bin/python3 - <<'P'
+import csv, json
+d = json.load(open("out"))
+a = d["predicted_after_each_stop"]
+assert len(a) == 6 and a[0] is None and all(x is not None for x in a[2:]), a
+assert all(a[k] <= a[k - 1] for k in range(3, 6)), a
+assert a[-1] == d["predicted_pointing_sigma_deg"]
+rows = list(csv.DictReader(open("plan.csv")))
+cal = [r for r in rows if r["role"] == "calibration"]
+assert len(cal) == 72 and sum(r["role"] == "verification" for r in rows) == 20
+order = sorted((int(r["order"]), r["id"]) for r in cal if r["order"])
+assert [o for o, _ in order] == [1, 2, 3, 4, 5, 6], order
+assert [i for _, i in order] == d["chosen"], (order, d["chosen"])
+P
+  # The plan's own rows as candidates give the same choice.
+  cut -d, -f1,2,4- plan.csv > cand.csv
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 --candidates cand.csv --json
+  /usr/bin/python3 -c 'import json,sys; d=json.load(open("out")); sys.exit(d["candidates"] != 72)' || fail "candidates"
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 3
+  grep -q "^    3  c" out || fail "driving order table"
+}
+
+case_plan_bad_input() {
+  echo keep > plan.csv
+  printf '{"seed": 1,\n "sightngs": 3}\n' > typo.json
+  expect_exit 2 "$TCAL" plan --config typo.json -o plan.csv
+  expect_err "typo.json:2:2: unknown key 'sightngs' (did you mean 'sightings'?)"
+  printf '{"seed": 1,\n  ]' > broken.json
+  expect_exit 2 "$TCAL" plan --config broken.json -o plan.csv
+  expect_err "broken.json:2:3: malformed JSON"
+  [ "$(cat plan.csv)" = keep ] || fail "existing output changed"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 0
+  expect_err "--choose"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 100 -o new.csv --png new.png
+  expect_err "--choose: 100 stops from 72 candidates"
+  [ ! -e new.csv ] && [ ! -e new.png ] || fail "output left behind"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --terms auto
+  expect_err "--terms: 'auto'"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --terms XYZ
+  expect_err "--terms"
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --png f.png
+  expect_err "--png needs --choose"
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\na,10,0,0,20,1\nb,100,0,abc,30,2\n' > cand.csv
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 1 --candidates cand.csv -o new.csv
+  expect_err "cand.csv:3:"
+  expect_err "'abc' is not a number"
+  printf 'id,role,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\na,drive,10,0,0,20,1\n' > role.csv
+  expect_exit 2 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 1 --candidates role.csv
+  expect_err "role.csv:2:3: role 'drive'"
+  [ ! -e new.csv ] || fail "output left behind"
+  expect_exit 2 "$TCAL" plan --config missing.json
+  expect_err "missing.json"
+}
+
+case_simulate_follows_a_plan() {
+  # tcal plan --choose 6 → tcal simulate --plan: the six chosen stops, in
+  # their order (the first sighting at the order-1 row's heading, within
+  # the INS noise), and the plan's verification rows.
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 -o plan.csv
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan plan.csv -o sim
+  [ "$(grep -c . sim/sightings.csv)" -eq 7 ] || fail "six sightings expected"
+  [ "$(grep -c . sim/verify.csv)" -eq "$(grep -c ',verification,' plan.csv | awk '{ print $1 + 1 }')" ] ||
+    fail "the plan's verification rows"
+  local first
+  first=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    $h["order"] == 1 { print $h["ins_heading_deg"] }' plan.csv)
+  near "$(col sim/sightings.csv ins_heading_deg 1)" "$first" 0.2
+  expect_exit 0 "$TCAL" fine sim/sightings.csv -o cal.json
+  # A plan of other targets is refused at the row and column, nothing written.
+  awk -F, -v OFS=, 'NR == 2 { $10 = $10 + 0.01 } { print }' plan.csv > other.csv
+  expect_exit 2 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan other.csv -o sim2
+  expect_err "other.csv:2:82: no target of the config within 1 m"
+  [ ! -e sim2/sightings.csv ] || fail "a campaign was written"
 }
 
 "case_$case_name"
