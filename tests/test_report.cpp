@@ -2,7 +2,6 @@
 // positions, escaping, and the readers' errors.
 #include <gtest/gtest.h>
 
-#include <regex>
 #include <sstream>
 
 #include "tcal/calibration_json.hpp"
@@ -16,22 +15,26 @@ struct Point {
   double x, y;
 };
 
-std::vector<Point> circles(const std::string& svg) {
+/// The points of the SVG elements that start with `open` and carry two
+/// quoted numbers after `xa` and `ya` (a plain scan: GCC 12's <regex> trips
+/// -Wmaybe-uninitialized under the sanitizers' optimisation).
+std::vector<Point> points(const std::string& svg, const std::string& open, const std::string& xa,
+                          const std::string& ya) {
   std::vector<Point> v;
-  const std::regex re("<circle class=\"pt\" cx=\"([-0-9.]+)\" cy=\"([-0-9.]+)\"");
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), re); it != std::sregex_iterator();
-       ++it)
-    v.push_back({std::stod((*it)[1]), std::stod((*it)[2])});
+  for (std::size_t at = svg.find(open); at != std::string::npos; at = svg.find(open, at + 1)) {
+    const std::size_t x = svg.find(xa, at), y = svg.find(ya, at);
+    if (x == std::string::npos || y == std::string::npos) break;
+    v.push_back({std::stod(svg.substr(x + xa.size())), std::stod(svg.substr(y + ya.size()))});
+  }
   return v;
 }
 
+std::vector<Point> circles(const std::string& svg) {
+  return points(svg, "<circle class=\"pt\" ", "cx=\"", "cy=\"");
+}
+
 std::vector<Point> crosses(const std::string& svg) {
-  std::vector<Point> v;
-  const std::regex re("<path class=\"flagged\" data-x=\"([-0-9.]+)\" data-y=\"([-0-9.]+)\"");
-  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), re); it != std::sregex_iterator();
-       ++it)
-    v.push_back({std::stod((*it)[1]), std::stod((*it)[2])});
-  return v;
+  return points(svg, "<path class=\"flagged\" ", "data-x=\"", "data-y=\"");
 }
 
 TEST(Report, HtmlEscapeReplacesEveryMarkupCharacter) {
