@@ -248,7 +248,13 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
                                  sightings.size()));
   std::vector<Obs> obs = prepare(sightings, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m);
   check_geometry(obs, out.warnings);
-  if (opt.method == FineMethod::paper) return paper_method(obs, opt, std::move(out));
+  if (opt.method == FineMethod::paper) {
+    // Eq. 11 estimates neither block: the given latency and lever arm stay.
+    FineResult r = paper_method(obs, opt, std::move(out));
+    r.calibration.latency_s = opt.latency_s.value_or(0.0);
+    r.calibration.lever_arm_i_m = opt.lever_arm_i_m;
+    return r;
+  }
 
   const bool ml = opt.method == FineMethod::ml;
   FreeSet requested = initial_free_set(obs, opt, ml);

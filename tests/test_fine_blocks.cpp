@@ -276,3 +276,22 @@ TEST(FineBlocks, CorrelatedTrackNoiseKeepsTheSigmaHonest) {
   EXPECT_GT(nees, 2.6);
   EXPECT_LT(nees, 6.0);
 }
+
+TEST(FineBlocks, EveryMethodKeepsAGivenLatencyAndLeverArm) {
+  // The file must carry what the sightings were taken at, or display would
+  // apply another latency than the fit did.
+  std::mt19937_64 rng(test::kSeed + 11);
+  const Calibration truth = truth_of(rng);
+  const auto s = simulate_track(truth, short_track(0.04), rng);
+  for (const FineMethod m : {FineMethod::paper, FineMethod::svd, FineMethod::ml}) {
+    FineOptions o;
+    o.method = m;
+    o.latency_s = 0.04;
+    o.lever_arm_i_m = {0.1, 0.2, 0.3};
+    const std::vector<Sighting> use =
+        m == FineMethod::paper ? std::vector<Sighting>{s[0], s[60], s[130]} : s;
+    const FineResult r = fine_calibrate(use, o);
+    EXPECT_EQ(r.calibration.latency_s, 0.04) << to_string(m);
+    EXPECT_EQ(r.calibration.lever_arm_i_m, o.lever_arm_i_m) << to_string(m);
+  }
+}
