@@ -454,17 +454,28 @@ void InsStreamInterpolator::fill_to(std::int64_t t) {
       eof_ = true;
       break;
     }
-    if (s.attitude) {
-      if (!att_.empty() && s.t_utc_ns <= att_.back().t_utc_ns)
-        ++skipped_["attitude: repeated or out-of-order time stamp"];
-      else
-        att_.push_back({s.t_utc_ns, *s.attitude}), first_att_ = n_att_++ ? first_att_ : s.t_utc_ns;
+    take(s, /*keep=*/true);
+  }
+}
+
+void InsStreamInterpolator::take(const InsSample& s, bool keep) {
+  constexpr auto kNone = std::numeric_limits<std::int64_t>::min();
+  if (s.attitude) {
+    if (n_att_ > 0 && s.t_utc_ns <= last_att_) {
+      ++skipped_["attitude: repeated or out-of-order time stamp"];
+    } else {
+      if (n_att_++ == 0) first_att_ = s.t_utc_ns;
+      last_att_ = s.t_utc_ns;
+      if (keep) att_.push_back({s.t_utc_ns, *s.attitude});
     }
-    if (s.position) {
-      if (!pos_.empty() && s.t_utc_ns <= pos_.back().t_utc_ns)
-        ++skipped_["position: repeated or out-of-order time stamp"];
-      else
-        pos_.push_back({s.t_utc_ns, *s.position}), ++n_pos_;
+  }
+  if (s.position) {
+    if (last_pos_ != kNone && s.t_utc_ns <= last_pos_) {
+      ++skipped_["position: repeated or out-of-order time stamp"];
+    } else {
+      ++n_pos_;
+      last_pos_ = s.t_utc_ns;
+      if (keep) pos_.push_back({s.t_utc_ns, *s.position});
     }
   }
 }
@@ -486,21 +497,9 @@ InsQuery InsStreamInterpolator::at(std::int64_t t) {
 
 const InsLog& InsStreamInterpolator::finish() {
   // The rest of the log, counted as fill_to() would have kept it.
-  std::int64_t ta = att_.empty() ? std::numeric_limits<std::int64_t>::min() : att_.back().t_utc_ns;
-  std::int64_t tp = pos_.empty() ? std::numeric_limits<std::int64_t>::min() : pos_.back().t_utc_ns;
   InsSample s;
-  while (!eof_ && reader_.next(s)) {
-    if (s.attitude) {
-      if (s.t_utc_ns <= ta) ++skipped_["attitude: repeated or out-of-order time stamp"];
-      else ta = s.t_utc_ns, first_att_ = n_att_++ ? first_att_ : s.t_utc_ns;
-    }
-    if (s.position) {
-      if (s.t_utc_ns <= tp) ++skipped_["position: repeated or out-of-order time stamp"];
-      else tp = s.t_utc_ns, ++n_pos_;
-    }
-  }
+  while (!eof_ && reader_.next(s)) take(s, /*keep=*/false);
   eof_ = true;
-  last_att_ = ta;
   summary_ = reader_.summary();
   for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
   if (n_att_ == 0) throw no_attitude(summary_);

@@ -205,6 +205,9 @@ class InsStreamInterpolator {
 
  private:
   void fill_to(std::int64_t t);
+  /// Counts `s`, skipping a sample not later than the last one of its kind,
+  /// and with `keep` adds it to the window.
+  void take(const InsSample& s, bool keep);
   InsLogReader& reader_;
   std::int64_t max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_, retention_ns_;
   std::deque<AttitudeSample> att_;
@@ -213,6 +216,7 @@ class InsStreamInterpolator {
   std::int64_t last_query_ = std::numeric_limits<std::int64_t>::min();
   std::size_t n_att_ = 0, n_pos_ = 0;
   std::int64_t first_att_ = 0, last_att_ = 0;
+  std::int64_t last_pos_ = std::numeric_limits<std::int64_t>::min();
   std::map<std::string, std::size_t> skipped_;
   InsLog summary_;
 };
