@@ -14,21 +14,6 @@
 using namespace tcal;
 
 namespace {
-/// ENU coordinates of `p` at `origin` from GeographicLib's own CartConvert.
-Eigen::Vector3d cartconvert_local(const GeodeticPosition& origin, const GeodeticPosition& p) {
-  char cmd[512];
-  std::snprintf(cmd, sizeof cmd, "echo '%.15g %.15g %.15g' | %s -p 9 -l %.15g %.15g %.15g",
-                p.lat_deg, p.lon_deg, p.h_m, TCAL_CARTCONVERT, origin.lat_deg, origin.lon_deg,
-                origin.h_m);
-  FILE* f = popen(cmd, "r");
-  EXPECT_NE(f, nullptr);
-  Eigen::Vector3d v = Eigen::Vector3d::Constant(NAN);
-  if (f) {
-    if (std::fscanf(f, "%lf %lf %lf", &v.x(), &v.y(), &v.z()) != 3) v.setConstant(NAN);
-    pclose(f);
-  }
-  return v;
-}
 }  // namespace
 
 TEST(Geodesy, AgreesWithCartConvert) {
@@ -41,7 +26,7 @@ TEST(Geodesy, AgreesWithCartConvert) {
     const GeodeticPosition tgt{veh.lat_deg + dist_deg * std::cos(dir),
                                veh.lon_deg + dist_deg * std::sin(dir),
                                test::uniform(rng, -100, 5000)};
-    const Eigen::Vector3d enu = cartconvert_local(veh, tgt);
+    const Eigen::Vector3d enu = test::cartconvert(tgt, &veh);
     ASSERT_TRUE(enu.allFinite());
     const TargetAngles t = target_angles(veh, tgt);
     const double az = wrap_0_360_deg(rad_to_deg(std::atan2(enu.x(), enu.y())));

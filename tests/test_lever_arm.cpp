@@ -11,21 +11,6 @@
 using namespace tcal;
 
 namespace {
-/// Geocentric (ECEF) coordinates of `p` from GeographicLib's CartConvert.
-Eigen::Vector3d cartconvert_ecef(const GeodeticPosition& p) {
-  char cmd[512];
-  std::snprintf(cmd, sizeof cmd, "echo '%.15g %.15g %.15g' | %s -p 9", p.lat_deg, p.lon_deg, p.h_m,
-                TCAL_CARTCONVERT);
-  FILE* f = popen(cmd, "r");
-  EXPECT_NE(f, nullptr);
-  Eigen::Vector3d v = Eigen::Vector3d::Constant(NAN);
-  if (f) {
-    if (std::fscanf(f, "%lf %lf %lf", &v.x(), &v.y(), &v.z()) != 3) v.setConstant(NAN);
-    pclose(f);
-  }
-  return v;
-}
-
 /// Columns: east, north, up of the geodetic point (lat, lon), in ECEF.
 Eigen::Matrix3d enu_to_ecef(double lat_deg, double lon_deg) {
   const double f = deg_to_rad(lat_deg), l = deg_to_rad(lon_deg);
@@ -66,8 +51,8 @@ TEST(LeverArm, AgreesWithAnEcefDerivationFrom200m) {
     const Eigen::Vector3d lever(test::uniform(rng, -2, 2), test::uniform(rng, -2, 2),
                                 test::uniform(rng, -1, 2.5));
     const Eigen::Matrix3d R = enu_to_ecef(veh.lat_deg, veh.lon_deg);
-    const Eigen::Vector3d centre = cartconvert_ecef(veh) + R * T_n_i_spec(att).transpose() * lever;
-    const Eigen::Vector3d d_enu = R.transpose() * (cartconvert_ecef(tgt) - centre);
+    const Eigen::Vector3d centre = test::cartconvert(veh) + R * T_n_i_spec(att).transpose() * lever;
+    const Eigen::Vector3d d_enu = R.transpose() * (test::cartconvert(tgt) - centre);
     ASSERT_TRUE(d_enu.allFinite());
     const double az = wrap_0_360_deg(rad_to_deg(std::atan2(d_enu.x(), d_enu.y())));
     const double el = rad_to_deg(std::atan2(d_enu.z(), std::hypot(d_enu.x(), d_enu.y())));

@@ -1,9 +1,14 @@
 #pragma once
 // Shared helpers of the unit tests: seeded random draws.
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
+#include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "tcal/direction.hpp"
+#include "tcal/geodesy.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/rotation.hpp"
 
@@ -34,5 +39,29 @@ inline MountModel random_mount(std::mt19937_64& rng, double max_deg, bool with_t
   if (!with_tx) m[MountTerm::TX] = 0.0;
   return m;
 }
+
+#ifdef TCAL_CARTCONVERT
+/// GeographicLib's own CartConvert (an independent reference) on `p`: its
+/// geocentric (ECEF) coordinates, or with `origin` the local ENU ones there.
+/// NaN when the tool fails.
+inline Eigen::Vector3d cartconvert(const GeodeticPosition& p,
+                                   const GeodeticPosition* origin = nullptr) {
+  char local[160] = "";
+  if (origin)
+    std::snprintf(local, sizeof local, " -l %.15g %.15g %.15g", origin->lat_deg, origin->lon_deg,
+                  origin->h_m);
+  char cmd[512];
+  std::snprintf(cmd, sizeof cmd, "echo '%.15g %.15g %.15g' | %s -p 9%s", p.lat_deg, p.lon_deg,
+                p.h_m, TCAL_CARTCONVERT, local);
+  FILE* f = popen(cmd, "r");
+  EXPECT_NE(f, nullptr);
+  Eigen::Vector3d v = Eigen::Vector3d::Constant(NAN);
+  if (f) {
+    if (std::fscanf(f, "%lf %lf %lf", &v.x(), &v.y(), &v.z()) != 3) v.setConstant(NAN);
+    pclose(f);
+  }
+  return v;
+}
+#endif
 
 }  // namespace tcal::test
