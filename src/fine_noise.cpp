@@ -9,6 +9,15 @@
 //   r_g = Σ_k tr(P_k Σ_{k,g}) − tr(N⁻¹ A_kᵀ P_k Σ_{k,g} P_k A_k),
 // r_g being the group's share of the redundancy (Σ_g r_g = 2n − u). It is
 // the REML estimate at its fixed point.
+//
+// The step's output does not depend on the input's overall scale (P scales
+// as 1/c, each quadratic form as 1/c, the redundancies not at all), so the
+// fixed point is the root of one function of the log ratio x = log(θ_0/θ_1):
+// h(x) = log(θ'_0/θ'_1) − x. Iterating the step converges only linearly, and
+// sublinearly when the root is at the floor (a group with no noise of its
+// own, or a misspecified model whose misfit one group absorbs): at 10⁶
+// sightings 50 steps left the ratio moving by 2 % a step. The root is found
+// instead by a secant method safeguarded by the bracket the floor gives.
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -102,7 +111,7 @@ struct VceSums {
 
 /// One Förstner step at the scale `s`; returns the new factors and the
 /// groups' redundancies. `ok` false when N is singular.
-NoiseScale vce_step(const std::vector<Obs>&, const Design& d, const NoiseScale& s,
+NoiseScale vce_step(const Design& d, const NoiseScale& s,
                     std::array<double, kNoiseGroups>& red, bool& ok) {
   const int u = d.u;
   const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
@@ -156,6 +165,77 @@ NoiseScale vce_step(const std::vector<Obs>&, const Design& d, const NoiseScale& 
   }
   for (double t : next.theta) ok = ok && std::isfinite(t) && t > 0;
   return next;
+}
+
+/// The floor as a bound on the log ratio: h(x) ≥ 0 at kXMin and ≤ 0 at
+/// kXMax, because the floor clamps the step's output there.
+const double kXMax = -std::log(kFloor), kXMin = -kXMax;
+
+/// One evaluation of h at the log ratio x: the step's output scale (with
+/// the floor) and the groups' redundancies.
+struct RatioPoint {
+  double x = 0, h = 0;
+  NoiseScale next;
+  std::array<double, kNoiseGroups> red{0, 0};
+};
+
+bool ratio_point(const Design& d, double x, RatioPoint& p) {
+  NoiseScale s;
+  s.theta = {std::exp(0.5 * x), std::exp(-0.5 * x)};
+  bool ok = true;
+  p.x = x;
+  p.next = vce_step(d, s, p.red, ok);
+  if (!ok) return false;
+  const double top = std::max(p.next.theta[0], p.next.theta[1]);
+  for (double& t : p.next.theta) t = std::max(t, kFloor * top);
+  p.h = std::log(p.next.theta[0] / p.next.theta[1]) - x;
+  return std::isfinite(p.h);
+}
+
+/// The root of h from the start `s` (the last scale: a few evaluations once
+/// the rounds settle). Secant steps from the last two points; a step that
+/// leaves the bracket is replaced by bisection (the domain's edges count as
+/// bracket ends without being evaluated: the floor fixes the sign of h
+/// there). Converged when |h| < 1e-10, or the bracket is narrower than
+/// that. `s` becomes the step's output at the root, which carries the
+/// overall scale.
+bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups>& red) {
+  constexpr double kTol = 1e-10;
+  constexpr int kMaxEvaluations = 100;
+  double lo = kXMin, hi = kXMax;
+  RatioPoint prev, cur;
+  const double x0 = std::clamp(std::log(s.theta[0] / s.theta[1]), kXMin, kXMax);
+  if (!ratio_point(d, x0, cur)) return false;
+  bool have_prev = false;
+  for (int it = 0; it < kMaxEvaluations; ++it) {
+    if (std::abs(cur.h) < kTol) break;
+    (cur.h > 0 ? lo : hi) = cur.x;
+    if (hi - lo < kTol) break;
+    // The first move is the Förstner step itself.
+    double x = cur.x + cur.h;
+    if (have_prev && cur.h != prev.h) x = cur.x - cur.h * (cur.x - prev.x) / (cur.h - prev.h);
+    if (!(x > lo && x < hi)) {
+      // The edges themselves are legitimate roots (a group at the floor).
+      if (x <= lo && lo == kXMin) {
+        x = kXMin;
+      } else if (x >= hi && hi == kXMax) {
+        x = kXMax;
+      } else {
+        x = 0.5 * (lo + hi);
+      }
+    }
+    RatioPoint next;
+    if (!ratio_point(d, x, next)) return false;
+    prev = cur;
+    cur = next;
+    have_prev = true;
+    if ((x == kXMin && cur.h <= 0) || (x == kXMax && cur.h >= 0)) break;  // at the floor
+  }
+  s = cur.next;
+  clamp(s);
+  red = cur.red;
+  return std::all_of(s.theta.begin(), s.theta.end(),
+                     [](double t) { return std::isfinite(t) && t > 0; });
 }
 
 double group_variance(const std::vector<Obs>& obs, const Design& d, int g) {
@@ -216,21 +296,10 @@ NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f) {
   // redundancy. Later a group may legitimately shrink towards nil (a
   // perfect INS on a fixed mount), and its share with it.
   if (ok) {
-    vce_step(obs, d, NoiseScale{}, red, ok);
+    vce_step(d, NoiseScale{}, red, ok);
     ok = ok && red[kInsGroup] >= kMinGroupRedundancy && red[kLosGroup] >= kMinGroupRedundancy;
   }
-  for (int it = 0; it < 50 && ok; ++it) {
-    NoiseScale next = vce_step(obs, d, s, red, ok);
-    if (!ok) break;
-    const double top = std::max(next.theta[0], next.theta[1]);
-    for (double& t : next.theta) t = std::max(t, kFloor * top);
-    clamp(next);
-    double change = 0;
-    for (int g = 0; g < kNoiseGroups; ++g)
-      change = std::max(change, std::abs(std::log(next.theta[g] / s.theta[g])));
-    s = next;
-    if (change < 1e-4) break;
-  }
+  if (ok) ok = solve_ratio(d, s, red);
   if (ok) {
     e.scale = s;
     e.method = "variance components";
