@@ -263,10 +263,7 @@ NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const Noi
 }  // namespace
 
 NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale s) {
-  std::vector<double> d2;
-  d2.reserve(obs.size());
-  const Mat3 R = p.R();
-  for (const auto& o : obs) d2.push_back(normalized2(o, R, p.terms));
+  std::vector<double> d2 = normalized2_all(obs, p.R(), p.terms);
   auto mid = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2);
   std::nth_element(d2.begin(), mid, d2.end());
   const double f = *mid / (2.0 * std::log(2.0));

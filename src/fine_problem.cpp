@@ -203,6 +203,14 @@ double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
   return (o.W * residual_of(o, R, terms)).squaredNorm();
 }
 
+std::vector<double> normalized2_all(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms) {
+  std::vector<double> d2(obs.size());
+  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+    for (std::size_t k = b; k < e; ++k) d2[k] = normalized2(obs[k], R, terms);
+  });
+  return d2;
+}
+
 namespace {
 
 /// Σ of the residual under the noise model, by group: each error source
@@ -225,22 +233,36 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
 
 }  // namespace
 
+namespace {
+
+void whiten(Obs& o, const NoiseScale& scale) {
+  Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
+  for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q[g];
+  const Eigen::LLT<Eigen::Matrix2d> llt(S);
+  if (llt.info() != Eigen::Success || !(S.determinant() > 0))
+    throw ModelError("the noise model gives a zero variance; make some noise figure positive");
+  o.W = llt.matrixL().solve(Eigen::Matrix2d::Identity());
+}
+
+}  // namespace
+
+// Both run on the two threads of reduce_chunks (each sighting on its own):
+// at 10⁶ sightings every pass over them counts.
 void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale) {
-  for (auto& o : obs) {
-    Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
-    for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q[g];
-    const Eigen::LLT<Eigen::Matrix2d> llt(S);
-    if (llt.info() != Eigen::Success || !(S.determinant() > 0))
-      throw ModelError("the noise model gives a zero variance; make some noise figure positive");
-    o.W = llt.matrixL().solve(Eigen::Matrix2d::Identity());
-  }
+  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+    for (std::size_t k = b; k < e; ++k) whiten(obs[k], scale);
+  });
 }
 
 void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale) {
   const Mat3 R = p.R();
-  for (auto& o : obs) o.Q = group_covariances(o, R, p.terms, nm);
-  rescale_whitening(obs, scale);
+  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+    for (std::size_t k = b; k < e; ++k) {
+      obs[k].Q = group_covariances(obs[k], R, p.terms, nm);
+      whiten(obs[k], scale);
+    }
+  });
 }
 
 namespace {
@@ -329,27 +351,7 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
 
 namespace {
 
-/// The residual alone at `p`, the direction moved as residual_and_jacobian() moves it.
-Eigen::Vector2d residual_at(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted) {
-  if (!fitted.moves_direction()) return residual_of(o, R, p.terms);
-  const Vec3 u = direction_i(o, p.latency_s, p.lever_i_m.data());
-  return o.E * (R * u - o.measured(p.terms).w);
-}
-
 constexpr double kCauchyB = 9.0;  // Ceres' CauchyLoss(3): ρ(s) = b ln(1 + s/b), b = 3²
-
-/// ½ Σ ρ(|e|²) over the masked sightings at `p`.
-double cost_at(const std::vector<Obs>& obs, const std::vector<bool>& mask, const Params& p,
-               const FreeSet& fitted, bool robust_loss) {
-  const Mat3 R = p.R();
-  return reduce_chunks(obs.size(), 0.0, [&](std::size_t b, std::size_t e, double& acc) {
-    for (std::size_t k = b; k < e; ++k) {
-      if (!mask[k]) continue;
-      const double s = (obs[k].W * residual_at(obs[k], p, R, fitted)).squaredNorm();
-      acc += 0.5 * (robust_loss ? kCauchyB * std::log1p(s / kCauchyB) : s);
-    }
-  });
-}
 
 /// x ⊞ Δ: the rotation by Ceres' EigenQuaternionManifold::Plus (Δ's first
 /// three values the tangent), the packed block by addition.
@@ -475,13 +477,16 @@ SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const F
         break;
       }
       const Params trial = plus(p, delta, fitted);
-      const double c1 = cost_at(obs, mask, trial, fitted, robust_loss);
+      // The trial's cost and its normal equations in one pass: steps are
+      // nearly always accepted, and each pass streams every sighting.
+      NormalEquations at_trial = normal_equations(obs, mask, trial, fitted, robust_loss);
+      const double c1 = at_trial.cost;
       const double predicted = -(ne.g.dot(delta) + 0.5 * delta.dot(ne.H * delta));
       if (c1 < ne.cost) {
         const double decrease = ne.cost - c1;
         const double rho = predicted > 0 ? decrease / predicted : 1.0;
         p = trial;
-        ne = normal_equations(obs, mask, p, fitted, robust_loss);
+        ne = std::move(at_trial);
         mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
         mu = std::max(mu, 1e-12);
         nu = 2.0;

@@ -181,6 +181,8 @@ void residual_t(const Obs& o, const Eigen::Matrix<T, 3, 1>& u_i, const T* q, con
 Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms);
 /// Squared Mahalanobis length of the residual under the current whitening.
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms);
+/// normalized2() of every sighting, computed on two threads.
+std::vector<double> normalized2_all(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms);
 /// Recomputes each sighting's group covariances at `p` from the noise model
 /// and its whitening under the variance factors `scale`.
 void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,

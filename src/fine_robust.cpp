@@ -61,9 +61,8 @@ Params consensus_start(const std::vector<Obs>& obs, const Params& seed, unsigned
 }
 
 std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double cut) {
-  const Mat3 R = p.R();
   std::size_t c = 0;
-  for (const auto& o : obs) c += normalized2(o, R, p.terms) < cut;
+  for (double d2 : normalized2_all(obs, p.R(), p.terms)) c += d2 < cut;
   return c;
 }
 
@@ -92,11 +91,15 @@ void add_iterations(SolverStatus& total, const SolverStatus& s) {
 }
 
 /// Rounds of fitting, exclusion and (with `estimate`) noise estimation
-/// until the inlier set and the scale settle.
-void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
+/// until the inlier set and the scale settle. Returns whether the
+/// whitening is that of f.p and f.scale at the end (a pass saved: each
+/// re-whitening streams every sighting).
+bool robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
   const std::size_t n = obs.size();
+  bool whitened = false;  // at f.p and f.scale
   for (int round = 0; round < 12; ++round) {
-    update_whitening(obs, f.p, opt.noise, f.scale);
+    if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
+    whitened = false;
     if (ml) {
       add_iterations(f.status, solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr));
     } else {
@@ -107,9 +110,8 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
     std::vector<bool> next = f.inlier;
     if (opt.robust) {
       std::size_t kept = 0;
-      const Mat3 R = f.p.R();
-      for (std::size_t k = 0; k < n; ++k)
-        kept += next[k] = normalized2(obs[k], R, f.p.terms) < opt.outlier_chi2;
+      const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
+      for (std::size_t k = 0; k < n; ++k) kept += next[k] = d2[k] < opt.outlier_chi2;
       if (kept < 2) break;  // the noise model is far too tight: keep everyone
     }
     bool scale_moved = false;
@@ -122,6 +124,7 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
       f.scale = e.scale;
       f.noise_method = e.method;
       f.noise_redundancy = e.redundancy;
+      whitened = true;  // estimate_noise() re-whitened at f.p with the new scale
       for (int g = 0; g < kNoiseGroups; ++g)
         scale_moved |= std::abs(std::log(f.scale.theta[g] / before.theta[g])) > 0.01;
     }
@@ -129,6 +132,7 @@ void robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
     f.inlier = next;
     if (settled || (!opt.robust && !estimate)) break;
   }
+  return whitened;
 }
 
 }  // namespace
@@ -152,21 +156,20 @@ Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted
   }
   f.inlier.assign(n, true);
   f.status = {true, 0, ""};
-  robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f);
+  const bool whitened = robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f);
   SolverStatus total = f.status;
   if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
-  update_whitening(obs, f.p, opt.noise, f.scale);
+  if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
   const SolverStatus last = solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml);
   if (ml) add_iterations(total, last);
   f.status = total;
   f.cov_ok = f.cov.size() > 0;
   account_for_serial_correlation(obs, f);
   f.chi2 = f.capped_chi2 = 0;
-  const Mat3 R = f.p.R();
+  const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
   for (std::size_t k = 0; k < n; ++k) {
-    const double d2 = normalized2(obs[k], R, f.p.terms);
-    if (f.inlier[k]) f.chi2 += d2;
-    f.capped_chi2 += opt.robust ? std::min(d2, opt.outlier_chi2) : d2;
+    if (f.inlier[k]) f.chi2 += d2[k];
+    f.capped_chi2 += opt.robust ? std::min(d2[k], opt.outlier_chi2) : d2[k];
   }
   return f;
 }
