@@ -353,8 +353,8 @@ namespace {
 
 constexpr double kCauchyB = 9.0;  // Ceres' CauchyLoss(3): ρ(s) = b ln(1 + s/b), b = 3²
 
-/// x ⊞ Δ: the rotation by Ceres' EigenQuaternionManifold::Plus (Δ's first
-/// three values the tangent), the packed block by addition.
+}  // namespace
+
 Params plus(const Params& p, const Eigen::VectorXd& delta, const FreeSet& fitted) {
   Params out = p;
   const Vec3 dq = delta.head<3>();
@@ -374,8 +374,6 @@ Params plus(const Params& p, const Eigen::VectorXd& delta, const FreeSet& fitted
     for (int c = 0; c < 3; ++c) out.lever_i_m[c] += delta[k++];
   return out;
 }
-
-}  // namespace
 
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted) {
   Eigen::Vector2d r;
@@ -499,7 +497,9 @@ SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const F
       } else {
         mu *= nu;
         nu *= 2.0;
-        if (mu > 1e12) {
+        // A step this small that does not lower the cost is rounding: more
+        // damping would only shrink it (each try streams every sighting).
+        if (mu > 1e12 || delta.lpNorm<Eigen::Infinity>() <= kSmallStep) {
           status = {true, it + 1, "no step lowers the cost (minimum to rounding)"};
           break;
         }

@@ -190,6 +190,11 @@ void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& 
 /// Whitening only, from the stored group covariances (after a new scale).
 void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale);
 
+/// x ⊞ Δ for the fitted parameters in free_parameters() order: the rotation
+/// by Ceres' EigenQuaternionManifold::Plus (Δ's first three values the
+/// tangent), the packed block by addition.
+Params plus(const Params& p, const Eigen::VectorXd& delta, const FreeSet& fitted);
+
 /// ∂residual/∂(fitted parameters) of one sighting (2 × free count, radians),
 /// by automatic differentiation, the rotation through the manifold tangent.
 Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& fitted);

@@ -14,14 +14,15 @@ namespace tcal::fine_detail {
 namespace {
 
 /// Offered to the selection: not yet fitted, and a basis that stays bounded
-/// on these sightings (mount_model.hpp, kMaxTermBasis).
-bool offered(const std::vector<Obs>& obs, const TermMask& fitted, int t, TermFamily family) {
+/// on these sightings (`supported`: term_supported(), found once, since each
+/// scan evaluates the basis at every sighting).
+bool offered(const TermMask& supported, const TermMask& fitted, int t, TermFamily family) {
   const MountTermDef& d = kMountTermTable[t];
   if (fitted[t] || d.family != family) return false;
   for (int u = 0; u < kMountTermCount; ++u)  // an alternative law of a mechanism already fitted
     if (fitted[u] && *d.mechanism && std::string_view(d.mechanism) == kMountTermTable[u].mechanism)
       return false;
-  return term_supported(obs, static_cast<MountTerm>(t));
+  return supported[t];
 }
 
 /// |value|/σ a term must reach: 3σ for one test, raised for the number of
@@ -119,6 +120,7 @@ std::vector<int> positions_in(const FreeSet& sub, const FreeSet& all) {
 struct Score {
   double capped_chi2 = 0, bic = 0, z = 0, corr = 0, R = 1;
   std::string with;
+  Eigen::VectorXd delta;  // the step, free_parameters(trial) order
 };
 
 Score score_of(const NormalEquations& ne, const FreeSet& aug, const FreeSet& trial, int t,
@@ -144,6 +146,7 @@ Score score_of(const NormalEquations& ne, const FreeSet& aug, const FreeSet& tri
     return sc;
   }
   const Eigen::VectorXd delta = -C * g;
+  sc.delta = delta;
   // cost = χ²/2: the step lowers χ² by gᵀH⁻¹g.
   sc.capped_chi2 = std::max(f.capped_chi2 - g.dot(C * g), 0.0);
   Fit x;
@@ -170,13 +173,16 @@ constexpr double kScoreZMargin = 0.7;
 /// degenerate with a parameter already fitted, if any.
 Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
-                        std::vector<std::string>& log) {
+                        const TermMask& supported, std::vector<std::string>& log) {
   Candidate best;
   best.bic = current_bic;
   FreeSet aug = f.fitted;
   std::vector<int> offered_terms;
   for (int t = 0; t < kMountTermCount; ++t)
-    if (offered(obs, f.fitted.terms, t, family)) offered_terms.push_back(t), aug.terms[t] = true;
+    if (offered(supported, f.fitted.terms, t, family)) {
+      offered_terms.push_back(t);
+      aug.terms[t] = true;
+    }
   if (offered_terms.empty()) return best;
   update_whitening(obs, f.p, opt.noise, f.scale);
   const NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
@@ -195,7 +201,11 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
           sc.corr > kDegenerate ? " (degenerate with " + sc.with + ": not fitted)" : ""));
       continue;
     }
-    Fit x = run_fit(obs, opt, trial, true, &f, /*estimate_scale=*/false);
+    // The fit starts at the score test's step: a candidate with a large
+    // value would otherwise cost the robust round many more iterations.
+    Fit start = f;
+    if (sc.delta.size() == trial.count()) start.p = plus(f.p, sc.delta, trial);
+    Fit x = run_fit(obs, opt, trial, true, &start, /*estimate_scale=*/false);
     const double b = bic_of(x, opt, n_obs);
     const auto free = free_parameters(trial);
     int pos = 0;
@@ -236,9 +246,12 @@ Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit f,
   const double n_obs = 2.0 * static_cast<double>(obs.size());
   double bic = bic_of(f, opt, n_obs);
   log.push_back(fmt::format("none: chi2 {:.2f}, BIC {:.2f}", f.capped_chi2, bic));
+  TermMask supported{};
+  for (int t = 0; t < kMountTermCount; ++t)
+    supported[t] = term_supported(obs, static_cast<MountTerm>(t));
   // Physical terms first; the harmonics only for what they leave.
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
-    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, log);
+    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, log);
     if (c.term < 0) break;
     // The noise scale was held while candidates competed; with the term
     // accepted, it is estimated again (the residuals shrank).
