@@ -95,7 +95,7 @@ Eigen::MatrixXd eq11_covariance(const std::vector<Obs>& obs, const Params& p, un
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector2d z(g(rng), g(rng));
       const Eigen::Vector2d delta = obs[k].W.inverse() * z;  // covariance W⁻¹W⁻ᵀ = Σ
-      t[k] = (obs[k].measured(p.terms).w - obs[k].E.transpose() * delta).normalized();
+      t[k] = (obs[k].measured(p.terms) - obs[k].E.transpose() * delta).normalized();
     }
     const Eigen::AngleAxisd aa(nearest_rotation(eq11_matrix(t, i)) * R0.transpose());
     const Vec3 rot = aa.angle() * aa.axis() / kTangentToRotation;
@@ -111,7 +111,7 @@ FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResul
                                  obs.size()));
   std::array<Vec3, 3> t, i;
   for (int k = 0; k < 3; ++k) {
-    t[k] = obs[k].measured(opt.mount_seed.term_rad).w;
+    t[k] = obs[k].measured(opt.mount_seed.term_rad);
     i[k] = obs[k].u_i;
   }
   const Mat3 M = eq11_matrix(t, i);

@@ -77,7 +77,9 @@ Design design_of(const std::vector<Obs>& obs, const Fit& f) {
       const Eigen::Matrix2d L = (o.Q[0] + o.Q[1]).llt().matrixL();
       const Eigen::Matrix2d Li = L.inverse();
       const Eigen::Matrix2d C0 = Li * o.Q[0] * Li.transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(0.5 * (C0 + C0.transpose()));
+      // Closed form (2 × 2): the iterative solver cost a third of the pass.
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
+      es.computeDirect(0.5 * (C0 + C0.transpose()));
       const Eigen::Matrix2d T = es.eigenvectors().transpose() * Li;
       double* r = d.rec.data() + d.stride() * j;
       Eigen::Map<Eigen::MatrixXd>(r, 2, d.u) = T * J;

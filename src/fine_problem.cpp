@@ -29,10 +29,10 @@ std::uint64_t Obs::fingerprint(const Terms& terms) {
     h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
     h ^= h >> 31;
   }
-  return h;
+  return h != 0 ? h : 1;
 }
 
-const Obs::Measured& Obs::measured(const Terms& terms) const {
+const Vec3& Obs::measured(const Terms& terms) const {
   // A pass asks with the same terms for every sighting: the fingerprint of
   // the last terms seen on this thread is reused after a plain comparison.
   thread_local Terms last_terms{};
@@ -42,15 +42,19 @@ const Obs::Measured& Obs::measured(const Terms& terms) const {
     last_key = fingerprint(terms);
   }
   const std::uint64_t key = last_key;
-  if (cached_valid_ && key == cached_key_) return cached_;
+  if (key == cached_key_) return cached_w_;
   cached_key_ = key;
-  cached_valid_ = true;
+  mount_los(terms.data(), az, el, cached_w_.data());
+  return cached_w_;
+}
+
+Eigen::Matrix<double, 3, 2> Obs::measured_derivatives(const Terms& terms) const {
+  Eigen::Matrix<double, 3, 2> dw;
   if (std::all_of(terms.begin(), terms.end(), [](double t) { return t == 0.0; })) {
-    // Ideal turntable: w = u(A, E), ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
-    mount_los(terms.data(), az, el, cached_.w.data());
-    cached_.dw.col(0) = std::cos(el) * E.row(0).transpose();
-    cached_.dw.col(1) = E.row(1).transpose();
-    return cached_;
+    // Ideal turntable: ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
+    dw.col(0) = std::cos(el) * E.row(0).transpose();
+    dw.col(1) = E.row(1).transpose();
+    return dw;
   }
   using Jet = ceres::Jet<double, 2>;
   std::array<Jet, kMountTermCount> tj;
@@ -58,11 +62,10 @@ const Obs::Measured& Obs::measured(const Terms& terms) const {
   Jet w[3];
   mount_los(tj.data(), Jet(az, 0), Jet(el, 1), w);
   for (int r = 0; r < 3; ++r) {
-    cached_.w[r] = w[r].a;
-    cached_.dw(r, 0) = w[r].v[0];
-    cached_.dw(r, 1) = w[r].v[1];
+    dw(r, 0) = w[r].v[0];
+    dw(r, 1) = w[r].v[1];
   }
-  return cached_;
+  return dw;
 }
 
 namespace {
@@ -196,7 +199,7 @@ ParameterSet parameter_set(const Params& p, const FreeSet& fitted, const Eigen::
 }
 
 Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms) {
-  return o.E * (R * o.u_i - o.measured(terms).w);
+  return o.E * (R * o.u_i - o.measured(terms));
 }
 
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
@@ -226,7 +229,7 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
   for (int j = 0; j < 5; ++j)
     Q[j < 3 ? kInsGroup : kLosGroup] += (J.col(j) * J.col(j).transpose()) * (sigma[j] * sigma[j]);
   Q[kLosGroup] += Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
-  const Eigen::Matrix2d Jw = o.E * o.measured(terms).dw;
+  const Eigen::Matrix2d Jw = o.E * o.measured_derivatives(terms);
   Q[kLosGroup] += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
   return Q;
 }
@@ -315,7 +318,7 @@ void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet
   if (any_term) {
     mount_los(terms.data(), Jet(o.az), Jet(o.el), w);
   } else {
-    const Vec3& wm = o.measured(p.terms).w;
+    const Vec3& wm = o.measured(p.terms);
     for (int c = 0; c < 3; ++c) w[c] = Jet(wm[c]);
   }
   J.resize(2, 3 + m);
@@ -336,7 +339,7 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
   if (m == 0) {
     // The rotation alone: closed form, no jets.
     const Vec3 v = R * o.u_i;
-    r = o.E * (v - o.measured(p.terms).w);
+    r = o.E * (v - o.measured(p.terms));
     J.resize(2, 3);
     return rotation_columns(o, v, J);
   }
@@ -517,7 +520,7 @@ Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::s
   std::vector<double> w;
   for (std::size_t k : idx) {
     a.push_back(obs[k].u_i);
-    b.push_back(obs[k].measured(terms).w);
+    b.push_back(obs[k].measured(terms));
     // Weight ∝ 1/σ² of the sighting: trace of the whitening gives Σ⁻¹'s trace.
     w.push_back((obs[k].W.transpose() * obs[k].W).trace() / 2);
   }

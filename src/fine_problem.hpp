@@ -86,22 +86,21 @@ struct Obs {
   std::array<Eigen::Matrix2d, kNoiseGroups> Q{Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
   Eigen::Matrix2d W = Eigen::Matrix2d::Identity();  // whitening: W Σ Wᵀ = I
 
-  /// The measured LOS under `terms` and its derivatives in encoder az, el,
-  /// cached for the last terms asked for: the fit evaluates them for fixed
-  /// terms far more often than the terms change, and each costs trig.
-  struct Measured {
-    Vec3 w = Vec3::Zero();
-    Eigen::Matrix<double, 3, 2> dw = Eigen::Matrix<double, 3, 2>::Zero();
-  };
-  const Measured& measured(const Terms& terms) const;
+  /// The measured LOS under `terms`, cached for the last terms asked for:
+  /// the fit evaluates it for fixed terms far more often than the terms
+  /// change, and each costs trig.
+  const Vec3& measured(const Terms& terms) const;
+  /// ∂(measured LOS)/∂(encoder az, el) under `terms`, not cached: only the
+  /// noise propagation asks for it, a few times a fit.
+  Eigen::Matrix<double, 3, 2> measured_derivatives(const Terms& terms) const;
 
  private:
   // The cache is keyed by a 64-bit fingerprint of the terms rather than a
   // copy of them (128 bytes a sighting): two term sets that differ share a
-  // fingerprint with probability 2⁻⁶⁴.
+  // fingerprint with probability 2⁻⁶³. Fingerprints are never 0, the key
+  // of an empty cache.
   mutable std::uint64_t cached_key_ = 0;
-  mutable bool cached_valid_ = false;
-  mutable Measured cached_;
+  mutable Vec3 cached_w_ = Vec3::Zero();
   static std::uint64_t fingerprint(const Terms& terms);
 };
 
