@@ -328,7 +328,8 @@ struct NoiseEstimate {
   std::array<double, kNoiseGroups> redundancy{0.0, 0.0};
 };
 /// Estimates the variance factors from the inliers of `f` at its parameters
-/// (Förstner's iterative variance-component estimation; a common factor
+/// (REML variance components: the fixed point of Förstner's step, found by
+/// a safeguarded secant on the log ratio of the factors; a common factor
 /// when a group's redundancy is too small to tell it from the other; the
 /// given noise when the whole redundancy is).
 NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f);
