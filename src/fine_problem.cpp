@@ -278,6 +278,67 @@ void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
   J.leftCols<3>() = -kTangentToRotation * (o.E * cross);
 }
 
+/// The measured LOS under `terms` and its derivatives in the `fitted` terms
+/// (columns in FreeSet order; returns their count), by the chain rule
+/// through mount_los()'s two shifted angles A′ = A + Σ s c b(A, E0) and
+/// E = E0 + Σ s c b(A, E0), E0 = E_enc + IE, and one jet of four (A′, E, CA,
+/// NPAE) through its trigonometry: jets as wide as the fitted terms through
+/// all of it cost most of a pass when many terms are scored at once. The
+/// LOS is mount_los()'s to the last bit (the same operations in order).
+int los_and_term_columns(const Terms& terms, const TermMask& fitted, double az, double el,
+                         Vec3& w, Eigen::Matrix<double, 3, kMountTermCount>& dW) {
+  using J1 = ceres::Jet<double, 1>;
+  using J4 = ceres::Jet<double, 4>;
+  const double e0 = el + terms[static_cast<int>(MountTerm::IE)];
+  double a = az, e = e0;
+  double da_de0 = 0, de_de0 = 1;  // through the bases: the IE column
+  std::array<double, kMountTermCount> shift{};  // s · b(A, E0) of each shift term
+  for (const MountTermDef& d : kMountTermTable) {
+    const int t = static_cast<int>(d.id);
+    const double c = terms[t];
+    if (d.role != TermRole::az_shift && d.role != TermRole::el_shift) continue;
+    if (c == 0.0 && !fitted[t]) continue;
+    const J1 b = mount_term_basis(d, J1(az), J1(e0, 0));
+    shift[t] = d.sign * b.a;
+    if (c == 0.0) continue;
+    const bool on_az = d.role == TermRole::az_shift;
+    (on_az ? a : e) += d.sign * c * b.a;
+    (on_az ? da_de0 : de_de0) += d.sign * c * b.v[0];
+  }
+  // mount_los() of the shifted angles alone: no index, no shifts.
+  std::array<J4, kMountTermCount> t4;
+  t4.fill(J4(0.0));
+  for (const MountTermDef& d : kMountTermTable) {
+    const int t = static_cast<int>(d.id);
+    if (d.role == TermRole::collimation) t4[t] = J4(terms[t], 2);
+    if (d.role == TermRole::npae) t4[t] = J4(terms[t], 3);
+  }
+  J4 v[3];
+  mount_los(t4.data(), J4(a, 0), J4(e, 1), v);
+  Vec3 dA, dE, dC, dN;
+  for (int i = 0; i < 3; ++i) {
+    w[i] = v[i].a;
+    dA[i] = v[i].v[0], dE[i] = v[i].v[1], dC[i] = v[i].v[2], dN[i] = v[i].v[3];
+  }
+  int m = 0;
+  for (int t = 0; t < kMountTermCount; ++t) {
+    if (!fitted[t]) continue;
+    switch (kMountTermTable[t].role) {
+      case TermRole::el_index: dW.col(m++) = dA * da_de0 + dE * de_de0; break;
+      case TermRole::collimation: dW.col(m++) = dC; break;
+      case TermRole::npae: dW.col(m++) = dN; break;
+      case TermRole::az_shift: dW.col(m++) = dA * shift[t]; break;
+      case TermRole::el_shift: dW.col(m++) = dE * shift[t]; break;
+    }
+  }
+  return m;
+}
+
+/// From this many fitted terms on (the score test of a family, a fit of
+/// all terms), los_and_term_columns() is cheaper than jets; below, the jets'
+/// one pass through the trigonometry costs less than its jet of four.
+constexpr int kWideTermJacobian = 4;
+
 /// residual_and_jacobian() with jets of M ≥ fitted.extra() derivatives
 /// for the packed block (FreeSet order).
 template <int M>
@@ -342,6 +403,18 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
     r = o.E * (v - o.measured(p.terms));
     J.resize(2, 3);
     return rotation_columns(o, v, J);
+  }
+  if (!fitted.moves_direction() && m >= kWideTermJacobian) {
+    // Rotation and many terms: the term columns by los_and_term_columns().
+    const Vec3 v = R * o.u_i;
+    Vec3 w;
+    Eigen::Matrix<double, 3, kMountTermCount> dW;
+    const int mt = los_and_term_columns(p.terms, fitted.terms, o.az, o.el, w, dW);
+    r = o.E * (v - w);
+    J.resize(2, 3 + mt);
+    rotation_columns(o, v, J);
+    J.rightCols(mt) = -o.E * dW.leftCols(mt);
+    return;
   }
   if (m <= 1) return packed_residual<1>(o, p, R, fitted, r, J);
   if (m <= 2) return packed_residual<2>(o, p, R, fitted, r, J);

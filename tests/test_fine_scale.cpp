@@ -127,3 +127,47 @@ TEST(FineScale, OnePercentFalseTargetsAmongManySightingsAreAllExcluded) {
   const double sigma = std::sqrt(C.trace());
   EXPECT_LT(rotation_angle_between(r.calibration.T_i_t, truth.T_i_t), 5 * sigma);
 }
+
+TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
+  // residual_and_jacobian() writes the term columns out by the chain rule;
+  // the reference differentiates residual_t() (the model in one expression)
+  // with jets in every term, at random terms all non-zero, fitted or fixed.
+  std::mt19937_64 rng(test::kSeed + 73);
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  const auto s = campaign(200, truth, rng);
+  const std::vector<Obs> obs = prepare(s, NoiseModel{});
+  using Jet = ceres::Jet<double, kMountTermCount>;
+  for (int trial = 0; trial < 20; ++trial) {
+    Params p;
+    p.set_R(truth.T_i_t);
+    for (double& t : p.terms) t = deg_to_rad(test::uniform(rng, -0.5, 0.5));
+    FreeSet fitted;
+    for (auto&& f : fitted.terms) f = test::uniform(rng, 0, 1) < 0.6;
+    const auto free = free_parameters(fitted);
+    for (std::size_t k = 0; k < obs.size(); k += 7) {
+      const Obs& o = obs[k];
+      if (std::abs(o.el) < deg_to_rad(6.0)) continue;  // TX's cot E
+      Eigen::Vector2d r;
+      JacobianRows J;
+      residual_and_jacobian(o, p, p.R(), fitted, r, J);
+      std::array<Jet, 4> q;
+      for (int c = 0; c < 4; ++c) q[c] = Jet(p.q[c]);
+      std::array<Jet, kMountTermCount> terms;
+      for (int t = 0; t < kMountTermCount; ++t) terms[t] = Jet(p.terms[t], t);
+      Jet ref[2];
+      residual_t(o, o.u_i.cast<Jet>().eval(), q.data(), terms.data(), ref);
+      int col = 3;
+      for (int t = 0; t < kMountTermCount; ++t) {
+        if (!fitted.terms[t]) continue;
+        ASSERT_EQ(free[col].name, mount_term_name(static_cast<MountTerm>(t)));
+        for (int row = 0; row < 2; ++row)
+          EXPECT_NEAR(J(row, col), ref[row].v[t], 1e-12 * (1 + std::abs(ref[row].v[t])))
+              << free[col].name << " row " << row;
+        ++col;
+      }
+      EXPECT_EQ(col, J.cols());
+      for (int row = 0; row < 2; ++row) EXPECT_NEAR(r[row], ref[row].a, 1e-15);
+    }
+  }
+}
