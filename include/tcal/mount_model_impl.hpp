@@ -56,12 +56,18 @@ void mount_los(const T* terms, const T& az, const T& el, T* v) {
     }
   }
   // c = (sin CA, cos CA, 0) rotated by Rx(e), Ry(−NPAE), Rz(−A′).
-  const T sc = sin(ca), cc = cos(ca);
   const T se = sin(e), ce = cos(e);
-  const T x1 = sc, y1 = cc * ce, z1 = cc * se;  // after Rx(e)
-  const T sn = sin(npae), cn = cos(npae);
-  // Active Ry(−n): x' = x cos n − z sin n, z' = x sin n + z cos n.
-  const T x2 = x1 * cn - z1 * sn, y2 = y1, z2 = x1 * sn + z1 * cn;
+  T x2 = T(0.0), y2 = ce, z2 = se;
+  // Without CA and NPAE (most fits and every ideal turntable) their
+  // rotations are the identity: the same numbers without four trig calls
+  // (eight for a jet).
+  if (!detail::is_plain_zero(ca) || !detail::is_plain_zero(npae)) {
+    const T sc = sin(ca), cc = cos(ca);
+    const T x1 = sc, y1 = cc * ce, z1 = cc * se;  // after Rx(e)
+    const T sn = sin(npae), cn = cos(npae);
+    // Active Ry(−n): x' = x cos n − z sin n, z' = x sin n + z cos n.
+    x2 = x1 * cn - z1 * sn, y2 = y1, z2 = x1 * sn + z1 * cn;
+  }
   const T sa = sin(a), cs = cos(a);
   // Active Rz(−A′) (clockwise by A′): x' = x cos A + y sin A, y' = −x sin A + y cos A.
   v[0] = x2 * cs + y2 * sa;
