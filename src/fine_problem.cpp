@@ -234,10 +234,6 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
   return Q;
 }
 
-}  // namespace
-
-namespace {
-
 void whiten(Obs& o, const NoiseScale& scale) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q[g];
