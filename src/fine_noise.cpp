@@ -163,9 +163,14 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
     const double r = trs[g] - (Ninv * M[g]).trace();
     const double num = nums[g];
     red[g] = r;
-    if (r > 0 && s.theta[g] > 0 && num > 0) next.theta[g] = s.theta[g] * num / r;
+    // A group without redundancy cannot be estimated (the caller falls back
+    // to a common factor); one without misfit (noise-free data) goes to 0,
+    // which ratio_point() floors. Keeping the input factor instead would
+    // break the step's independence of the input's overall scale.
+    if (!(r > 0)) ok = false;
+    else next.theta[g] = s.theta[g] * std::max(num, 0.0) / r;
   }
-  for (double t : next.theta) ok = ok && std::isfinite(t) && t > 0;
+  for (double t : next.theta) ok = ok && std::isfinite(t) && t >= 0;
   return next;
 }
 
@@ -199,8 +204,8 @@ bool ratio_point(const Design& d, double x, RatioPoint& p) {
 /// leaves the bracket is replaced by bisection (the domain's edges count as
 /// bracket ends without being evaluated: the floor fixes the sign of h
 /// there). Converged when |h| < 1e-10, or the bracket is narrower than
-/// that. `s` becomes the step's output at the root, which carries the
-/// overall scale.
+/// that; false (no estimate) without convergence in 100 evaluations. `s`
+/// becomes the step's output at the root, which carries the overall scale.
 bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups>& red) {
   constexpr double kTol = 1e-10;
   constexpr int kMaxEvaluations = 100;
@@ -209,10 +214,17 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
   const double x0 = std::clamp(std::log(s.theta[0] / s.theta[1]), kXMin, kXMax);
   if (!ratio_point(d, x0, cur)) return false;
   bool have_prev = false;
-  for (int it = 0; it < kMaxEvaluations; ++it) {
-    if (std::abs(cur.h) < kTol) break;
+  bool converged = false;
+  for (int it = 0; it < kMaxEvaluations && !converged; ++it) {
+    if (std::abs(cur.h) < kTol) {
+      converged = true;
+      break;
+    }
     (cur.h > 0 ? lo : hi) = cur.x;
-    if (hi - lo < kTol) break;
+    if (hi - lo < kTol) {
+      converged = true;
+      break;
+    }
     // The first move is the Förstner step itself.
     double x = cur.x + cur.h;
     if (have_prev && cur.h != prev.h) x = cur.x - cur.h * (cur.x - prev.x) / (cur.h - prev.h);
@@ -231,8 +243,10 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
     prev = cur;
     cur = next;
     have_prev = true;
-    if ((x == kXMin && cur.h <= 0) || (x == kXMax && cur.h >= 0)) break;  // at the floor
+    if ((x == kXMin && cur.h <= 0) || (x == kXMax && cur.h >= 0)) converged = true;  // floor
   }
+  converged = converged || std::abs(cur.h) < kTol;
+  if (!converged) return false;  // the caller falls back to a common factor
   s = cur.next;
   clamp(s);
   red = cur.red;

@@ -280,7 +280,8 @@ void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
 /// E = E0 + Σ s c b(A, E0), E0 = E_enc + IE, and one jet of four (A′, E, CA,
 /// NPAE) through its trigonometry: jets as wide as the fitted terms through
 /// all of it cost most of a pass when many terms are scored at once. The
-/// LOS is mount_los()'s to the last bit (the same operations in order).
+/// LOS is mount_los()'s to rounding (a jet's division, TX's cot E, rounds
+/// differently from a double's).
 int los_and_term_columns(const Terms& terms, const TermMask& fitted, double az, double el,
                          Vec3& w, Eigen::Matrix<double, 3, kMountTermCount>& dW) {
   using J1 = ceres::Jet<double, 1>;

@@ -131,17 +131,22 @@ TEST(FineScale, OnePercentFalseTargetsAmongManySightingsAreAllExcluded) {
 TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
   // residual_and_jacobian() writes the term columns out by the chain rule;
   // the reference differentiates residual_t() (the model in one expression)
-  // with jets in every term, at random terms all non-zero, fitted or fixed.
+  // with jets in every term, at random terms, fitted or fixed.
   std::mt19937_64 rng(test::kSeed + 73);
   Calibration truth;
   truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
   const auto s = campaign(200, truth, rng);
   const std::vector<Obs> obs = prepare(s, NoiseModel{});
   using Jet = ceres::Jet<double, kMountTermCount>;
-  for (int trial = 0; trial < 20; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     Params p;
     p.set_R(truth.T_i_t);
-    for (double& t : p.terms) t = deg_to_rad(test::uniform(rng, -0.5, 0.5));
+    // Some terms at zero, fitted or not (the score test's case), and in a
+    // quarter of the trials CA and NPAE both at zero (their rotations skipped).
+    for (double& t : p.terms)
+      t = test::uniform(rng, 0, 1) < 0.3 ? 0.0 : deg_to_rad(test::uniform(rng, -0.5, 0.5));
+    if (trial % 4 == 0)
+      p.terms[static_cast<int>(MountTerm::CA)] = p.terms[static_cast<int>(MountTerm::NPAE)] = 0.0;
     FreeSet fitted;
     for (auto&& f : fitted.terms) f = test::uniform(rng, 0, 1) < 0.6;
     const auto free = free_parameters(fitted);
