@@ -68,7 +68,7 @@ Design design_of(const std::vector<Obs>& obs, const Fit& f) {
   d.v.resize(d.idx.size());
   d.rec.resize(d.stride() * d.idx.size());
   const Mat3 R = f.p.R();
-  reduce_chunks(d.idx.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+  for_each_chunk(d.idx.size(), [&](std::size_t b, std::size_t e) {
     JacobianRows J;
     for (std::size_t j = b; j < e; ++j) {
       const Obs& o = obs[d.idx[j]];

@@ -208,7 +208,7 @@ double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
 
 std::vector<double> normalized2_all(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms) {
   std::vector<double> d2(obs.size());
-  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) d2[k] = normalized2(obs[k], R, terms);
   });
   return d2;
@@ -245,10 +245,10 @@ void whiten(Obs& o, const NoiseScale& scale) {
 
 }  // namespace
 
-// Both run on the two threads of reduce_chunks (each sighting on its own):
+// Both run on the two threads of for_each_chunk (each sighting on its own):
 // at 10⁶ sightings every pass over them counts.
 void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale) {
-  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) whiten(obs[k], scale);
   });
 }
@@ -256,7 +256,7 @@ void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale) {
 void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale) {
   const Mat3 R = p.R();
-  reduce_chunks(obs.size(), 0, [&](std::size_t b, std::size_t e, int&) {
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       obs[k].Q = group_covariances(obs[k], R, p.terms, nm);
       whiten(obs[k], scale);

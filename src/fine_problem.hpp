@@ -262,6 +262,13 @@ Acc reduce_chunks(std::size_t n, const Acc& zero, const Body& body) {
   return total;
 }
 
+/// `body(begin, end)` on the same chunks and threads as reduce_chunks(),
+/// for passes that write each sighting's own result and sum nothing.
+template <typename Body>
+void for_each_chunk(std::size_t n, const Body& body) {
+  reduce_chunks(n, 0, [&](std::size_t b, std::size_t e, int&) { body(b, e); });
+}
+
 /// The normal equations of the whitened residuals over the masked
 /// sightings at `p`: H = Σ ρ′ AᵀA, g = Σ ρ′ Aᵀe, cost = ½ Σ ρ(|e|²), A = W J,
 /// e = W r, ρ the Cauchy loss (scale 3) when `robust_loss`, else ρ(s) = s.
