@@ -214,17 +214,14 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
   const double x0 = std::clamp(std::log(s.theta[0] / s.theta[1]), kXMin, kXMax);
   if (!ratio_point(d, x0, cur)) return false;
   bool have_prev = false;
-  bool converged = false;
-  for (int it = 0; it < kMaxEvaluations && !converged; ++it) {
-    if (std::abs(cur.h) < kTol) {
-      converged = true;
-      break;
-    }
+  // An edge is evaluated only while it bounds the bracket; when its h has
+  // the sign of a root beyond it (the floor, to rounding), the bracket
+  // closes on it at the next test.
+  for (int steps = 0;; ++steps) {
+    if (std::abs(cur.h) < kTol) break;
     (cur.h > 0 ? lo : hi) = cur.x;
-    if (hi - lo < kTol) {
-      converged = true;
-      break;
-    }
+    if (hi - lo < kTol) break;
+    if (steps == kMaxEvaluations) return false;  // the caller falls back to a common factor
     // The first move is the Förstner step itself.
     double x = cur.x + cur.h;
     if (have_prev && cur.h != prev.h) x = cur.x - cur.h * (cur.x - prev.x) / (cur.h - prev.h);
@@ -243,10 +240,7 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
     prev = cur;
     cur = next;
     have_prev = true;
-    if ((x == kXMin && cur.h <= 0) || (x == kXMax && cur.h >= 0)) converged = true;  // floor
   }
-  converged = converged || std::abs(cur.h) < kTol;
-  if (!converged) return false;  // the caller falls back to a common factor
   s = cur.next;
   clamp(s);
   red = cur.red;
