@@ -290,9 +290,15 @@ int los_and_term_columns(const Terms& terms, const TermMask& fitted, double az, 
   double a = az, e = e0;
   double da_de0 = 0, de_de0 = 1;  // through the bases: the IE column
   std::array<double, kMountTermCount> shift{};  // s · b(A, E0) of each shift term
+  // The terms of mount_los() of the shifted angles alone: no index, no
+  // shifts; CA and NPAE are the jet's third and fourth variables.
+  std::array<J4, kMountTermCount> t4;
+  t4.fill(J4(0.0));
   for (const MountTermDef& d : kMountTermTable) {
     const int t = static_cast<int>(d.id);
     const double c = terms[t];
+    if (d.role == TermRole::collimation) t4[t] = J4(c, 2);
+    if (d.role == TermRole::npae) t4[t] = J4(c, 3);
     if (d.role != TermRole::az_shift && d.role != TermRole::el_shift) continue;
     if (c == 0.0 && !fitted[t]) continue;
     const J1 b = mount_term_basis(d, J1(az), J1(e0, 0));
@@ -301,14 +307,6 @@ int los_and_term_columns(const Terms& terms, const TermMask& fitted, double az, 
     const bool on_az = d.role == TermRole::az_shift;
     (on_az ? a : e) += d.sign * c * b.a;
     (on_az ? da_de0 : de_de0) += d.sign * c * b.v[0];
-  }
-  // mount_los() of the shifted angles alone: no index, no shifts.
-  std::array<J4, kMountTermCount> t4;
-  t4.fill(J4(0.0));
-  for (const MountTermDef& d : kMountTermTable) {
-    const int t = static_cast<int>(d.id);
-    if (d.role == TermRole::collimation) t4[t] = J4(terms[t], 2);
-    if (d.role == TermRole::npae) t4[t] = J4(terms[t], 3);
   }
   J4 v[3];
   mount_los(t4.data(), J4(a, 0), J4(e, 1), v);
