@@ -173,16 +173,25 @@ int run_fine(const Opts* o) {
   SightingRequirements req{true, true, o->refraction_k};
   req.lever_arm_i_m = fo.lever_arm_i_m;
   req.wavelength_um = o->wavelength_um;
-  const std::vector<Sighting> s =
-      o->format == "tpoint" ? read_tpoint(in.stream(), in.source())
-                            : read_sightings(in.stream(), in.source(), req);
-  warn_dubious_time(static_cast<std::size_t>(
-      std::count_if(s.begin(), s.end(), [](const Sighting& x) { return x.time_dubious; })));
-  const FineResult r = fine_calibrate(s, fo);
-  Calibration cal =
-      fine_calibration_file(r, fo, s.size(), {"fine", o->input, in.sha256_hex(), ""});
+  // Each row is prepared as it is read: at 10⁶ rows the parsed sightings
+  // would double the memory of the fit.
+  FineSightings prepared(fo);
+  std::size_t dubious = 0;
+  auto add = [&](const Sighting& x) {
+    dubious += x.time_dubious;
+    prepared.add(x);
+  };
+  std::size_t n = 0;
+  if (o->format == "tpoint") {
+    for (const Sighting& x : read_tpoint(in.stream(), in.source())) add(x), ++n;
+  } else {
+    n = for_each_sighting(in.stream(), in.source(), req, add);
+  }
+  warn_dubious_time(dubious);
+  const FineResult r = fine_calibrate(std::move(prepared));
+  Calibration cal = fine_calibration_file(r, fo, n, {"fine", o->input, in.sha256_hex(), ""});
   std::ostream& rep = report_stream(o->output);
-  print_report(rep, r, s.size());
+  print_report(rep, r, n);
   if (o->residuals) {
     OutputFile res(*o->residuals);
     write_residuals_csv(r, res.stream());

@@ -83,7 +83,7 @@ namespace {
 /// residual covariance (the noise model propagated, Σ_k = W_k⁻¹ W_k⁻ᵀ) and
 /// eq. 11 with its nearest rotation is solved again; 4000 seeded draws give
 /// the σ to ≈1 %.
-Eigen::MatrixXd eq11_covariance(const std::vector<Obs>& obs, const Params& p, unsigned seed) {
+Eigen::MatrixXd eq11_covariance(const ObsList& obs, const Params& p, unsigned seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g;
   const Mat3 R0 = p.R();
@@ -94,8 +94,8 @@ Eigen::MatrixXd eq11_covariance(const std::vector<Obs>& obs, const Params& p, un
   for (int d = 0; d < kDraws; ++d) {
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector2d z(g(rng), g(rng));
-      const Eigen::Vector2d delta = obs[k].W.inverse() * z;  // covariance W⁻¹W⁻ᵀ = Σ
-      t[k] = (obs[k].measured(p.terms) - obs[k].E.transpose() * delta).normalized();
+      const Eigen::Vector2d delta = obs[k].W().inverse() * z;  // covariance W⁻¹W⁻ᵀ = Σ
+      t[k] = (obs[k].measured(p.terms) - obs[k].E().transpose() * delta).normalized();
     }
     const Eigen::AngleAxisd aa(nearest_rotation(eq11_matrix(t, i)) * R0.transpose());
     const Vec3 rot = aa.angle() * aa.axis() / kTangentToRotation;
@@ -105,7 +105,7 @@ Eigen::MatrixXd eq11_covariance(const std::vector<Obs>& obs, const Params& p, un
 }
 
 /// Eq. 11 on exactly three sightings, written out as its nearest rotation.
-FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResult out) {
+FineResult paper_method(ObsList& obs, const FineOptions& opt, FineResult out) {
   if (obs.size() != 3)
     throw ModelError(fmt::format("--method paper (eq. 11) takes exactly three sightings, got {}",
                                  obs.size()));
@@ -138,7 +138,7 @@ FineResult paper_method(std::vector<Obs>& obs, const FineOptions& opt, FineResul
 
 /// The terms the fit starts with, from the options; checks that each
 /// requested term can be carried by the data.
-TermMask initial_terms(const std::vector<Obs>& obs, const FineOptions& opt, bool ml) {
+TermMask initial_terms(const ObsList& obs, const FineOptions& opt, bool ml) {
   TermMask m{};
   if (opt.terms == TermSelection::list) m = opt.term_list;
   if (opt.terms == TermSelection::all)
@@ -157,7 +157,7 @@ TermMask initial_terms(const std::vector<Obs>& obs, const FineOptions& opt, bool
 /// Every parameter the fit starts with, and the checks the request needs:
 /// the lever arm only from near targets, the latency only from rates that
 /// determine it (else it stays at 0, and a warning says why).
-FreeSet initial_free_set(const std::vector<Obs>& obs, const FineOptions& opt, bool ml) {
+FreeSet initial_free_set(const ObsList& obs, const FineOptions& opt, bool ml) {
   FreeSet free;
   free.terms = initial_terms(obs, opt, ml);
   free.lever_arm = opt.estimate_lever_arm;
@@ -177,7 +177,7 @@ FreeSet initial_free_set(const std::vector<Obs>& obs, const FineOptions& opt, bo
 /// degenerate direction (CA against the azimuth index at the horizon, say).
 /// An undetermined latency is dropped (it was not asked for); anything
 /// else is refused.
-void check_request(std::vector<Obs>& obs, const FineOptions& opt, FreeSet& free,
+void check_request(ObsList& obs, const FineOptions& opt, FreeSet& free,
                    std::vector<std::string>& warnings) {
   if (free.extra() == 0) return;
   Params start = start_params(opt);
@@ -236,18 +236,49 @@ void report_time_and_lever(FineResult& out, const FineOptions& opt, const Fit& f
 
 }  // namespace
 
+struct FineSightings::Impl {
+  FineOptions opt;
+  ObsList obs;
+  AttitudeSpan span;
+};
+
+FineSightings::FineSightings(FineOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->opt = std::move(options);
+}
+FineSightings::FineSightings(FineSightings&&) noexcept = default;
+FineSightings& FineSightings::operator=(FineSightings&&) noexcept = default;
+FineSightings::~FineSightings() = default;
+
+void FineSightings::add(const Sighting& s) {
+  const FineOptions& o = impl_->opt;
+  impl_->obs.push_back(prepare_one(s, o.noise, o.latency_s.value_or(0.0), o.lever_arm_i_m,
+                                   o.estimate_lever_arm));
+  impl_->span.add(s.attitude);
+}
+void FineSightings::reserve(std::size_t n) { impl_->obs.reserve(n); }
+std::size_t FineSightings::size() const { return impl_->obs.size(); }
+const FineOptions& FineSightings::options() const { return impl_->opt; }
+
 FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOptions& opt) {
+  FineSightings in(opt);
+  in.reserve(sightings.size());
+  for (const Sighting& s : sightings) in.add(s);
+  return fine_calibrate(std::move(in));
+}
+
+FineResult fine_calibrate(FineSightings&& sightings) {
+  // Taken over: the prepared sightings are freed when the fit is done.
+  const std::unique_ptr<FineSightings::Impl> in = std::move(sightings.impl_);
+  const FineOptions& opt = in->opt;
+  ObsList& obs = in->obs;
   FineResult out;
   out.method = opt.method;
   out.robust = opt.robust;
-  out.fixed_mount = std::all_of(sightings.begin(), sightings.end(), [](const Sighting& s) {
-    return s.attitude.heading_deg == 0.0 && s.attitude.pitch_deg == 0.0 && s.attitude.roll_deg == 0.0;
-  });
-  if (sightings.size() < 2)
+  out.fixed_mount = in->span.all_zero;
+  if (obs.size() < 2)
     throw ModelError(fmt::format("fine calibration needs at least two sightings, got {}",
-                                 sightings.size()));
-  std::vector<Obs> obs = prepare(sightings, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m);
-  check_geometry(obs, out.warnings);
+                                 obs.size()));
+  check_geometry(obs, in->span, out.warnings);
   if (opt.method == FineMethod::paper) {
     // Eq. 11 estimates neither block: the given latency and lever arm stay.
     FineResult r = paper_method(obs, opt, std::move(out));

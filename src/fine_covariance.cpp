@@ -30,7 +30,7 @@ Eigen::Matrix3d euler_jacobian(const Params& p) {
 
 /// RMS over the used sightings of the 1σ pointing error that the fitted
 /// parameters' covariance causes (trace of J C Jᵀ in the tangent plane).
-double predicted_pointing_sigma_rad(const std::vector<Obs>& obs, const Fit& f) {
+double predicted_pointing_sigma_rad(const ObsList& obs, const Fit& f) {
   struct Sum {
     double acc = 0;
     std::size_t cnt = 0;
@@ -79,20 +79,20 @@ std::vector<double> positive_autocorrelation(const std::vector<Eigen::Vector2d>&
 
 }  // namespace
 
-void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
+void account_for_serial_correlation(const ObsList& obs, Fit& f) {
   f.correlation_time = 1.0;
   f.correlation_lags = 0;
   if (!f.cov_ok) return;
   // Only a track's order is an order in time: sightings from stops, or from
   // a telescope's run across the sky, follow one another in whatever order.
   for (std::size_t k = 0; k < obs.size(); ++k)
-    if (!obs[k].s->time_utc_ns || (k > 0 && *obs[k].s->time_utc_ns < *obs[k - 1].s->time_utc_ns))
+    if (!obs[k].has_time || (k > 0 && obs[k].time_utc_ns < obs[k - 1].time_utc_ns))
       return;
   std::vector<std::size_t> idx = indices_of(f.inlier);
   std::vector<Eigen::Vector2d> r;
   r.reserve(idx.size());
   const Mat3 R = f.p.R();
-  for (std::size_t k : idx) r.push_back(obs[k].W * residual_of(obs[k], R, f.p.terms));
+  for (std::size_t k : idx) r.push_back(obs[k].W() * residual_of(obs[k], R, f.p.terms));
   const std::vector<double> rho = positive_autocorrelation(r);
   if (rho.empty()) return;
   const int u = f.fitted.count();
@@ -116,7 +116,7 @@ void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
     for (std::size_t j = first; j < e; ++j) {
       const Obs& o = obs[idx[j]];
       residual_and_jacobian(o, f.p, R, f.fitted, r, A[j - first]);
-      A[j - first] = o.W * A[j - first];
+      A[j - first] = o.W() * A[j - first];
     }
     Eigen::MatrixXd S = Eigen::MatrixXd::Zero(u, u);
     for (std::size_t j = b; j < e; ++j) {
@@ -138,7 +138,7 @@ void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f) {
   for (double v : rho) f.correlation_time += 2.0 * v;
 }
 
-void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f) {
+void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f) {
   // The time block is reported when the sightings have rates (it was
   // estimated or could not be), the lever arm when it is not zero.
   const bool rates = has_rates(obs);

@@ -15,10 +15,9 @@ namespace {
 
 struct Geometry {
   double max_separation_deg = 0;  // largest angle between INS-frame directions
-  double attitude_spread_deg = 0;
 };
 
-Geometry geometry_of(const std::vector<Obs>& obs) {
+Geometry geometry_of(const ObsList& obs) {
   Geometry g;
   // The farthest direction from the first, then the farthest from that one:
   // a 2-approximation of the diameter in O(N).
@@ -33,20 +32,13 @@ Geometry geometry_of(const std::vector<Obs>& obs) {
   };
   const auto [d1, far1] = farthest(obs.front().u_i);
   g.max_separation_deg = std::max(d1, farthest(far1).first);
-  const Attitude& a0 = obs.front().s->attitude;
-  for (const auto& o : obs) {
-    const Attitude& a = o.s->attitude;
-    g.attitude_spread_deg = std::max(
-        {g.attitude_spread_deg, std::abs(azimuth_difference_deg(a.heading_deg, a0.heading_deg)),
-         std::abs(a.pitch_deg - a0.pitch_deg), std::abs(a.roll_deg - a0.roll_deg)});
-  }
   return g;
 }
 
 }  // namespace
 
 /// Largest angle between the sightings' encoder directions (2-approximation).
-double encoder_spread_deg(const std::vector<Obs>& obs) {
+double encoder_spread_deg(const ObsList& obs) {
   auto dir = [](const Obs& o) { return direction_from_azel_rad(o.az, o.el); };
   auto farthest = [&](const Vec3& from) {
     double best = -1;
@@ -61,7 +53,8 @@ double encoder_spread_deg(const std::vector<Obs>& obs) {
   return std::max(d1, farthest(far1).first);
 }
 
-void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warnings) {
+void check_geometry(const ObsList& obs, const AttitudeSpan& span,
+                    std::vector<std::string>& warnings) {
   const Geometry g = geometry_of(obs);
   const double enc = encoder_spread_deg(obs);
   if (enc < 0.1 && g.max_separation_deg >= 0.1)
@@ -81,13 +74,13 @@ void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warni
         "weak geometry: the sightings span only {:.2f}° in the INS frame (near-parallel "
         "directions); the rotation about their mean direction is poorly determined",
         g.max_separation_deg));
-  if (g.attitude_spread_deg < 0.01)
+  if (span.spread_deg < 0.01)
     warnings.push_back(
         "all sightings at one vehicle attitude: INS attitude errors are not averaged out");
 }
 
 namespace {
-double rms_residual_rad(const std::vector<Obs>& obs, const Fit& f) {
+double rms_residual_rad(const ObsList& obs, const Fit& f) {
   const Mat3 R = f.p.R();
   double s = 0;
   std::size_t c = 0;
@@ -97,7 +90,7 @@ double rms_residual_rad(const std::vector<Obs>& obs, const Fit& f) {
 }
 }  // namespace
 
-void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given) {
+void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given) {
   const std::size_t n = obs.size();
   // Self-calibration can explain anything as noise: residuals this far
   // beyond the figures given are not a noisy calibration but none.
@@ -126,7 +119,7 @@ void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given
   check_identifiable(obs, f.p, f.fitted, f.inlier);
 }
 
-void check_identifiable(const std::vector<Obs>& obs, const Params& p, const FreeSet& fitted,
+void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitted,
                         const std::vector<bool>& inlier) {
   // Information matrix of the fitted parameters, scaled to unit diagonal:
   // a near-zero eigenvalue is a combination the sightings do not determine.

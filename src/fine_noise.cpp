@@ -48,43 +48,51 @@ void clamp(NoiseScale& s) {
 /// transform T = Uᵀ L⁻¹ gives T Q_0 Tᵀ = diag(e), T Q_1 Tᵀ = diag(1 − e),
 /// so at any scale P = (θ_0 Q_0 + θ_1 Q_1)⁻¹ = Tᵀ diag(w) T with
 /// w_i = 1/(θ_0 e_i + θ_1 (1 − e_i)). Each step then needs per row i of
-/// B = T A only w_i: N = Σ w_i b_i b_iᵀ, M_0 = Σ θ_0 e_i w_i² b_i b_iᵀ. One
-/// record a sighting in one flat array: B (2 × u, column-major), c = T v, e;
-/// (2u + 4) doubles, streamed by every step, freed after the estimate.
+/// B = T A only w_i: N = Σ w_i b_i b_iᵀ, M_0 = Σ θ_0 e_i w_i² b_i b_iᵀ.
+/// Per inlier: B (2 × u, column-major) and (c = T v, e), streamed by every
+/// step and freed after the estimate. B is kept in single precision: it
+/// enters only the trace tr(N⁻¹M_g), which is u/2n of the redundancy, so
+/// its 6e-8 relative rounding moves a factor by less than 1e-8 of itself
+/// at any n, and halves the design (at 10⁶ sightings, 48 of its 80 bytes a
+/// sighting beside the prepared sightings' 300).
 struct Design {
-  std::vector<std::size_t> idx;  // inliers
-  std::vector<Eigen::Vector2d> v;  // residuals
-  std::vector<double> rec;
+  std::size_t n = 0;  // inliers
   int u = 0;
-  std::size_t stride() const { return 2 * static_cast<std::size_t>(u) + 4; }
-  const double* record(std::size_t j) const { return rec.data() + stride() * j; }
+  std::vector<float> B;      // 2u a sighting
+  std::vector<double> ce;    // c_0, c_1, e_0, e_1 a sighting
+  const float* b(std::size_t j) const { return B.data() + 2 * static_cast<std::size_t>(u) * j; }
+  const double* c(std::size_t j) const { return ce.data() + 4 * j; }
 };
 
-Design design_of(const std::vector<Obs>& obs, const Fit& f) {
+Design design_of(const ObsList& obs, const Fit& f) {
   Design d;
+  std::vector<std::size_t> idx;  // transient: 8 bytes an inlier
   for (std::size_t k = 0; k < obs.size(); ++k)
-    if (f.inlier[k]) d.idx.push_back(k);
+    if (f.inlier[k]) idx.push_back(k);
+  d.n = idx.size();
   d.u = f.fitted.count();
-  d.v.resize(d.idx.size());
-  d.rec.resize(d.stride() * d.idx.size());
+  const std::size_t bu = 2 * static_cast<std::size_t>(d.u);
+  d.B.resize(bu * d.n);
+  d.ce.resize(4 * d.n);
   const Mat3 R = f.p.R();
-  for_each_chunk(d.idx.size(), [&](std::size_t b, std::size_t e) {
+  for_each_chunk(d.n, [&](std::size_t b, std::size_t e) {
     JacobianRows J;
+    Eigen::Vector2d v;
     for (std::size_t j = b; j < e; ++j) {
-      const Obs& o = obs[d.idx[j]];
-      residual_and_jacobian(o, f.p, R, f.fitted, d.v[j], J);
+      const Obs& o = obs[idx[j]];
+      residual_and_jacobian(o, f.p, R, f.fitted, v, J);
+      const Eigen::Matrix2d Q0 = o.Q(0), Q1 = o.Q(1);
       // Q_0 + Q_1 is positive definite wherever the whitening exists.
-      const Eigen::Matrix2d L = (o.Q[0] + o.Q[1]).llt().matrixL();
+      const Eigen::Matrix2d L = (Q0 + Q1).llt().matrixL();
       const Eigen::Matrix2d Li = L.inverse();
-      const Eigen::Matrix2d C0 = Li * o.Q[0] * Li.transpose();
+      const Eigen::Matrix2d C0 = Li * Q0 * Li.transpose();
       // Closed form (2 × 2): the iterative solver cost a third of the pass.
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es;
       es.computeDirect(0.5 * (C0 + C0.transpose()));
       const Eigen::Matrix2d T = es.eigenvectors().transpose() * Li;
-      double* r = d.rec.data() + d.stride() * j;
-      Eigen::Map<Eigen::MatrixXd>(r, 2, d.u) = T * J;
-      const Eigen::Vector2d c = T * d.v[j];
-      r += 2 * d.u;
+      Eigen::Map<Eigen::MatrixXf>(d.B.data() + bu * j, 2, d.u) = (T * J).cast<float>();
+      const Eigen::Vector2d c = T * v;
+      double* r = d.ce.data() + 4 * j;
       r[0] = c[0], r[1] = c[1];
       r[2] = std::clamp(es.eigenvalues()[0], 0.0, 1.0);
       r[3] = std::clamp(es.eigenvalues()[1], 0.0, 1.0);
@@ -118,13 +126,13 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
   const int u = d.u;
   const Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(u, u);
   const double t0 = s.theta[0], t1 = s.theta[1];
-  VceSums sum = reduce_chunks(d.idx.size(), VceSums{Z, Z, 0, 0, 0},
+  VceSums sum = reduce_chunks(d.n, VceSums{Z, Z, 0, 0, 0},
                               [&](std::size_t b, std::size_t e, VceSums& acc) {
     double* N = acc.N.data();
     double* M = acc.M0.data();
     for (std::size_t j = b; j < e; ++j) {
-      const double* B = d.record(j);
-      const double* c = B + 2 * u;
+      const float* B = d.b(j);
+      const double* c = d.c(j);
       const double* ev = c + 2;
       for (int i = 0; i < 2; ++i) {
         const double w = 1.0 / (t0 * ev[i] + t1 * (1.0 - ev[i]));
@@ -134,12 +142,12 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
         acc.tr0 += t0 * ev[i] * w;
         // Lower triangles of N += w b bᵀ and M_0 += β b bᵀ, b = row i of B.
         for (int col = 0; col < u; ++col) {
-          const double bc = B[2 * col + i];
+          const double bc = double(B[2 * col + i]);
           const double wc = w * bc, pc = beta * bc;
           double* n = N + static_cast<std::ptrdiff_t>(col) * u;
           double* m = M + static_cast<std::ptrdiff_t>(col) * u;
           for (int row = col; row < u; ++row) {
-            const double br = B[2 * row + i];
+            const double br = double(B[2 * row + i]);
             n[row] += wc * br;
             m[row] += pc * br;
           }
@@ -149,7 +157,7 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
   });
   symmetrize_lower(sum.N);
   symmetrize_lower(sum.M0);
-  const double n2 = 2.0 * static_cast<double>(d.idx.size());
+  const double n2 = 2.0 * static_cast<double>(d.n);
   const std::array<Eigen::MatrixXd, kNoiseGroups> M{sum.M0, sum.N - sum.M0};
   const std::array<double, kNoiseGroups> nums{sum.num0, sum.vpv - sum.num0},
       trs{sum.tr0, n2 - sum.tr0};
@@ -248,21 +256,21 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
                      [](double t) { return std::isfinite(t) && t > 0; });
 }
 
-double group_variance(const std::vector<Obs>& obs, const Design& d, int g) {
+double group_variance(const ObsList& obs, const Fit& f, int g) {
   double t = 0;
-  for (std::size_t k : d.idx) t += obs[k].Q[g].trace();
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (f.inlier[k]) t += obs[k].Q(g).trace();
   return t;
 }
 
-/// The common factor: χ²/dof of the inliers at the scale `s`.
-NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const NoiseScale& s,
-                         int u) {
+/// The common factor: χ²/dof of the inliers of `f` at the scale `s`.
+NoiseScale common_factor(const ObsList& obs, const Fit& f, const NoiseScale& s, int u) {
   double chi2 = 0;
-  for (std::size_t j = 0; j < d.idx.size(); ++j) {
-    const Eigen::Vector2d w = obs[d.idx[j]].W * d.v[j];
-    chi2 += w.squaredNorm();
-  }
-  const double dof = 2.0 * static_cast<double>(d.idx.size()) - u;
+  std::size_t n = 0;
+  const Mat3 R = f.p.R();
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (f.inlier[k]) chi2 += normalized2(obs[k], R, f.p.terms), ++n;
+  const double dof = 2.0 * static_cast<double>(n) - u;
   NoiseScale out = s;
   if (dof > 0 && chi2 > 0)
     for (double& t : out.theta) t *= chi2 / dof;
@@ -272,7 +280,7 @@ NoiseScale common_factor(const std::vector<Obs>& obs, const Design& d, const Noi
 
 }  // namespace
 
-NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale s) {
+NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s) {
   std::vector<double> d2 = normalized2_all(obs, p.R(), p.terms);
   auto mid = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2);
   std::nth_element(d2.begin(), mid, d2.end());
@@ -283,19 +291,19 @@ NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale
   return s;
 }
 
-NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f) {
+NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   NoiseEstimate e;
   e.scale = f.scale;
   const Design d = design_of(obs, f);
-  if (d.idx.empty()) return e;
+  if (d.n == 0) return e;
   const int u = d.u;
-  const double redundancy = 2.0 * static_cast<double>(d.idx.size()) - u;
+  const double redundancy = 2.0 * static_cast<double>(d.n) - u;
   if (redundancy < kMinRedundancy) {
     e.method = "given (too little redundancy to estimate the noise)";
     return e;
   }
   // Groups that the noise model leaves empty are not estimated.
-  bool both = group_variance(obs, d, kInsGroup) > 0 && group_variance(obs, d, kLosGroup) > 0;
+  bool both = group_variance(obs, f, kInsGroup) > 0 && group_variance(obs, f, kLosGroup) > 0;
   NoiseScale s = f.scale;
   std::array<double, kNoiseGroups> red{0, 0};
   bool ok = both;
@@ -312,7 +320,7 @@ NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f) {
     e.method = "variance components";
     e.redundancy = red;
   } else {
-    e.scale = common_factor(obs, d, f.scale, u);
+    e.scale = common_factor(obs, f, f.scale, u);
     e.method = "common factor";
     e.redundancy = {redundancy, redundancy};
   }

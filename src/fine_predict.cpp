@@ -21,6 +21,7 @@ namespace {
 
 using fine_detail::FreeSet;
 using fine_detail::Obs;
+using fine_detail::ObsList;
 using fine_detail::Params;
 
 /// The fit's linearisation point and the prepared sightings.
@@ -49,25 +50,25 @@ Linearised linearise(const std::vector<Sighting>& planned, const Calibration& tr
   return l;
 }
 
-std::vector<Obs> prepared(const std::vector<Sighting>& s, const NoiseModel& nm, const Params& p,
+ObsList prepared(const std::vector<Sighting>& s, const NoiseModel& nm, const Params& p,
                           const PlanOptions& opt, const char* what) {
   if (s.empty()) throw InputError(std::string("plan: no ") + what + " sightings");
-  std::vector<Obs> obs = fine_detail::prepare(s, nm, p.latency_s, opt.lever_arm_i_m);
+  ObsList obs = fine_detail::prepare(s, nm, p.latency_s, opt.lever_arm_i_m);
   fine_detail::update_whitening(obs, p, nm, fine_detail::NoiseScale{});
   return obs;
 }
 
 /// Whitened Jacobian A_k (2 × u) of each sighting.
-std::vector<Eigen::MatrixXd> whitened_jacobians(const std::vector<Obs>& obs, const Linearised& l) {
+std::vector<Eigen::MatrixXd> whitened_jacobians(const ObsList& obs, const Linearised& l) {
   std::vector<Eigen::MatrixXd> A;
   A.reserve(obs.size());
-  for (const auto& o : obs) A.push_back(o.W * fine_detail::residual_jacobian(o, l.p, l.fitted));
+  for (const auto& o : obs) A.push_back(o.W() * fine_detail::residual_jacobian(o, l.p, l.fitted));
   return A;
 }
 
 /// Σ_k J_kᵀ J_k / n over the verification rows (unwhitened, radians): the
 /// metric whose trace against a covariance is the mean pointing variance.
-Eigen::MatrixXd verification_metric(const std::vector<Obs>& ver, const Linearised& l,
+Eigen::MatrixXd verification_metric(const ObsList& ver, const Linearised& l,
                                     std::vector<Eigen::MatrixXd>* J_each = nullptr) {
   const int u = l.fitted.count();
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(u, u);
@@ -116,8 +117,8 @@ PlanPrediction predict_calibration(const std::vector<Sighting>& planned,
                                    const Calibration& truth, const NoiseModel& noise,
                                    const PlanOptions& options) {
   const Linearised l = linearise(planned, truth, options);
-  const std::vector<Obs> obs = prepared(planned, noise, l.p, options, "planned");
-  const std::vector<Obs> ver = prepared(verification, noise, l.p, options, "verification");
+  const ObsList obs = prepared(planned, noise, l.p, options, "planned");
+  const ObsList ver = prepared(verification, noise, l.p, options, "verification");
   const int u = l.fitted.count();
   Eigen::MatrixXd F = Eigen::MatrixXd::Zero(u, u);
   for (const auto& a : whitened_jacobians(obs, l)) F += a.transpose() * a;
@@ -174,8 +175,8 @@ PlanChoice choose_stops(const std::vector<Sighting>& candidates,
   if (n == 0 || n > candidates.size())
     throw InputError(fmt::format("--choose: {} stops from {} candidates", n, candidates.size()));
   const Linearised l = linearise(candidates, truth, options);
-  const std::vector<Obs> obs = prepared(candidates, noise, l.p, options, "candidate");
-  const std::vector<Obs> ver = prepared(verification, noise, l.p, options, "verification");
+  const ObsList obs = prepared(candidates, noise, l.p, options, "candidate");
+  const ObsList ver = prepared(verification, noise, l.p, options, "verification");
   const int u = l.fitted.count();
   const std::vector<Eigen::MatrixXd> A = whitened_jacobians(obs, l);
   const Eigen::MatrixXd M = verification_metric(ver, l);
@@ -212,7 +213,7 @@ PlanChoice choose_stops(const std::vector<Sighting>& candidates,
 
 std::array<bool, kMountTermCount> physical_terms_supported(const std::vector<Sighting>& planned,
                                                            const NoiseModel& noise) {
-  const std::vector<Obs> obs = fine_detail::prepare(planned, noise);
+  const ObsList obs = fine_detail::prepare(planned, noise);
   std::array<bool, kMountTermCount> out{};
   for (int t = 0; t < kMountTermCount; ++t) {
     const MountTermDef& d = kMountTermTable[static_cast<std::size_t>(t)];

@@ -52,8 +52,9 @@ Eigen::Matrix<double, 3, 2> Obs::measured_derivatives(const Terms& terms) const 
   Eigen::Matrix<double, 3, 2> dw;
   if (std::all_of(terms.begin(), terms.end(), [](double t) { return t == 0.0; })) {
     // Ideal turntable: ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
-    dw.col(0) = std::cos(el) * E.row(0).transpose();
-    dw.col(1) = E.row(1).transpose();
+    const Eigen::Matrix<double, 2, 3> e = E();
+    dw.col(0) = std::cos(el) * e.row(0).transpose();
+    dw.col(1) = e.row(1).transpose();
     return dw;
   }
   using Jet = ceres::Jet<double, 2>;
@@ -88,55 +89,93 @@ Eigen::Matrix<double, 3, 3> attitude_sensitivity(const Attitude& a, const Vec3& 
 
 namespace {
 
-/// u_i, G and the east/up basis of `o` at latency `tau` and lever arm `L`.
-void set_direction(Obs& o, double tau, const Vec3& L) {
-  const Attitude att = attitude_at(*o.s, tau);
+/// u_i and its attitude covariance S_att at the attitude `att` (deg, at the
+/// turntable's instant), for the target `v_n` read with the lever arm `L0`
+/// and the lever arm `L` now.
+void set_direction(Obs& o, const Attitude& att, const Vec3& v_n, const Vec3& L0, const Vec3& L,
+                   const Vec3& sigma_att_rad) {
   const Mat3 T_n_i = T_n_i_from_attitude(att);
-  Vec3 u_n = o.v_n;
-  if (o.near) u_n = (o.v_n + T_n_i.transpose() * (o.lever0_i - L)).normalized();
+  Vec3 u_n = v_n;
+  if (o.near) u_n = (v_n + T_n_i.transpose() * (L0 - L)).normalized();
   o.u_i = T_n_i * u_n;
-  const double A = std::atan2(u_n.x(), u_n.y());
-  const Vec3 east_n(std::cos(A), -std::sin(A), 0);
-  const Vec3 up_n = east_n.cross(u_n);  // unit, towards the zenith
-  o.G << attitude_sensitivity(att, u_n), T_n_i * east_n, T_n_i * up_n;
+  const Mat3 G = attitude_sensitivity(att, u_n);
+  const Mat3 S = G * sigma_att_rad.cwiseAbs2().asDiagonal() * G.transpose();
+  o.S_att = {S(0, 0), S(1, 0), S(2, 0), S(1, 1), S(2, 1), S(2, 2)};
+}
+
+Attitude attitude_of(const DirectionSource& d, double tau) {
+  return {d.att_deg[0] + d.rate_deg_s[0] * tau, d.att_deg[1] + d.rate_deg_s[1] * tau,
+          d.att_deg[2] + d.rate_deg_s[2] * tau};
 }
 
 }  // namespace
 
-std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
-                         double latency_s, const Vec3& lever_arm_i_m) {
-  std::vector<Obs> obs;
+void AttitudeSpan::add(const Attitude& a) {
+  all_zero = all_zero && a.heading_deg == 0.0 && a.pitch_deg == 0.0 && a.roll_deg == 0.0;
+  if (!any) {
+    any = true;
+    first = a;
+    return;
+  }
+  spread_deg = std::max({spread_deg, std::abs(azimuth_difference_deg(a.heading_deg, first.heading_deg)),
+                         std::abs(a.pitch_deg - first.pitch_deg), std::abs(a.roll_deg - first.roll_deg)});
+}
+
+Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
+                const Vec3& lever_arm_i_m, bool lever_moves) {
+  if (!s.encoder || !s.target_n)
+    throw InputError("sighting " + s.id + " (line " + std::to_string(s.line) +
+                     ") lacks an encoder reading or a target");
+  Obs o;
+  o.id = s.id;
+  o.line = s.line;
+  o.has_time = s.time_utc_ns.has_value();
+  o.time_utc_ns = s.time_utc_ns.value_or(0);
+  o.has_rates = s.ins_rate_deg_s.has_value();
+  const Vec3 u_n = direction_from_azel_rad(deg_to_rad(s.target_n->az_deg),
+                                           deg_to_rad(s.target_n->el_deg));
+  // The range makes the lever arm matter; a star's or a body's has none.
+  o.near = s.range_m.has_value();
+  const Vec3 v_n = o.near ? Vec3(*s.range_m * u_n) : u_n;
+  const Vec3 sigma_att(deg_to_rad(nm.heading_deg), deg_to_rad(nm.pitch_deg),
+                       deg_to_rad(nm.roll_deg));
+  set_direction(o, attitude_at(s, latency_s), v_n, lever_arm_i_m, lever_arm_i_m, sigma_att);
+  if (o.has_rates || (o.near && lever_moves)) {
+    auto d = std::make_shared<DirectionSource>();
+    d->att_deg = {s.attitude.heading_deg, s.attitude.pitch_deg, s.attitude.roll_deg};
+    if (s.ins_rate_deg_s) d->rate_deg_s = *s.ins_rate_deg_s;
+    d->v_n = v_n;
+    d->lever0_i = lever_arm_i_m;
+    d->sigma_att_rad = sigma_att;
+    o.src = std::move(d);
+  }
+  o.az = deg_to_rad(s.encoder->az_deg);
+  o.el = deg_to_rad(s.encoder->el_deg);
+  o.sin_az = std::sin(o.az), o.cos_az = std::cos(o.az);
+  o.sin_el = std::sin(o.el), o.cos_el = std::cos(o.el);
+  o.sigma_target = s.range_m ? std::sqrt(2.0) * nm.position_m / *s.range_m
+                             : deg_to_rad(nm.target_angle_deg);
+  return o;
+}
+
+ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                         double latency_s, const Vec3& lever_arm_i_m, bool lever_moves,
+                         AttitudeSpan* span) {
+  ObsList obs;
   obs.reserve(sightings.size());
   for (const auto& s : sightings) {
-    if (!s.encoder || !s.target_n)
-      throw InputError("sighting " + s.id + " (line " + std::to_string(s.line) +
-                       ") lacks an encoder reading or a target");
-    Obs o;
-    o.s = &s;
-    o.att_rad = {deg_to_rad(s.attitude.heading_deg), deg_to_rad(s.attitude.pitch_deg),
-                 deg_to_rad(s.attitude.roll_deg)};
-    if (s.ins_rate_deg_s) o.rate_rad_s = *s.ins_rate_deg_s * deg_to_rad(1.0);
-    const Vec3 u_n = direction_from_azel_rad(deg_to_rad(s.target_n->az_deg),
-                                             deg_to_rad(s.target_n->el_deg));
-    // The range makes the lever arm matter; a star's or a body's has none.
-    o.near = s.range_m.has_value();
-    o.v_n = o.near ? *s.range_m * u_n : u_n;
-    o.lever0_i = lever_arm_i_m;
-    set_direction(o, latency_s, lever_arm_i_m);
-    o.az = deg_to_rad(s.encoder->az_deg);
-    o.el = deg_to_rad(s.encoder->el_deg);
-    o.E << std::cos(o.az), -std::sin(o.az), 0,  //
-        -std::sin(o.el) * std::sin(o.az), -std::sin(o.el) * std::cos(o.az), std::cos(o.el);
-    o.sigma_target = s.range_m ? std::sqrt(2.0) * nm.position_m / *s.range_m
-                               : deg_to_rad(nm.target_angle_deg);
-    obs.push_back(o);
+    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, lever_moves));
+    if (span) span->add(s.attitude);
   }
   return obs;
 }
 
-void refresh_directions(std::vector<Obs>& obs, const Params& p) {
+void refresh_directions(ObsList& obs, const Params& p) {
   const Vec3 L(p.lever_i_m[0], p.lever_i_m[1], p.lever_i_m[2]);
-  for (auto& o : obs) set_direction(o, p.latency_s, L);
+  for (auto& o : obs)
+    if (o.src)
+      set_direction(o, attitude_of(*o.src, p.latency_s), o.src->v_n, o.src->lever0_i, L,
+                    o.src->sigma_att_rad);
 }
 
 Params start_params(const FineOptions& opt) {
@@ -199,14 +238,14 @@ ParameterSet parameter_set(const Params& p, const FreeSet& fitted, const Eigen::
 }
 
 Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms) {
-  return o.E * (R * o.u_i - o.measured(terms));
+  return o.E() * (R * o.u_i - o.measured(terms));
 }
 
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms) {
-  return (o.W * residual_of(o, R, terms)).squaredNorm();
+  return (o.W() * residual_of(o, R, terms)).squaredNorm();
 }
 
-std::vector<double> normalized2_all(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms) {
+std::vector<double> normalized2_all(const ObsList& obs, const Mat3& R, const Terms& terms) {
   std::vector<double> d2(obs.size());
   for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) d2[k] = normalized2(obs[k], R, terms);
@@ -222,43 +261,52 @@ namespace {
 std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const Mat3& R,
                                                             const Terms& terms,
                                                             const NoiseModel& nm) {
-  std::array<Eigen::Matrix2d, kNoiseGroups> Q{Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
-  const Eigen::Matrix<double, 2, 5> J = o.E * R * o.G;
-  const double sigma[5] = {deg_to_rad(nm.heading_deg), deg_to_rad(nm.pitch_deg),
-                           deg_to_rad(nm.roll_deg), o.sigma_target, o.sigma_target};
-  for (int j = 0; j < 5; ++j)
-    Q[j < 3 ? kInsGroup : kLosGroup] += (J.col(j) * J.col(j).transpose()) * (sigma[j] * sigma[j]);
+  std::array<Eigen::Matrix2d, kNoiseGroups> Q;
+  const Eigen::Matrix<double, 2, 3> E = o.E();
+  const Eigen::Matrix<double, 2, 3> ER = E * R;
+  Mat3 S;
+  S << o.S_att[0], o.S_att[1], o.S_att[2], o.S_att[1], o.S_att[3], o.S_att[4], o.S_att[2],
+      o.S_att[4], o.S_att[5];
+  Q[kInsGroup] = ER * S * ER.transpose();
+  // The target east and up on the sky: ER (I − u uᵀ) ERᵀ = I − p pᵀ (E's
+  // rows orthonormal), p = E R u_i.
+  const Eigen::Vector2d pr = ER * o.u_i;
+  const double st2 = o.sigma_target * o.sigma_target;
+  Q[kLosGroup] = (Eigen::Matrix2d::Identity() - pr * pr.transpose()) * st2;
   Q[kLosGroup] += Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
-  const Eigen::Matrix2d Jw = o.E * o.measured_derivatives(terms);
+  const Eigen::Matrix2d Jw = E * o.measured_derivatives(terms);
   Q[kLosGroup] += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
+  // Exactly symmetric: the storage keeps one triangle.
+  for (auto& q : Q) q(0, 1) = q(1, 0) = 0.5 * (q(0, 1) + q(1, 0));
   return Q;
 }
 
 void whiten(Obs& o, const NoiseScale& scale) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
-  for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q[g];
+  for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q(g);
   const Eigen::LLT<Eigen::Matrix2d> llt(S);
   if (llt.info() != Eigen::Success || !(S.determinant() > 0))
     throw ModelError("the noise model gives a zero variance; make some noise figure positive");
-  o.W = llt.matrixL().solve(Eigen::Matrix2d::Identity());
+  o.set_W(llt.matrixL().solve(Eigen::Matrix2d::Identity()));
 }
 
 }  // namespace
 
 // Both run on the two threads of for_each_chunk (each sighting on its own):
 // at 10⁶ sightings every pass over them counts.
-void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale) {
+void rescale_whitening(ObsList& obs, const NoiseScale& scale) {
   for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) whiten(obs[k], scale);
   });
 }
 
-void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
+void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale) {
   const Mat3 R = p.R();
   for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
-      obs[k].Q = group_covariances(obs[k], R, p.terms, nm);
+      const auto Q = group_covariances(obs[k], R, p.terms, nm);
+      for (int g = 0; g < kNoiseGroups; ++g) obs[k].set_Q(g, Q[g]);
       whiten(obs[k], scale);
     }
   });
@@ -271,7 +319,7 @@ namespace {
 void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
   Mat3 cross;
   cross << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  J.leftCols<3>() = -kTangentToRotation * (o.E * cross);
+  J.leftCols<3>() = -kTangentToRotation * (o.E() * cross);
 }
 
 /// The measured LOS under `terms` and its derivatives in the `fitted` terms
@@ -364,7 +412,7 @@ void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet
     Jet lever[3];
     for (int c = 0; c < 3; ++c)
       lever[c] = fitted.lever_arm ? var(p.lever_i_m[c], k + c) : Jet(p.lever_i_m[c]);
-    u = direction_i(o, tau, lever);
+    u = o.src ? direction_i(*o.src, o.near, tau, lever) : o.u_i.cast<Jet>();
   } else {
     u = o.u_i.cast<Jet>();
   }
@@ -378,9 +426,10 @@ void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet
     for (int c = 0; c < 3; ++c) w[c] = Jet(wm[c]);
   }
   J.resize(2, 3 + m);
+  const Eigen::Matrix<double, 2, 3> E = o.E();
   for (int row = 0; row < 2; ++row) {
-    const Jet x = o.E(row, 0) * (v[0] - w[0]) + o.E(row, 1) * (v[1] - w[1]) +
-                  o.E(row, 2) * (v[2] - w[2]);
+    const Jet x = E(row, 0) * (v[0] - w[0]) + E(row, 1) * (v[1] - w[1]) +
+                  E(row, 2) * (v[2] - w[2]);
     r[row] = x.a;
     for (int c = 0; c < m && c < M; ++c) J(row, 3 + c) = x.v[c];
   }
@@ -395,7 +444,7 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
   if (m == 0) {
     // The rotation alone: closed form, no jets.
     const Vec3 v = R * o.u_i;
-    r = o.E * (v - o.measured(p.terms));
+    r = o.E() * (v - o.measured(p.terms));
     J.resize(2, 3);
     return rotation_columns(o, v, J);
   }
@@ -405,10 +454,11 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
     Vec3 w;
     Eigen::Matrix<double, 3, kMountTermCount> dW;
     const int mt = los_and_term_columns(p.terms, fitted.terms, o.az, o.el, w, dW);
-    r = o.E * (v - w);
+    const Eigen::Matrix<double, 2, 3> E = o.E();
+    r = E * (v - w);
     J.resize(2, 3 + mt);
     rotation_columns(o, v, J);
-    J.rightCols(mt) = -o.E * dW.leftCols(mt);
+    J.rightCols(mt) = -E * dW.leftCols(mt);
     return;
   }
   if (m <= 1) return packed_residual<1>(o, p, R, fitted, r, J);
@@ -453,7 +503,7 @@ Eigen::MatrixXd residual_jacobian(const Obs& o, const Params& p, const FreeSet& 
   return J;
 }
 
-NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<bool>& mask,
+NormalEquations normal_equations(const ObsList& obs, const std::vector<bool>& mask,
                                  const Params& p, const FreeSet& fitted, bool robust_loss) {
   const int n = fitted.count();
   NormalEquations zero{Eigen::MatrixXd::Zero(n, n), Eigen::VectorXd::Zero(n), 0.0};
@@ -466,7 +516,7 @@ NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<
       if (!mask[k]) continue;
       const Obs& o = obs[k];
       residual_and_jacobian(o, p, R, fitted, r, J);
-      const Eigen::Vector2d w = o.W * r;
+      const Eigen::Vector2d w = o.W() * r;
       const double s = w.squaredNorm();
       double rho1 = 1.0;
       if (robust_loss) {
@@ -478,7 +528,7 @@ NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<
         acc.cost += 0.5 * s;
       }
       // (WJ)ᵀ(WJ) = Jᵀ (WᵀW) J.
-      const Eigen::Matrix2d X = rho1 * (o.W.transpose() * o.W);
+      const Eigen::Matrix2d X = rho1 * (o.W().transpose() * o.W());
       add_sandwich(acc.H.data(), n, J.data(), X(0, 0), X(0, 1), X(1, 1));
       const Eigen::Vector2d Xr = X * r;
       for (int c = 0; c < n; ++c) acc.g[c] += J(0, c) * Xr[0] + J(1, c) * Xr[1];
@@ -516,7 +566,7 @@ Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H) {
   return C.allFinite() ? C : Eigen::MatrixXd();
 }
 
-SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize) {
   SolverStatus status{true, 0, "covariance only"};
   NormalEquations ne = normal_equations(obs, mask, p, fitted, robust_loss);
@@ -582,7 +632,7 @@ SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const F
   return status;
 }
 
-Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::size_t>& idx,
+Mat3 weighted_svd_rotation(const ObsList& obs, const std::vector<std::size_t>& idx,
                            const Terms& terms, bool* ok) {
   std::vector<Vec3> a, b;
   std::vector<double> w;
@@ -590,15 +640,16 @@ Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::s
     a.push_back(obs[k].u_i);
     b.push_back(obs[k].measured(terms));
     // Weight ∝ 1/σ² of the sighting: trace of the whitening gives Σ⁻¹'s trace.
-    w.push_back((obs[k].W.transpose() * obs[k].W).trace() / 2);
+    w.push_back((obs[k].W().transpose() * obs[k].W()).trace() / 2);
   }
   const WahbaSolution s = wahba_svd(a, b, w);
   if (ok) *ok = s.ok;
   return s.R;
 }
 
-void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f) {
+void fill_residuals(FineResult& out, const ObsList& obs, const Fit& f) {
   out.residuals.clear();
+  out.residuals.reserve(obs.size());
   double sum2 = 0;
   out.chi2 = 0;
   out.used = 0;
@@ -606,12 +657,12 @@ void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f) 
   for (std::size_t k = 0; k < obs.size(); ++k) {
     const Eigen::Vector2d r = residual_of(obs[k], R, f.p.terms);
     SightingResidual sr;
-    sr.id = obs[k].s->id;
-    sr.line = obs[k].s->line;
+    sr.id = obs[k].id;
+    sr.line = obs[k].line;
     sr.az_deg = rad_to_deg(r[0]);
     sr.el_deg = rad_to_deg(r[1]);
     sr.total_deg = rad_to_deg(r.norm());
-    sr.normalized = (obs[k].W * r).norm();
+    sr.normalized = (obs[k].W() * r).norm();
     sr.outlier = !f.inlier[k];
     if (f.inlier[k]) {
       sum2 += r.squaredNorm();
@@ -631,8 +682,8 @@ std::vector<std::size_t> indices_of(const std::vector<bool>& mask) {
   return idx;
 }
 
-bool has_rates(const std::vector<Obs>& obs) {
-  return std::any_of(obs.begin(), obs.end(), [](const Obs& o) { return o.s->ins_rate_deg_s.has_value(); });
+bool has_rates(const ObsList& obs) {
+  return std::any_of(obs.begin(), obs.end(), [](const Obs& o) { return o.has_rates; });
 }
 
 int count_fitted(const TermMask& m) { return static_cast<int>(std::count(m.begin(), m.end(), true)); }

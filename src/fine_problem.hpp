@@ -16,10 +16,14 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <iterator>
+#include <memory>
+#include <type_traits>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "tcal/angle.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/noise_model.hpp"
@@ -64,27 +68,62 @@ struct NoiseScale {
   std::array<double, kNoiseGroups> theta{1.0, 1.0};
 };
 
-/// One sighting prepared for the fit.
+/// What a sighting's target direction in i is made of, kept only for the
+/// sightings whose direction the fit can move: those with INS rates (the
+/// latency) and, when the lever arm is estimated, those with a range.
+struct DirectionSource {
+  Vec3 att_deg = Vec3::Zero();     // H, P, R as logged (INS time)
+  Vec3 rate_deg_s = Vec3::Zero();  // Ḣ, Ṗ, Ṙ; zero without rate columns
+  Vec3 v_n = Vec3::Zero();  // unit u_n, or target − centre(L₀) in metres when near
+  Vec3 lever0_i = Vec3::Zero();       // L₀, the lever arm the target was read with
+  Vec3 sigma_att_rad = Vec3::Zero();  // the noise model's σ of H, P, R
+};
+
+/// One sighting prepared for the fit. At 10⁶ sightings these records are
+/// most of the fit's memory, and every pass streams them: only what the
+/// passes need is kept (about 300 bytes), the rest is derived.
 struct Obs {
-  const Sighting* s = nullptr;
   /// Target direction in i, T_n_i u_n, at the latency and lever arm of the
   /// parameters last given to refresh_directions().
   Vec3 u_i;
-  // What u_i is made of, for the blocks that move it (latency, lever arm).
-  Vec3 att_rad = Vec3::Zero();   // H, P, R as logged (INS time)
-  Vec3 rate_rad_s = Vec3::Zero();  // Ḣ, Ṗ, Ṙ; zero without rate columns
-  Vec3 v_n = Vec3::Zero();  // unit u_n, or target − centre(L₀) in metres when near
-  bool near = false;        // the target has a range (positions)
-  Vec3 lever0_i = Vec3::Zero();  // L₀
-  /// ∂u_i per radian of INS heading, pitch, roll, and of the target moved
-  /// east and up on the sky: fixed by the data, so computed once.
-  Eigen::Matrix<double, 3, 5> G;
-  double az = 0, el = 0;          // encoder readings, rad
-  Eigen::Matrix<double, 2, 3> E;  // rows: tangent basis (az, el) at the measured LOS
-  double sigma_target = 0;        // rad, each axis on the sky
-  /// Residual covariance of each noise group at the given figures.
-  std::array<Eigen::Matrix2d, kNoiseGroups> Q{Eigen::Matrix2d::Zero(), Eigen::Matrix2d::Zero()};
-  Eigen::Matrix2d W = Eigen::Matrix2d::Identity();  // whitening: W Σ Wᵀ = I
+  double az = 0, el = 0;  // encoder readings, rad
+  double sin_az = 0, cos_az = 1, sin_el = 0, cos_el = 1;
+  double sigma_target = 0;  // rad, each axis on the sky
+  /// Covariance of u_i from the INS attitude at the given figures,
+  /// G diag(σ_H², σ_P², σ_R²) Gᵀ with G = ∂u_i/∂(H, P, R): lower triangle
+  /// (00, 10, 20, 11, 21, 22). The target's own error needs no storage: it
+  /// moves u_i east and up on the sky, whose outer products sum to I − u uᵀ.
+  std::array<double, 6> S_att{};
+  /// The source of u_i when the fit can move it (DirectionSource), else null.
+  std::shared_ptr<const DirectionSource> src;
+  // Identity of the sighting, for the residual table and the track test.
+  std::string id;
+  std::size_t line = 0;
+  std::int64_t time_utc_ns = 0;
+  bool has_time = false;
+  bool has_rates = false;  // the row carries INS rates
+  bool near = false;       // the target has a range (positions)
+
+  /// Rows: the tangent basis (azimuth, elevation) at the encoder direction.
+  Eigen::Matrix<double, 2, 3> E() const {
+    Eigen::Matrix<double, 2, 3> e;
+    e << cos_az, -sin_az, 0, -sin_el * sin_az, -sin_el * cos_az, cos_el;
+    return e;
+  }
+  /// Whitening: W Σ Wᵀ = I, lower triangular.
+  Eigen::Matrix2d W() const {
+    Eigen::Matrix2d w;
+    w << w_[0], 0.0, w_[1], w_[2];
+    return w;
+  }
+  void set_W(const Eigen::Matrix2d& w) { w_ = {w(0, 0), w(1, 0), w(1, 1)}; }
+  /// Residual covariance of noise group g at the given figures (symmetric).
+  Eigen::Matrix2d Q(int g) const {
+    Eigen::Matrix2d q;
+    q << q_[g][0], q_[g][1], q_[g][1], q_[g][2];
+    return q;
+  }
+  void set_Q(int g, const Eigen::Matrix2d& q) { q_[g] = {q(0, 0), q(1, 0), q(1, 1)}; }
 
   /// The measured LOS under `terms`, cached for the last terms asked for:
   /// the fit evaluates it for fixed terms far more often than the terms
@@ -95,6 +134,8 @@ struct Obs {
   Eigen::Matrix<double, 3, 2> measured_derivatives(const Terms& terms) const;
 
  private:
+  std::array<double, 3> w_{1.0, 0.0, 1.0};
+  std::array<std::array<double, 3>, kNoiseGroups> q_{};
   // The cache is keyed by a 64-bit fingerprint of the terms rather than a
   // copy of them (128 bytes a sighting): two term sets that differ share a
   // fingerprint with probability 2⁻⁶³. Fingerprints are never 0, the key
@@ -104,11 +145,85 @@ struct Obs {
   static std::uint64_t fingerprint(const Terms& terms);
 };
 
-/// The sightings prepared at the latency `latency_s` and with the lever arm
-/// `lever_arm_i_m` their position targets were read with.
-std::vector<Obs> prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
-                         double latency_s = 0.0,
-                         const Vec3& lever_arm_i_m = Vec3::Zero());
+/// The prepared sightings, in fixed blocks of kObsBlock: growing them one by
+/// one as a file is read never copies them (a vector's doubling holds 1.5×
+/// its size while it moves), and a block is what one chunk of a pass over
+/// them (reduce_chunks) walks.
+inline constexpr std::size_t kObsBlockShift = 11;
+inline constexpr std::size_t kObsBlock = std::size_t{1} << kObsBlockShift;
+class ObsList {
+ public:
+  template <bool Const>
+  class Iter {
+   public:
+    using iterator_category = std::forward_iterator_tag;
+    using value_type = Obs;
+    using difference_type = std::ptrdiff_t;
+    using List = std::conditional_t<Const, const ObsList, ObsList>;
+    using reference = std::conditional_t<Const, const Obs&, Obs&>;
+    using pointer = std::conditional_t<Const, const Obs*, Obs*>;
+    Iter() = default;
+    Iter(List* l, std::size_t k) : l_(l), k_(k) {}
+    reference operator*() const { return (*l_)[k_]; }
+    pointer operator->() const { return &(*l_)[k_]; }
+    Iter& operator++() { return ++k_, *this; }
+    Iter operator++(int) { Iter t = *this; ++k_; return t; }
+    bool operator==(const Iter& o) const { return k_ == o.k_; }
+
+   private:
+    List* l_ = nullptr;
+    std::size_t k_ = 0;
+  };
+  ObsList() = default;
+  std::size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+  void reserve(std::size_t n) { blocks_.reserve((n + kObsBlock - 1) / kObsBlock); }
+  void push_back(Obs o) {
+    if (n_ % kObsBlock == 0) {
+      blocks_.emplace_back();
+      blocks_.back().reserve(kObsBlock);
+    }
+    blocks_.back().push_back(std::move(o));
+    ++n_;
+  }
+  Obs& operator[](std::size_t k) { return blocks_[k >> kObsBlockShift][k & (kObsBlock - 1)]; }
+  const Obs& operator[](std::size_t k) const {
+    return blocks_[k >> kObsBlockShift][k & (kObsBlock - 1)];
+  }
+  Obs& front() { return (*this)[0]; }
+  const Obs& front() const { return (*this)[0]; }
+  Iter<false> begin() { return {this, 0}; }
+  Iter<false> end() { return {this, n_}; }
+  Iter<true> begin() const { return {this, 0}; }
+  Iter<true> end() const { return {this, n_}; }
+
+ private:
+  std::vector<std::vector<Obs>> blocks_;
+  std::size_t n_ = 0;
+};
+
+/// The vehicle attitudes of the sightings, for the diagnostics: the
+/// prepared sightings keep them only where the fit needs them.
+struct AttitudeSpan {
+  bool any = false;
+  Attitude first;
+  /// Largest difference from the first sighting's attitude, any angle, deg.
+  double spread_deg = 0;
+  /// Every attitude exactly 0 (a fixed mount, e.g. a telescope).
+  bool all_zero = true;
+  void add(const Attitude& a);
+};
+
+/// One sighting prepared at the latency `latency_s` and with the lever arm
+/// `lever_arm_i_m` its position target was read with; its direction's
+/// source is kept when it has INS rates, or a range and `lever_moves`.
+/// Throws tcal::InputError for a sighting without encoder or target.
+Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
+                const Vec3& lever_arm_i_m, bool lever_moves);
+/// prepare_one() of every sighting.
+ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                         double latency_s = 0.0, const Vec3& lever_arm_i_m = Vec3::Zero(),
+                         bool lever_moves = true, AttitudeSpan* span = nullptr);
 
 /// The parameter blocks of the fit. Each block is declared once, in
 /// block_table(): its name, unit, the names of its parameters and where
@@ -141,23 +256,24 @@ std::vector<FreeParameter> free_parameters(const FreeSet& fitted);
 ParameterSet parameter_set(const Params& p, const FreeSet& fitted, const Eigen::MatrixXd& cov,
                            bool with_time, bool with_lever);
 
-/// Target direction in i of `o` at latency `tau` (s) and lever arm `lever`
-/// (3 values, frame i, m) for any scalar (eq. 7 with the attitude taken to
-/// the turntable's instant, attitude_at()).
+/// Target direction in i of the source `d` at latency `tau` (s) and lever
+/// arm `lever` (3 values, frame i, m) for any scalar (eq. 7 with the attitude taken to the turntable's instant,
+/// attitude_at()).
 template <typename T>
-Eigen::Matrix<T, 3, 1> direction_i(const Obs& o, const T& tau, const T* lever) {
-  const T H = T(o.att_rad[0]) + T(o.rate_rad_s[0]) * tau;
-  const T P = T(o.att_rad[1]) + T(o.rate_rad_s[1]) * tau;
-  const T R = T(o.att_rad[2]) + T(o.rate_rad_s[2]) * tau;
+Eigen::Matrix<T, 3, 1> direction_i(const DirectionSource& d, bool near, const T& tau,
+                                   const T* lever) {
+  const T H = T(deg_to_rad(d.att_deg[0])) + T(d.rate_deg_s[0] * deg_to_rad(1.0)) * tau;
+  const T P = T(deg_to_rad(d.att_deg[1])) + T(d.rate_deg_s[1] * deg_to_rad(1.0)) * tau;
+  const T R = T(deg_to_rad(d.att_deg[2])) + T(d.rate_deg_s[2] * deg_to_rad(1.0)) * tau;
   const Eigen::Matrix<T, 3, 3> T_n_i = euler_to_matrix_t(T(-H), P, R);
-  Eigen::Matrix<T, 3, 1> v = T_n_i * o.v_n.cast<T>();
-  if (!o.near) return v;
-  for (int k = 0; k < 3; ++k) v[k] += T(o.lever0_i[k]) - lever[k];
+  Eigen::Matrix<T, 3, 1> v = T_n_i * d.v_n.cast<T>();
+  if (!near) return v;
+  for (int k = 0; k < 3; ++k) v[k] += T(d.lever0_i[k]) - lever[k];
   return v / v.norm();
 }
 /// Sets every sighting's u_i (and its attitude sensitivities) at the
 /// latency and lever arm of `p`.
-void refresh_directions(std::vector<Obs>& obs, const Params& p);
+void refresh_directions(ObsList& obs, const Params& p);
 
 /// Tangent δ of Ceres' EigenQuaternionManifold is half the rotation angle:
 /// q' = [cos|δ|, sin|δ| δ/|δ|] ⊗ q, a rotation of 2δ applied on the left.
@@ -172,8 +288,8 @@ void residual_t(const Obs& o, const Eigen::Matrix<T, 3, 1>& u_i, const T* q, con
   T w[3];
   mount_los(terms, T(o.az), T(o.el), w);
   const Eigen::Matrix<T, 3, 1> d(v[0] - w[0], v[1] - w[1], v[2] - w[2]);
-  r[0] = o.E.row(0).cast<T>().dot(d);
-  r[1] = o.E.row(1).cast<T>().dot(d);
+  r[0] = o.E().row(0).cast<T>().dot(d);
+  r[1] = o.E().row(1).cast<T>().dot(d);
 }
 
 /// Residual of `o` for the rotation `R` = T_i_t and the mount terms.
@@ -181,13 +297,13 @@ Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms);
 /// Squared Mahalanobis length of the residual under the current whitening.
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms);
 /// normalized2() of every sighting, computed on two threads.
-std::vector<double> normalized2_all(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms);
+std::vector<double> normalized2_all(const ObsList& obs, const Mat3& R, const Terms& terms);
 /// Recomputes each sighting's group covariances at `p` from the noise model
 /// and its whitening under the variance factors `scale`.
-void update_whitening(std::vector<Obs>& obs, const Params& p, const NoiseModel& nm,
+void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale);
 /// Whitening only, from the stored group covariances (after a new scale).
-void rescale_whitening(std::vector<Obs>& obs, const NoiseScale& scale);
+void rescale_whitening(ObsList& obs, const NoiseScale& scale);
 
 /// x ⊞ Δ for the fitted parameters in free_parameters() order: the rotation
 /// by Ceres' EigenQuaternionManifold::Plus (Δ's first three values the
@@ -230,7 +346,7 @@ inline void symmetrize_lower(Eigen::MatrixXd& H) {
 }
 
 /// Sightings per chunk of a pass (reduce_chunks).
-inline constexpr std::size_t kChunk = 2048;
+inline constexpr std::size_t kChunk = kObsBlock;
 /// Σ over [0, n) of `body(begin, end, acc)` run on fixed chunks of kChunk
 /// sightings on two threads; the chunks' sums are added in chunk order, so
 /// the result is the same bit for bit whatever thread ran which chunk.
@@ -284,7 +400,7 @@ struct NormalEquations {
     return *this;
   }
 };
-NormalEquations normal_equations(const std::vector<Obs>& obs, const std::vector<bool>& mask,
+NormalEquations normal_equations(const ObsList& obs, const std::vector<bool>& mask,
                                  const Params& p, const FreeSet& fitted, bool robust_loss);
 /// The covariance from the information H as Ceres' DENSE_SVD covariance
 /// gives it: the inverse, or the pseudo-inverse without the eigenvalues
@@ -300,11 +416,11 @@ Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H);
 /// Returns the solver's status; `cov` (if given) receives the covariance of
 /// free_parameters(fitted) in internal units, or is emptied when singular.
 /// When the latency or the lever arm moved, the directions are refreshed.
-SolverStatus solve(std::vector<Obs>& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize = true);
 
 /// Weighted SVD (Wahba) rotation over the sightings `idx`.
-Mat3 weighted_svd_rotation(const std::vector<Obs>& obs, const std::vector<std::size_t>& idx,
+Mat3 weighted_svd_rotation(const ObsList& obs, const std::vector<std::size_t>& idx,
                            const Terms& terms, bool* ok = nullptr);
 
 /// A fit with one set of fitted terms.
@@ -339,23 +455,23 @@ struct NoiseEstimate {
 /// a safeguarded secant on the log ratio of the factors; a common factor
 /// when a group's redundancy is too small to tell it from the other; the
 /// given noise when the whole redundancy is).
-NoiseEstimate estimate_noise(std::vector<Obs>& obs, const Fit& f);
+NoiseEstimate estimate_noise(ObsList& obs, const Fit& f);
 /// Robust common factor from the median normalised residual (χ²₂'s median
 /// is 2 ln 2), for the start before any sighting is excluded.
-NoiseScale median_scale(const std::vector<Obs>& obs, const Params& p, NoiseScale s);
+NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
 
 /// Robust or plain fit (robust_fit.cpp). Without `warm`, starts from the
 /// weighted SVD (or the consensus start when robust); with `warm`, from that
 /// fit's parameters.
-Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
+Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm = nullptr, bool estimate_scale = true);
 
 /// Whether the data can carry term `t`: its basis stays within
 /// ±kMaxTermBasis at every sighting (fine_terms.cpp).
-bool term_supported(const std::vector<Obs>& obs, MountTerm t);
+bool term_supported(const ObsList& obs, MountTerm t);
 
 /// Forward selection of mount terms by BIC and significance (fine_terms.cpp).
-Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit start,
+Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start,
                  std::vector<std::string>& log);
 
 /// Successive sightings of a continuous track share their errors (tracker,
@@ -370,30 +486,31 @@ Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit start,
 /// consistent covariance whose kernel is the residuals' own autocorrelation;
 /// Newey & West 1987 use a Bartlett kernel instead). Data with no serial
 /// correlation keep the classical covariance (fine_covariance.cpp).
-void account_for_serial_correlation(const std::vector<Obs>& obs, Fit& f);
+void account_for_serial_correlation(const ObsList& obs, Fit& f);
 
 /// Fills the uncertainty of `out` from the fit (fine_covariance.cpp).
-void fill_uncertainty(FineResult& out, const std::vector<Obs>& obs, const Fit& f);
+void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f);
 
 /// Geometry checks and warnings before the fit (fine_diagnostics.cpp);
 /// throws tcal::ModelError for data that determine no rotation.
-void check_geometry(const std::vector<Obs>& obs, std::vector<std::string>& warnings);
+void check_geometry(const ObsList& obs, const AttitudeSpan& span,
+                    std::vector<std::string>& warnings);
 /// Warnings after the fit: correlations, weak rotation, χ² against the noise.
 void fit_warnings(FineResult& out);
 /// Refuses (tcal::ModelError) a fit no calibration can come from: a
 /// consensus of less than half the sightings, no redundancy, or parameters
 /// the sightings do not determine (fine_diagnostics.cpp).
-void refuse_hopeless(const std::vector<Obs>& obs, const Fit& f, bool noise_given);
+void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given);
 /// Refuses (tcal::ModelError) fitted parameters that the sightings (the
 /// inliers, or all when `inlier` is empty) do not determine at `p`.
-void check_identifiable(const std::vector<Obs>& obs, const Params& p, const FreeSet& fitted,
+void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitted,
                         const std::vector<bool>& inlier);
 
 /// Residual table and summary of `f` into `out`.
-void fill_residuals(FineResult& out, const std::vector<Obs>& obs, const Fit& f);
+void fill_residuals(FineResult& out, const ObsList& obs, const Fit& f);
 
 std::vector<std::size_t> indices_of(const std::vector<bool>& mask);
 /// Whether any sighting carries INS rates (the latency shows only through them).
-bool has_rates(const std::vector<Obs>& obs);
+bool has_rates(const ObsList& obs);
 
 }  // namespace tcal::fine_detail

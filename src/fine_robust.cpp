@@ -12,7 +12,7 @@ namespace tcal::fine_detail {
 namespace {
 
 /// Median of the normalised squared residuals over every `stride`-th sighting.
-double median_d2(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms,
+double median_d2(const ObsList& obs, const Mat3& R, const Terms& terms,
                  std::size_t stride, std::vector<double>& buf) {
   buf.clear();
   for (std::size_t k = 0; k < obs.size(); k += stride) buf.push_back(normalized2(obs[k], R, terms));
@@ -26,7 +26,7 @@ double median_d2(const std::vector<Obs>& obs, const Mat3& R, const Terms& terms,
 /// needs no noise scale, and holds while more than half of the sightings
 /// are good). All pairs up to 60 sightings, else 400 seeded random pairs;
 /// each scored on at most 2000 sightings spread evenly over the data.
-Params consensus_start(const std::vector<Obs>& obs, const Params& seed, unsigned rng_seed) {
+Params consensus_start(const ObsList& obs, const Params& seed, unsigned rng_seed) {
   const std::size_t n = obs.size();
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   if (n <= 60) {
@@ -60,7 +60,7 @@ Params consensus_start(const std::vector<Obs>& obs, const Params& seed, unsigned
   return best;
 }
 
-std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double cut) {
+std::size_t count_inliers(const ObsList& obs, const Params& p, double cut) {
   std::size_t c = 0;
   for (double d2 : normalized2_all(obs, p.R(), p.terms)) c += d2 < cut;
   return c;
@@ -68,7 +68,7 @@ std::size_t count_inliers(const std::vector<Obs>& obs, const Params& p, double c
 
 /// The start: weighted SVD over all, then (robust) the least-median
 /// consensus, and with self-calibration the median-based noise scale.
-Params cold_start(std::vector<Obs>& obs, const FineOptions& opt, Fit& f) {
+Params cold_start(ObsList& obs, const FineOptions& opt, Fit& f) {
   Params p = start_params(opt);
   update_whitening(obs, p, opt.noise, f.scale);
   std::vector<std::size_t> all(obs.size());
@@ -94,7 +94,7 @@ void add_iterations(SolverStatus& total, const SolverStatus& s) {
 /// until the inlier set and the scale settle. Returns whether the
 /// whitening is that of f.p and f.scale at the end (a pass saved: each
 /// re-whitening streams every sighting).
-bool robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
+bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
   const std::size_t n = obs.size();
   bool whitened = false;  // at f.p and f.scale
   for (int round = 0; round < 12; ++round) {
@@ -137,7 +137,7 @@ bool robust_rounds(std::vector<Obs>& obs, const FineOptions& opt, bool ml, bool 
 
 }  // namespace
 
-Fit run_fit(std::vector<Obs>& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
+Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm, bool estimate_scale) {
   const std::size_t n = obs.size();
   Fit f;

@@ -171,7 +171,7 @@ constexpr double kScoreZMargin = 0.7;
 /// pass are fitted (run_fit, warm from `f`) and judged on the fit. The best
 /// one that lowers the BIC, is significant (|value − seed| > 3σ) and is not
 /// degenerate with a parameter already fitted, if any.
-Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit& f,
+Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
                         const TermMask& supported, std::vector<std::string>& log) {
   Candidate best;
@@ -230,7 +230,7 @@ Candidate best_addition(std::vector<Obs>& obs, const FineOptions& opt, const Fit
 
 }  // namespace
 
-bool term_supported(const std::vector<Obs>& obs, MountTerm t) {
+bool term_supported(const ObsList& obs, MountTerm t) {
   const MountTermDef& d = kMountTermTable[static_cast<int>(t)];
   if (d.basis == TermBasis::none) return true;
   for (const auto& o : obs)
@@ -238,7 +238,7 @@ bool term_supported(const std::vector<Obs>& obs, MountTerm t) {
   return true;
 }
 
-Fit select_terms(std::vector<Obs>& obs, const FineOptions& opt, Fit f,
+Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
                  std::vector<std::string>& log) {
   // The χ² is capped per sighting at the outlier cut and summed over all
   // sightings, so fits that exclude different sightings compare fairly

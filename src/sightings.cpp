@@ -295,14 +295,25 @@ void SightingParser::parse_celestial(const CsvRow& row, Sighting& s) const {
   dubious_rows_ += o.dubious_year;
 }
 
-std::vector<Sighting> read_sightings(std::istream& in, const std::string& source,
-                                     SightingRequirements req) {
+std::size_t for_each_sighting(std::istream& in, const std::string& source,
+                              SightingRequirements req,
+                              const std::function<void(const Sighting&)>& each) {
   CsvReader reader(in, source);
   SightingParser parser(reader, req);
-  std::vector<Sighting> out;
+  std::size_t n = 0;
   CsvRow row;
-  while (reader.next(row)) out.push_back(parser.parse(row));
-  if (out.empty()) throw InputError(source, 0, 0, "no data rows after the header");
+  while (reader.next(row)) {
+    each(parser.parse(row));
+    ++n;
+  }
+  if (n == 0) throw InputError(source, 0, 0, "no data rows after the header");
+  return n;
+}
+
+std::vector<Sighting> read_sightings(std::istream& in, const std::string& source,
+                                     SightingRequirements req) {
+  std::vector<Sighting> out;
+  for_each_sighting(in, source, std::move(req), [&](const Sighting& s) { out.push_back(s); });
   return out;
 }
 

@@ -34,7 +34,7 @@ std::vector<Sighting> campaign(int n, const NoiseModel& noise, std::mt19937_64& 
 }
 
 /// Each group's Σ vᵀPΣ_gPv / r_g at the scale `s`, from first principles.
-std::array<double, kNoiseGroups> reml_ratios(const std::vector<Obs>& obs, const Fit& f,
+std::array<double, kNoiseGroups> reml_ratios(const ObsList& obs, const Fit& f,
                                              const NoiseScale& s) {
   const int u = f.fitted.count();
   Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
@@ -46,7 +46,7 @@ std::array<double, kNoiseGroups> reml_ratios(const std::vector<Obs>& obs, const 
     Eigen::Vector2d v;
     JacobianRows J;
     residual_and_jacobian(obs[k], f.p, R, f.fitted, v, J);
-    const Eigen::Matrix2d S0 = s.theta[0] * obs[k].Q[0], S1 = s.theta[1] * obs[k].Q[1];
+    const Eigen::Matrix2d S0 = s.theta[0] * obs[k].Q(0), S1 = s.theta[1] * obs[k].Q(1);
     const Eigen::Matrix2d P = (S0 + S1).inverse();
     N += J.transpose() * P * J;
     const std::array<Eigen::Matrix2d, kNoiseGroups> Sg{S0, S1};
@@ -67,7 +67,7 @@ struct Estimated {
   Fit fit;
   NoiseEstimate e;
 };
-Estimated estimate(std::vector<Obs>& obs, const FreeSet& fitted) {
+Estimated estimate(ObsList& obs, const FreeSet& fitted) {
   FineOptions opt;
   opt.robust = false;
   Estimated x;
@@ -82,7 +82,7 @@ TEST(FineNoise, VarianceComponentsSolveTheRemlEquations) {
   std::mt19937_64 rng(test::kSeed + 91);
   // True factors: INS attitude 0.25, line of sight 4 (σ × 0.5 and × 2).
   const auto s = campaign(3000, NoiseModel{}.scaled(0.5, 2.0), rng);
-  std::vector<Obs> obs = prepare(s, NoiseModel{});
+  ObsList obs = prepare(s, NoiseModel{});
   const Estimated x = estimate(obs, FreeSet{});
   ASSERT_EQ(x.e.method, "variance components");
   const auto ratio = reml_ratios(obs, x.fit, x.e.scale);
@@ -104,7 +104,7 @@ TEST(FineNoise, AGroupWithoutNoiseOfItsOwnReachesTheFloor) {
   NoiseModel truth;
   truth.heading_deg = truth.pitch_deg = truth.roll_deg = 0.0;
   const auto s = campaign(3000, truth, rng);
-  std::vector<Obs> obs = prepare(s, NoiseModel{});
+  ObsList obs = prepare(s, NoiseModel{});
   const Estimated x = estimate(obs, FreeSet{});
   ASSERT_EQ(x.e.method, "variance components");
   const auto ratio = reml_ratios(obs, x.fit, x.e.scale);

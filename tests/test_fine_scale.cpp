@@ -41,8 +41,9 @@ struct CeresCost {
     terms[static_cast<int>(MountTerm::IE)] = ie[0];
     T r[2];
     residual_t(*o, o->u_i.cast<T>().eval(), q, terms.data(), r);
-    out[0] = o->W(0, 0) * r[0] + o->W(0, 1) * r[1];
-    out[1] = o->W(1, 0) * r[0] + o->W(1, 1) * r[1];
+    const Eigen::Matrix2d W = o->W();
+    out[0] = W(0, 0) * r[0] + W(0, 1) * r[1];
+    out[1] = W(1, 0) * r[0] + W(1, 1) * r[1];
     return true;
   }
 };
@@ -55,7 +56,7 @@ TEST(FineScale, NormalEquationSolverMatchesCeresPerSightingBlocks) {
   truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
   truth.mount[MountTerm::IE] = deg_to_rad(0.05);
   const auto s = campaign(3000, truth, rng);
-  std::vector<Obs> obs = prepare(s, NoiseModel{});
+  ObsList obs = prepare(s, NoiseModel{});
   FreeSet fitted;
   fitted.terms[static_cast<int>(MountTerm::IE)] = true;
   Params p;
@@ -136,7 +137,7 @@ TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
   Calibration truth;
   truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
   const auto s = campaign(200, truth, rng);
-  const std::vector<Obs> obs = prepare(s, NoiseModel{});
+  const ObsList obs = prepare(s, NoiseModel{});
   using Jet = ceres::Jet<double, kMountTermCount>;
   for (int trial = 0; trial < 40; ++trial) {
     Params p;

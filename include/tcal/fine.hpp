@@ -11,6 +11,7 @@
 /// tangent plane at the measured LOS: (azimuth × cos E, elevation), degrees.
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -128,6 +129,35 @@ struct FineResult {
   /// 1σ of a mount term in radians (0 when not fitted).
   double term_sigma_rad(MountTerm t) const;
 };
+
+/// The sightings of a fine calibration, prepared one by one as they are
+/// read: a large campaign need not be held as `Sighting`s (about 250 bytes
+/// each) beside the compact form the fit works on (about 300). The options
+/// given here fix how each sighting is prepared (noise figures, latency,
+/// lever arm) and are the calibration's.
+class FineSightings {
+ public:
+  explicit FineSightings(FineOptions options);
+  FineSightings(FineSightings&&) noexcept;
+  FineSightings& operator=(FineSightings&&) noexcept;
+  ~FineSightings();
+  /// Adds a sighting. Throws tcal::InputError (naming its id and line) for
+  /// a sighting without encoder reading or target.
+  void add(const Sighting& s);
+  /// Room for `n` sightings in all.
+  void reserve(std::size_t n);
+  std::size_t size() const;
+  const FineOptions& options() const;
+
+ private:
+  friend FineResult fine_calibrate(FineSightings&& sightings);
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Fine calibration of the sightings added, with their options (the
+/// overload below, without holding the sightings themselves).
+FineResult fine_calibrate(FineSightings&& sightings);
 
 /// Fine calibration. Throws tcal::ModelError for data that determine no
 /// rotation (fewer than two sightings, fewer than two distinct directions,

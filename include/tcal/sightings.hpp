@@ -36,6 +36,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -135,6 +136,13 @@ class SightingParser {
 /// "warning: …" for standard error when `rows` celestial rows had a dubious
 /// UTC, else empty.
 std::string dubious_time_warning(std::size_t rows);
+
+/// Parses a sightings file row by row and hands each sighting to `each`
+/// without keeping it, so that a large file need not be held (at least one
+/// row; throws otherwise); returns the number of rows.
+std::size_t for_each_sighting(std::istream& in, const std::string& source,
+                              SightingRequirements req,
+                              const std::function<void(const Sighting&)>& each);
 
 /// Reads a whole sightings file (at least one row; throws otherwise); "-" is
 /// standard input (named "<stdin>" in messages).
