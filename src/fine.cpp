@@ -307,10 +307,10 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   report_noise(out, opt, f);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
-  fill_residuals(out, obs, f);
-  out.dof = static_cast<int>(2 * out.used) - f.fitted.count();
   fill_uncertainty(out, obs, f);
   report_time_and_lever(out, opt, f);
+  fill_residuals(out, obs, f, true);  // the last use of the sightings
+  out.dof = static_cast<int>(2 * out.used) - f.fitted.count();
   fit_warnings(out);
   return out;
 }

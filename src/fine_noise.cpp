@@ -66,20 +66,23 @@ struct Design {
 
 Design design_of(const ObsList& obs, const Fit& f) {
   Design d;
-  std::vector<std::size_t> idx;  // transient: 8 bytes an inlier
-  for (std::size_t k = 0; k < obs.size(); ++k)
-    if (f.inlier[k]) idx.push_back(k);
-  d.n = idx.size();
+  // The first inlier's row of each chunk of the sightings.
+  std::vector<std::size_t> first((obs.size() + kChunk - 1) / kChunk + 1, 0);
+  for (std::size_t k = 0; k < obs.size(); ++k) first[k / kChunk + 1] += f.inlier[k];
+  for (std::size_t c = 1; c < first.size(); ++c) first[c] += first[c - 1];
+  d.n = first.back();
   d.u = f.fitted.count();
   const std::size_t bu = 2 * static_cast<std::size_t>(d.u);
   d.B.resize(bu * d.n);
   d.ce.resize(4 * d.n);
   const Mat3 R = f.p.R();
-  for_each_chunk(d.n, [&](std::size_t b, std::size_t e) {
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     JacobianRows J;
     Eigen::Vector2d v;
-    for (std::size_t j = b; j < e; ++j) {
-      const Obs& o = obs[idx[j]];
+    std::size_t j = first[b / kChunk];
+    for (std::size_t k = b; k < e; ++k) {
+      if (!f.inlier[k]) continue;
+      const Obs& o = obs[k];
       residual_and_jacobian(o, f.p, R, f.fitted, v, J);
       const Eigen::Matrix2d Q0 = o.Q(0), Q1 = o.Q(1);
       // Q_0 + Q_1 is positive definite wherever the whitening exists.
@@ -96,6 +99,7 @@ Design design_of(const ObsList& obs, const Fit& f) {
       r[0] = c[0], r[1] = c[1];
       r[2] = std::clamp(es.eigenvalues()[0], 0.0, 1.0);
       r[3] = std::clamp(es.eigenvalues()[1], 0.0, 1.0);
+      ++j;
     }
   });
   return d;

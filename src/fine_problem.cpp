@@ -141,7 +141,7 @@ Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
                        deg_to_rad(nm.roll_deg));
   set_direction(o, attitude_at(s, latency_s), v_n, lever_arm_i_m, lever_arm_i_m, sigma_att);
   if (o.has_rates || (o.near && lever_moves)) {
-    auto d = std::make_shared<DirectionSource>();
+    auto d = std::make_unique<DirectionSource>();
     d->att_deg = {s.attitude.heading_deg, s.attitude.pitch_deg, s.attitude.roll_deg};
     if (s.ins_rate_deg_s) d->rate_deg_s = *s.ins_rate_deg_s;
     d->v_n = v_n;
@@ -647,7 +647,7 @@ Mat3 weighted_svd_rotation(const ObsList& obs, const std::vector<std::size_t>& i
   return s.R;
 }
 
-void fill_residuals(FineResult& out, const ObsList& obs, const Fit& f) {
+void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release) {
   out.residuals.clear();
   out.residuals.reserve(obs.size());
   double sum2 = 0;
@@ -655,21 +655,23 @@ void fill_residuals(FineResult& out, const ObsList& obs, const Fit& f) {
   out.used = 0;
   const Mat3 R = f.p.R();
   for (std::size_t k = 0; k < obs.size(); ++k) {
-    const Eigen::Vector2d r = residual_of(obs[k], R, f.p.terms);
+    Obs& o = obs[k];
+    const Eigen::Vector2d r = residual_of(o, R, f.p.terms);
     SightingResidual sr;
-    sr.id = obs[k].id;
-    sr.line = obs[k].line;
+    sr.id = release ? std::move(o.id) : o.id;
+    sr.line = o.line;
     sr.az_deg = rad_to_deg(r[0]);
     sr.el_deg = rad_to_deg(r[1]);
     sr.total_deg = rad_to_deg(r.norm());
-    sr.normalized = (obs[k].W() * r).norm();
+    sr.normalized = (o.W() * r).norm();
     sr.outlier = !f.inlier[k];
     if (f.inlier[k]) {
       sum2 += r.squaredNorm();
       out.chi2 += sr.normalized * sr.normalized;
       ++out.used;
     }
-    out.residuals.push_back(sr);
+    out.residuals.push_back(std::move(sr));
+    if (release && (k + 1) % kObsBlock == 0) obs.release_block(k / kObsBlock);
   }
   out.excluded = obs.size() - out.used;
   out.rms_deg = out.used ? rad_to_deg(std::sqrt(sum2 / out.used)) : 0.0;

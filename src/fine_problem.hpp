@@ -95,7 +95,7 @@ struct Obs {
   /// moves u_i east and up on the sky, whose outer products sum to I − u uᵀ.
   std::array<double, 6> S_att{};
   /// The source of u_i when the fit can move it (DirectionSource), else null.
-  std::shared_ptr<const DirectionSource> src;
+  std::unique_ptr<const DirectionSource> src;
   // Identity of the sighting, for the residual table and the track test.
   std::string id;
   std::size_t line = 0;
@@ -190,6 +190,9 @@ class ObsList {
   const Obs& operator[](std::size_t k) const {
     return blocks_[k >> kObsBlockShift][k & (kObsBlock - 1)];
   }
+  /// Frees block `b` (sightings b·kObsBlock …): for the last pass over
+  /// them, which need not hold its output beside all of them.
+  void release_block(std::size_t b) { std::vector<Obs>().swap(blocks_[b]); }
   Obs& front() { return (*this)[0]; }
   const Obs& front() const { return (*this)[0]; }
   Iter<false> begin() { return {this, 0}; }
@@ -506,8 +509,11 @@ void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given);
 void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitted,
                         const std::vector<bool>& inlier);
 
-/// Residual table and summary of `f` into `out`.
-void fill_residuals(FineResult& out, const ObsList& obs, const Fit& f);
+/// Residual table and summary of `f` into `out`. With `release` the
+/// sightings are consumed: each block is freed once its rows are out, so
+/// that the table (80 bytes a row) and the sightings (300) never coexist;
+/// it must then be the fit's last use of them.
+void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release = false);
 
 std::vector<std::size_t> indices_of(const std::vector<bool>& mask);
 /// Whether any sighting carries INS rates (the latency shows only through them).
