@@ -10,6 +10,7 @@
 
 #include "../src/fine_problem.hpp"
 #include "tcal/angle.hpp"
+#include "tcal/error.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/simulate.hpp"
 #include "test_support.hpp"
@@ -176,4 +177,72 @@ TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
       for (int row = 0; row < 2; ++row) EXPECT_NEAR(r[row], ref[row].a, 1e-15);
     }
   }
+}
+
+// The prepared sightings live in blocks of kObsBlock: indexing, iteration
+// and the residual table that frees them must see every sighting once, in
+// file order, across block edges.
+TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
+  std::mt19937_64 rng(test::kSeed + 73);
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  const std::size_t n = 2 * kObsBlock + kObsBlock / 2 + 3;
+  const auto s = campaign(static_cast<int>(n), truth, rng);
+  ObsList obs = prepare(s, NoiseModel{});
+  ASSERT_EQ(obs.size(), n);
+  std::size_t seen = 0;
+  for (const Obs& o : obs) {
+    EXPECT_EQ(o.id, s[seen].id);
+    EXPECT_EQ(o.line, s[seen].line);
+    ++seen;
+  }
+  EXPECT_EQ(seen, n);
+  for (std::size_t k : {kObsBlock - 1, kObsBlock, 2 * kObsBlock, n - 1})
+    EXPECT_NEAR(obs[k].az, deg_to_rad(s[k].encoder->az_deg), 1e-15) << k;
+  Fit f;
+  f.p.set_R(truth.T_i_t);
+  f.inlier.assign(n, true);
+  f.inlier[kObsBlock] = false;
+  update_whitening(obs, f.p, NoiseModel{}, NoiseScale{});
+  FineResult kept, released;
+  fill_residuals(kept, obs, f);
+  fill_residuals(released, obs, f, true);
+  ASSERT_EQ(released.residuals.size(), n);
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_EQ(released.residuals[k].id, s[k].id);
+    EXPECT_EQ(released.residuals[k].az_deg, kept.residuals[k].az_deg);
+    EXPECT_EQ(released.residuals[k].normalized, kept.residuals[k].normalized);
+  }
+  EXPECT_EQ(released.excluded, 1u);
+  EXPECT_TRUE(released.residuals[kObsBlock].outlier);
+  EXPECT_EQ(released.chi2, kept.chi2);
+}
+
+// Sightings added one by one as a file is read give the calibration of the
+// same sightings held in a vector, to the bit.
+TEST(FineScale, SightingsAddedOneByOneGiveTheCalibrationOfTheVector) {
+  std::mt19937_64 rng(test::kSeed + 79);
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  truth.mount[MountTerm::IE] = deg_to_rad(0.03);
+  const auto s = campaign(3000, truth, rng);
+  FineOptions opt;
+  opt.terms = TermSelection::automatic;
+  const FineResult a = fine_calibrate(s, opt);
+  FineSightings in(opt);
+  for (const Sighting& x : s) in.add(x);
+  EXPECT_EQ(in.size(), s.size());
+  const FineResult b = fine_calibrate(std::move(in));
+  EXPECT_EQ((a.calibration.T_i_t - b.calibration.T_i_t).norm(), 0.0);
+  EXPECT_EQ(a.calibration.mount.term_rad, b.calibration.mount.term_rad);
+  const Eigen::AngleAxisd err(b.calibration.T_i_t * truth.T_i_t.transpose());
+  EXPECT_LT(rad_to_deg(err.angle()), 5e-3);
+  ASSERT_EQ(a.residuals.size(), b.residuals.size());
+  EXPECT_EQ(a.residuals.back().id, b.residuals.back().id);
+  EXPECT_EQ(a.chi2, b.chi2);
+
+  FineSightings bad(opt);
+  Sighting no_encoder = s.front();
+  no_encoder.encoder.reset();
+  EXPECT_THROW(bad.add(no_encoder), InputError);
 }
