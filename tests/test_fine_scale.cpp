@@ -20,6 +20,14 @@ using namespace tcal::fine_detail;
 
 namespace {
 
+/// A random T_i_t within 2° of identity and the index error `ie_deg`.
+Calibration random_truth(std::mt19937_64& rng, double ie_deg) {
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  truth.mount[MountTerm::IE] = deg_to_rad(ie_deg);
+  return truth;
+}
+
 std::vector<Sighting> campaign(int n, const Calibration& truth, std::mt19937_64& rng) {
   std::vector<Sighting> s;
   s.reserve(n);
@@ -53,9 +61,7 @@ struct CeresCost {
 
 TEST(FineScale, NormalEquationSolverMatchesCeresPerSightingBlocks) {
   std::mt19937_64 rng(test::kSeed + 71);
-  Calibration truth;
-  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
-  truth.mount[MountTerm::IE] = deg_to_rad(0.05);
+  const Calibration truth = random_truth(rng, 0.05);
   const auto s = campaign(3000, truth, rng);
   ObsList obs = prepare(s, NoiseModel{});
   FreeSet fitted;
@@ -135,8 +141,7 @@ TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
   // the reference differentiates residual_t() (the model in one expression)
   // with jets in every term, at random terms, fitted or fixed.
   std::mt19937_64 rng(test::kSeed + 73);
-  Calibration truth;
-  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  const Calibration truth = random_truth(rng, 0.0);
   const auto s = campaign(200, truth, rng);
   const ObsList obs = prepare(s, NoiseModel{});
   using Jet = ceres::Jet<double, kMountTermCount>;
@@ -184,8 +189,7 @@ TEST(FineScale, TermColumnsEqualJetsThroughTheWholeModel) {
 // file order, across block edges.
 TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
   std::mt19937_64 rng(test::kSeed + 73);
-  Calibration truth;
-  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  const Calibration truth = random_truth(rng, 0.0);
   const std::size_t n = 2 * kObsBlock + kObsBlock / 2 + 3;
   const auto s = campaign(static_cast<int>(n), truth, rng);
   ObsList obs = prepare(s, NoiseModel{});
@@ -222,9 +226,7 @@ TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
 // same sightings held in a vector, to the bit.
 TEST(FineScale, SightingsAddedOneByOneGiveTheCalibrationOfTheVector) {
   std::mt19937_64 rng(test::kSeed + 79);
-  Calibration truth;
-  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
-  truth.mount[MountTerm::IE] = deg_to_rad(0.03);
+  const Calibration truth = random_truth(rng, 0.03);
   const auto s = campaign(3000, truth, rng);
   FineOptions opt;
   opt.terms = TermSelection::automatic;
