@@ -249,17 +249,26 @@ FineSightings::FineSightings(FineSightings&&) noexcept = default;
 FineSightings& FineSightings::operator=(FineSightings&&) noexcept = default;
 FineSightings::~FineSightings() = default;
 
-void FineSightings::add(const Sighting& s) {
-  const FineOptions& o = impl_->opt;
-  impl_->obs.push_back(prepare_one(s, o.noise, o.latency_s.value_or(0.0), o.lever_arm_i_m,
-                                   o.estimate_lever_arm));
-  impl_->span.add(s.attitude);
+FineSightings::Impl& FineSightings::impl() const {
+  if (!impl_) throw std::logic_error("FineSightings used after it was moved or calibrated");
+  return *impl_;
 }
-void FineSightings::reserve(std::size_t n) { impl_->obs.reserve(n); }
-std::size_t FineSightings::size() const { return impl_->obs.size(); }
-const FineOptions& FineSightings::options() const { return impl_->opt; }
+
+void FineSightings::add(const Sighting& s) {
+  Impl& in = impl();
+  const FineOptions& o = in.opt;
+  in.obs.push_back(prepare_one(s, o.noise, o.latency_s.value_or(0.0), o.lever_arm_i_m, movable(o)));
+  in.span.add(s.attitude);
+}
+void FineSightings::reserve(std::size_t n) { impl().obs.reserve(n); }
+std::size_t FineSightings::size() const { return impl().obs.size(); }
+const FineOptions& FineSightings::options() const { return impl().opt; }
 
 FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOptions& opt) {
+  // Before any sighting is prepared, as fine.hpp promises.
+  if (sightings.size() < 2)
+    throw ModelError(fmt::format("fine calibration needs at least two sightings, got {}",
+                                 sightings.size()));
   FineSightings in(opt);
   in.reserve(sightings.size());
   for (const Sighting& s : sightings) in.add(s);
@@ -268,6 +277,7 @@ FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOpti
 
 FineResult fine_calibrate(FineSightings&& sightings) {
   // Taken over: the prepared sightings are freed when the fit is done.
+  sightings.impl();  // not moved from
   const std::unique_ptr<FineSightings::Impl> in = std::move(sightings.impl_);
   const FineOptions& opt = in->opt;
   ObsList& obs = in->obs;

@@ -52,8 +52,10 @@ void clamp(NoiseScale& s) {
 /// Per inlier: B (2 × u, column-major) and (c = T v, e), streamed by every
 /// step and freed after the estimate. B is kept in single precision: it
 /// enters only the trace tr(N⁻¹M_g), which is u/2n of the redundancy, so
-/// its 6e-8 relative rounding moves a factor by less than 1e-8 of itself
-/// at any n, and halves the design (at 10⁶ sightings, 48 of its 80 bytes a
+/// its 6e-8 relative rounding moves a factor by about u κ(N) 6e-8 / r of
+/// itself (κ the condition of N, r the redundancy): below 1e-8 unless the
+/// fit is near singular, which the identifiability check refuses. It halves
+/// the design (at 10⁶ sightings, 48 of its 80 bytes a
 /// sighting beside the prepared sightings' 300).
 struct Design {
   std::size_t n = 0;  // inliers

@@ -51,7 +51,7 @@ Linearised linearise(const std::vector<Sighting>& planned, const Calibration& tr
 }
 
 ObsList prepared(const std::vector<Sighting>& s, const NoiseModel& nm, const Params& p,
-                          const PlanOptions& opt, const char* what) {
+                 const PlanOptions& opt, const char* what) {
   if (s.empty()) throw InputError(std::string("plan: no ") + what + " sightings");
   ObsList obs = fine_detail::prepare(s, nm, p.latency_s, opt.lever_arm_i_m);
   fine_detail::update_whitening(obs, p, nm, fine_detail::NoiseScale{});

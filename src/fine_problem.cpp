@@ -121,8 +121,13 @@ void AttitudeSpan::add(const Attitude& a) {
                          std::abs(a.pitch_deg - first.pitch_deg), std::abs(a.roll_deg - first.roll_deg)});
 }
 
+Movable movable(const FineOptions& opt) {
+  const bool ml = opt.method == FineMethod::ml;
+  return {ml && !opt.latency_s, ml && opt.estimate_lever_arm};
+}
+
 Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
-                const Vec3& lever_arm_i_m, bool lever_moves) {
+                const Vec3& lever_arm_i_m, Movable moves) {
   if (!s.encoder || !s.target_n)
     throw InputError("sighting " + s.id + " (line " + std::to_string(s.line) +
                      ") lacks an encoder reading or a target");
@@ -140,7 +145,7 @@ Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
   const Vec3 sigma_att(deg_to_rad(nm.heading_deg), deg_to_rad(nm.pitch_deg),
                        deg_to_rad(nm.roll_deg));
   set_direction(o, attitude_at(s, latency_s), v_n, lever_arm_i_m, lever_arm_i_m, sigma_att);
-  if (o.has_rates || (o.near && lever_moves)) {
+  if ((o.has_rates && moves.latency) || (o.near && moves.lever_arm)) {
     auto d = std::make_unique<DirectionSource>();
     d->att_deg = {s.attitude.heading_deg, s.attitude.pitch_deg, s.attitude.roll_deg};
     if (s.ins_rate_deg_s) d->rate_deg_s = *s.ins_rate_deg_s;
@@ -158,13 +163,12 @@ Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
   return o;
 }
 
-ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
-                         double latency_s, const Vec3& lever_arm_i_m, bool lever_moves,
-                         AttitudeSpan* span) {
+ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm, double latency_s,
+                const Vec3& lever_arm_i_m, Movable moves, AttitudeSpan* span) {
   ObsList obs;
   obs.reserve(sightings.size());
   for (const auto& s : sightings) {
-    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, lever_moves));
+    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, moves));
     if (span) span->add(s.attitude);
   }
   return obs;
@@ -412,7 +416,16 @@ void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet
     Jet lever[3];
     for (int c = 0; c < 3; ++c)
       lever[c] = fitted.lever_arm ? var(p.lever_i_m[c], k + c) : Jet(p.lever_i_m[c]);
-    u = o.src ? direction_i(*o.src, o.near, tau, lever) : o.u_i.cast<Jet>();
+    if (o.src) {
+      u = direction_i(*o.src, o.near, tau, lever);
+    } else {
+      // Without a source the direction cannot move (movable()); a fit that
+      // moves it anyway would see it fixed and call the block undetermined.
+      if ((fitted.latency && o.has_rates) || (fitted.lever_arm && o.near))
+        throw std::logic_error("fine: sighting " + o.id +
+                               " was prepared without the direction source this fit moves");
+      u = o.u_i.cast<Jet>();
+    }
   } else {
     u = o.u_i.cast<Jet>();
   }

@@ -217,16 +217,27 @@ struct AttitudeSpan {
   void add(const Attitude& a);
 };
 
+/// What of a sighting's direction the fit can move: the latency (through
+/// INS rates) and the lever arm (through a range). A sighting keeps the
+/// source of its direction (DirectionSource) only for what can move.
+struct Movable {
+  bool latency = true;
+  bool lever_arm = true;
+};
+/// What the fit of `opt` can move: the latency when ml estimates it (none
+/// given), the lever arm when ml is asked to estimate it.
+Movable movable(const FineOptions& opt);
+
 /// One sighting prepared at the latency `latency_s` and with the lever arm
-/// `lever_arm_i_m` its position target was read with; its direction's
-/// source is kept when it has INS rates, or a range and `lever_moves`.
-/// Throws tcal::InputError for a sighting without encoder or target.
+/// `lever_arm_i_m` its position target was read with, its direction's
+/// source kept for what `moves` allows. Throws tcal::InputError for a
+/// sighting without encoder or target.
 Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
-                const Vec3& lever_arm_i_m, bool lever_moves);
+                const Vec3& lever_arm_i_m, Movable moves);
 /// prepare_one() of every sighting.
 ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
-                         double latency_s = 0.0, const Vec3& lever_arm_i_m = Vec3::Zero(),
-                         bool lever_moves = true, AttitudeSpan* span = nullptr);
+                double latency_s = 0.0, const Vec3& lever_arm_i_m = Vec3::Zero(),
+                Movable moves = {}, AttitudeSpan* span = nullptr);
 
 /// The parameter blocks of the fit. Each block is declared once, in
 /// block_table(): its name, unit, the names of its parameters and where
@@ -274,8 +285,8 @@ Eigen::Matrix<T, 3, 1> direction_i(const DirectionSource& d, bool near, const T&
   for (int k = 0; k < 3; ++k) v[k] += T(d.lever0_i[k]) - lever[k];
   return v / v.norm();
 }
-/// Sets every sighting's u_i (and its attitude sensitivities) at the
-/// latency and lever arm of `p`.
+/// Sets u_i and S_att at the latency and lever arm of `p` of every
+/// sighting that keeps a direction source (the others cannot move).
 void refresh_directions(ObsList& obs, const Params& p);
 
 /// Tangent δ of Ceres' EigenQuaternionManifold is half the rotation angle:
@@ -302,7 +313,8 @@ double normalized2(const Obs& o, const Mat3& R, const Terms& terms);
 /// normalized2() of every sighting, computed on two threads.
 std::vector<double> normalized2_all(const ObsList& obs, const Mat3& R, const Terms& terms);
 /// Recomputes each sighting's group covariances at `p` from the noise model
-/// and its whitening under the variance factors `scale`.
+/// and its whitening under the variance factors `scale`. `nm` must be the
+/// model the sightings were prepared with: its INS σ are already in S_att.
 void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale);
 /// Whitening only, from the stored group covariances (after a new scale).
@@ -511,8 +523,9 @@ void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitt
 
 /// Residual table and summary of `f` into `out`. With `release` the
 /// sightings are consumed: each block is freed once its rows are out, so
-/// that the table (80 bytes a row) and the sightings (300) never coexist;
-/// it must then be the fit's last use of them.
+/// that the filled part of the table (80 bytes a row) and the sightings
+/// (300) are never resident together; it must then be the fit's last use of
+/// them.
 void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release = false);
 
 std::vector<std::size_t> indices_of(const std::vector<bool>& mask);

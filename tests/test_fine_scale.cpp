@@ -248,3 +248,43 @@ TEST(FineScale, SightingsAddedOneByOneGiveTheCalibrationOfTheVector) {
   no_encoder.encoder.reset();
   EXPECT_THROW(bad.add(no_encoder), InputError);
 }
+
+// A sighting keeps the source of its direction only for what the fit can
+// move, and a fit that moves a direction prepared without one says so
+// rather than calling the block undetermined.
+TEST(FineScale, DirectionSourcesAreKeptOnlyForWhatTheFitCanMove) {
+  std::mt19937_64 rng(test::kSeed + 83);
+  const Calibration truth = random_truth(rng, 0.0);
+  auto s = campaign(50, truth, rng);
+  for (auto& x : s) x.ins_rate_deg_s = Eigen::Vector3d(1.0, 0.2, -0.3);
+  FineOptions opt;
+  EXPECT_TRUE(movable(opt).latency);
+  EXPECT_FALSE(movable(opt).lever_arm);
+  opt.latency_s = 0.01;
+  EXPECT_FALSE(movable(opt).latency);
+  opt.estimate_lever_arm = true;
+  EXPECT_TRUE(movable(opt).lever_arm);
+  opt.method = FineMethod::svd;
+  EXPECT_FALSE(movable(opt).lever_arm);
+
+  const ObsList kept = prepare(s, NoiseModel{}, 0.0, Vec3::Zero(), Movable{true, false});
+  const ObsList fixed = prepare(s, NoiseModel{}, 0.0, Vec3::Zero(), Movable{false, false});
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    EXPECT_TRUE(kept[k].src) << k;
+    EXPECT_FALSE(fixed[k].src) << k;
+    EXPECT_EQ(kept[k].u_i, fixed[k].u_i) << k;  // the same direction either way
+  }
+  FreeSet fitted;
+  fitted.latency = true;
+  Params p;
+  p.set_R(truth.T_i_t);
+  Eigen::Vector2d r;
+  JacobianRows J;
+  EXPECT_NO_THROW(residual_and_jacobian(kept[0], p, p.R(), fitted, r, J));
+  EXPECT_THROW(residual_and_jacobian(fixed[0], p, p.R(), fitted, r, J), std::logic_error);
+
+  FineSightings in{FineOptions{}};
+  for (const Sighting& x : s) in.add(x);
+  (void)fine_calibrate(std::move(in));
+  EXPECT_THROW(in.add(s.front()), std::logic_error);  // NOLINT(bugprone-use-after-move)
+}

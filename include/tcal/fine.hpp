@@ -152,11 +152,14 @@ class FineSightings {
  private:
   friend FineResult fine_calibrate(FineSightings&& sightings);
   struct Impl;
+  /// Throws std::logic_error once moved from (fine_calibrate() takes it).
+  Impl& impl() const;
   std::unique_ptr<Impl> impl_;
 };
 
 /// Fine calibration of the sightings added, with their options (the
-/// overload below, without holding the sightings themselves).
+/// overload below, without holding the sightings themselves). Takes them:
+/// `sightings` is empty afterwards.
 FineResult fine_calibrate(FineSightings&& sightings);
 
 /// Fine calibration. Throws tcal::ModelError for data that determine no
