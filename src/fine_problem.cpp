@@ -32,39 +32,72 @@ std::uint64_t Obs::fingerprint(const Terms& terms) {
   return h != 0 ? h : 1;
 }
 
-const Vec3& Obs::measured(const Terms& terms) const {
-  // A pass asks with the same terms for every sighting: the fingerprint of
-  // the last terms seen on this thread is reused after a plain comparison.
-  thread_local Terms last_terms{};
-  thread_local std::uint64_t last_key = fingerprint(Terms{});
-  if (terms != last_terms) {
-    last_terms = terms;
-    last_key = fingerprint(terms);
+namespace {
+
+/// What a pass needs of its terms, for the last terms seen on this thread:
+/// a pass asks with the same terms for every sighting, so this costs a
+/// plain comparison a sighting.
+struct TermsMemo {
+  Terms terms{};
+  std::uint64_t key = 0;
+  bool ie_only = true;  // every term but IE exactly 0
+  double sin_ie = 0, cos_ie = 1;
+};
+
+const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
+  thread_local TermsMemo m{Terms{}, fingerprint(Terms{}), true, 0.0, 1.0};
+  if (terms != m.terms) {
+    m.terms = terms;
+    m.key = fingerprint(terms);
+    const int ie = static_cast<int>(MountTerm::IE);
+    m.ie_only = true;
+    for (int t = 0; t < kMountTermCount; ++t) m.ie_only = m.ie_only && (t == ie || terms[t] == 0.0);
+    m.sin_ie = std::sin(terms[ie]);
+    m.cos_ie = std::cos(terms[ie]);
   }
-  const std::uint64_t key = last_key;
-  if (key == cached_key_) return cached_w_;
-  cached_key_ = key;
-  mount_los(terms.data(), az, el, cached_w_.data());
+  return m;
+}
+
+}  // namespace
+
+bool Obs::measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const {
+  const TermsMemo& m = memo_of(terms, &fingerprint);
+  if (!m.ie_only) return false;
+  // E0 = E + IE: sin and cos by angle addition (mount_los() without its
+  // shifts, CA and NPAE, which are all 0 here).
+  const double se = sin_el * m.cos_ie + cos_el * m.sin_ie;
+  const double ce = cos_el * m.cos_ie - sin_el * m.sin_ie;
+  w = Vec3(ce * sin_az, ce * cos_az, se);
+  if (dw_dE) *dw_dE = Vec3(-se * sin_az, -se * cos_az, ce);
+  return true;
+}
+
+const Vec3& Obs::measured(const Terms& terms) const {
+  const TermsMemo& m = memo_of(terms, &fingerprint);
+  if (m.key == cached_key_) return cached_w_;
+  cached_key_ = m.key;
+  if (!measured_ie_only(terms, cached_w_, nullptr)) mount_los(terms.data(), az, el, cached_w_.data());
   return cached_w_;
 }
 
 Eigen::Matrix<double, 3, 2> Obs::measured_derivatives(const Terms& terms) const {
   Eigen::Matrix<double, 3, 2> dw;
-  if (std::all_of(terms.begin(), terms.end(), [](double t) { return t == 0.0; })) {
-    // Ideal turntable: ∂u/∂A = cos E e_az, ∂u/∂E = e_el (eq. 4).
-    const Eigen::Matrix<double, 2, 3> e = E();
-    dw.col(0) = std::cos(el) * e.row(0).transpose();
-    dw.col(1) = e.row(1).transpose();
+  Vec3 w, dE;
+  if (measured_ie_only(terms, w, &dE)) {
+    // ∂w/∂A = cos E0 (cos A, −sin A, 0) (eq. 4), ∂w/∂E = ∂w/∂IE.
+    const double ce = dE[2];
+    dw.col(0) = Vec3(ce * cos_az, -ce * sin_az, 0.0);
+    dw.col(1) = dE;
     return dw;
   }
   using Jet = ceres::Jet<double, 2>;
   std::array<Jet, kMountTermCount> tj;
   for (int k = 0; k < kMountTermCount; ++k) tj[k] = Jet(terms[k]);
-  Jet w[3];
-  mount_los(tj.data(), Jet(az, 0), Jet(el, 1), w);
+  Jet w3[3];
+  mount_los(tj.data(), Jet(az, 0), Jet(el, 1), w3);
   for (int r = 0; r < 3; ++r) {
-    dw(r, 0) = w[r].v[0];
-    dw(r, 1) = w[r].v[1];
+    dw(r, 0) = w3[r].v[0];
+    dw(r, 1) = w3[r].v[1];
   }
   return dw;
 }
@@ -288,10 +321,17 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
 void whiten(Obs& o, const NoiseScale& scale) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q(g);
-  const Eigen::LLT<Eigen::Matrix2d> llt(S);
-  if (llt.info() != Eigen::Success || !(S.determinant() > 0))
+  // Cholesky S = L Lᵀ and W = L⁻¹ written out for 2 × 2 (Eigen's general
+  // routines cost more than the arithmetic, once a sighting a pass).
+  const double l00 = std::sqrt(S(0, 0));
+  const double l10 = S(1, 0) / l00;
+  const double l11 = std::sqrt(S(1, 1) - l10 * l10);
+  if (!(S(0, 0) > 0) || !(l11 > 0) || !std::isfinite(l11) || !(S.determinant() > 0))
     throw ModelError("the noise model gives a zero variance; make some noise figure positive");
-  o.set_W(llt.matrixL().solve(Eigen::Matrix2d::Identity()));
+  const double w00 = 1.0 / l00;
+  Eigen::Matrix2d W;
+  W << w00, 0.0, -l10 * w00 / l11, 1.0 / l11;
+  o.set_W(W);
 }
 
 }  // namespace
@@ -460,6 +500,20 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
     r = o.E() * (v - o.measured(p.terms));
     J.resize(2, 3);
     return rotation_columns(o, v, J);
+  }
+  const int ie = static_cast<int>(MountTerm::IE);
+  if (m == 1 && fitted.terms[ie]) {
+    // The index error alone (the default's usual choice) by angle addition.
+    Vec3 w, dE;
+    if (o.measured_ie_only(p.terms, w, &dE)) {
+      const Vec3 v = R * o.u_i;
+      const Eigen::Matrix<double, 2, 3> E = o.E();
+      r = E * (v - w);
+      J.resize(2, 4);
+      rotation_columns(o, v, J);
+      J.col(3) = -E * dE;
+      return;
+    }
   }
   if (!fitted.moves_direction() && m >= kWideTermJacobian) {
     // Rotation and many terms: the term columns by los_and_term_columns().
@@ -701,6 +755,5 @@ bool has_rates(const ObsList& obs) {
   return std::any_of(obs.begin(), obs.end(), [](const Obs& o) { return o.has_rates; });
 }
 
-int count_fitted(const TermMask& m) { return static_cast<int>(std::count(m.begin(), m.end(), true)); }
 
 }  // namespace tcal::fine_detail

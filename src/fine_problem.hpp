@@ -38,7 +38,12 @@ using Mat3 = Eigen::Matrix3d;
 using Terms = std::array<double, kMountTermCount>;
 using TermMask = std::array<bool, kMountTermCount>;
 
-int count_fitted(const TermMask& m);
+/// Terms fitted in `m` (inline: the passes ask once a sighting).
+inline int count_fitted(const TermMask& m) {
+  int n = 0;
+  for (bool b : m) n += b;
+  return n;
+}
 
 /// The parameters a fit estimates beyond the rotation (always free): the
 /// mount terms marked, the latency, the lever arm. All of them share one
@@ -132,6 +137,12 @@ struct Obs {
   /// ∂(measured LOS)/∂(encoder az, el) under `terms`, not cached: only the
   /// noise propagation asks for it, a few times a fit.
   Eigen::Matrix<double, 3, 2> measured_derivatives(const Terms& terms) const;
+  /// With IE the only non-zero term (the ideal turntable, or the index
+  /// error alone: most fits), the measured LOS w and ∂w/∂IE (= ∂w/∂E) by
+  /// angle addition from the stored sines and cosines, with no trig per
+  /// sighting; false, and nothing set, for other terms. Equal to
+  /// mount_los() to rounding.
+  bool measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const;
 
  private:
   std::array<double, 3> w_{1.0, 0.0, 1.0};
