@@ -44,8 +44,16 @@ struct TermsMemo {
   double sin_ie = 0, cos_ie = 1;
 };
 
+/// Never equal to any terms (NaN), so that the first call computes: a
+/// constant initialiser keeps the thread-local access a plain load.
+constexpr Terms kNoTerms = [] {
+  Terms t{};
+  for (double& x : t) x = std::numeric_limits<double>::quiet_NaN();
+  return t;
+}();
+
 const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
-  thread_local TermsMemo m{Terms{}, fingerprint(Terms{}), true, 0.0, 1.0};
+  constinit thread_local TermsMemo m{kNoTerms, 0, false, 0.0, 1.0};
   if (terms != m.terms) {
     m.terms = terms;
     m.key = fingerprint(terms);
@@ -361,9 +369,10 @@ namespace {
 /// The rotation's columns: R′ = exp(2[δ]×) R on the left (Ceres'
 /// EigenQuaternionManifold, kTangentToRotation), so ∂(R′u)/∂δ = −2[Ru]×.
 void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
-  Mat3 cross;
-  cross << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  J.leftCols<3>() = -kTangentToRotation * (o.E() * cross);
+  // Row i of E [v]× is (e_i × v)ᵀ.
+  const Eigen::Matrix<double, 2, 3> E = o.E();
+  for (int i = 0; i < 2; ++i)
+    J.block<1, 3>(i, 0) = -kTangentToRotation * Vec3(E.row(i).transpose()).cross(v).transpose();
 }
 
 /// The measured LOS under `terms` and its derivatives in the `fitted` terms
