@@ -9,9 +9,14 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <numeric>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "fine_problem.hpp"
 #include "tcal/error.hpp"
@@ -236,10 +241,92 @@ void report_time_and_lever(FineResult& out, const FineOptions& opt, const Fit& f
 
 }  // namespace
 
+/// The sightings are prepared on a second thread while the caller goes on
+/// reading: parsing a row and preparing it cost about the same, and neither
+/// needs the other's result. They go over in batches, at most kInFlight
+/// waiting, and are prepared in order, so the result does not depend on
+/// the thread. A batch too small to fill is prepared on the caller's thread.
 struct FineSightings::Impl {
+  static constexpr std::size_t kBatch = 4096, kInFlight = 2;
   FineOptions opt;
-  ObsList obs;
+  ObsList obs;  // the worker's while it runs
   AttitudeSpan span;
+  std::size_t added = 0;
+  std::vector<Sighting> batch;
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::vector<Sighting>> queue;
+  bool closing = false;
+  std::exception_ptr error;
+  std::thread worker;
+
+  ~Impl() {
+    if (!worker.joinable()) return;
+    {
+      const std::lock_guard<std::mutex> lock(m);
+      closing = true;
+    }
+    cv.notify_all();
+    worker.join();
+  }
+
+  void prepare(const std::vector<Sighting>& b) {
+    for (const Sighting& s : b)
+      obs.push_back(prepare_one(s, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m,
+                                movable(opt)));
+  }
+
+  void run() {
+    for (;;) {
+      std::vector<Sighting> b;
+      {
+        std::unique_lock<std::mutex> lock(m);
+        cv.wait(lock, [&] { return closing || !queue.empty(); });
+        if (queue.empty()) return;  // closing, nothing left
+        b = std::move(queue.front());
+        queue.pop_front();
+      }
+      cv.notify_all();
+      try {
+        prepare(b);
+      } catch (...) {
+        {
+          const std::lock_guard<std::mutex> lock(m);
+          error = std::current_exception();
+          queue.clear();
+        }
+        cv.notify_all();  // a producer waiting for room rethrows it
+        return;
+      }
+    }
+  }
+
+  /// Hands the current batch to the worker (started with the first one).
+  void hand_over() {
+    if (!worker.joinable()) worker = std::thread([this] { run(); });
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return queue.size() < kInFlight || error; });
+    if (error) std::rethrow_exception(error);
+    queue.push_back(std::move(batch));
+    batch.clear();
+    lock.unlock();
+    cv.notify_all();
+  }
+
+  /// Every sighting prepared, the worker stopped; rethrows its failure.
+  void finish() {
+    if (worker.joinable()) {
+      {
+        const std::lock_guard<std::mutex> lock(m);
+        closing = true;
+      }
+      cv.notify_all();
+      worker.join();
+      if (error) std::rethrow_exception(error);
+    }
+    prepare(batch);
+    batch.clear();
+  }
 };
 
 FineSightings::FineSightings(FineOptions options) : impl_(std::make_unique<Impl>()) {
@@ -256,12 +343,17 @@ FineSightings::Impl& FineSightings::impl() const {
 
 void FineSightings::add(const Sighting& s) {
   Impl& in = impl();
-  const FineOptions& o = in.opt;
-  in.obs.push_back(prepare_one(s, o.noise, o.latency_s.value_or(0.0), o.lever_arm_i_m, movable(o)));
+  check_preparable(s);  // here, not on the worker: the error belongs to this call
   in.span.add(s.attitude);
+  in.batch.push_back(s);
+  ++in.added;
+  if (in.batch.size() == Impl::kBatch) in.hand_over();
 }
-void FineSightings::reserve(std::size_t n) { impl().obs.reserve(n); }
-std::size_t FineSightings::size() const { return impl().obs.size(); }
+void FineSightings::reserve(std::size_t n) {
+  Impl& in = impl();
+  if (!in.worker.joinable()) in.obs.reserve(n);
+}
+std::size_t FineSightings::size() const { return impl().added; }
 const FineOptions& FineSightings::options() const { return impl().opt; }
 
 FineResult fine_calibrate(const std::vector<Sighting>& sightings, const FineOptions& opt) {
@@ -279,6 +371,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   // Taken over: the prepared sightings are freed when the fit is done.
   sightings.impl();  // not moved from
   const std::unique_ptr<FineSightings::Impl> in = std::move(sightings.impl_);
+  in->finish();
   const FineOptions& opt = in->opt;
   ObsList& obs = in->obs;
   FineResult out;

@@ -13,67 +13,57 @@
 namespace tcal::fine_detail {
 namespace {
 
-struct Geometry {
-  double max_separation_deg = 0;  // largest angle between INS-frame directions
-};
-
-Geometry geometry_of(const ObsList& obs) {
-  Geometry g;
-  // The farthest direction from the first, then the farthest from that one:
-  // a 2-approximation of the diameter in O(N).
+/// Largest angle between the directions `dir(o)` (unit vectors) of the
+/// sightings: the farthest from the first, then the farthest from that one,
+/// a 2-approximation of the diameter in O(N). The farthest is the least
+/// cosine: no trig a sighting (at 10⁶ sightings the atan2 of each angle
+/// cost a fifth of a second).
+template <typename Dir>
+double spread_deg(const ObsList& obs, const Dir& dir) {
   auto farthest = [&](const Vec3& from) {
-    double best = -1;
+    double least = 2;
     Vec3 arg = from;
     for (const auto& o : obs) {
-      const double a = angle_between_deg(from, o.u_i);
-      if (a > best) best = a, arg = o.u_i;
+      const Vec3 d = dir(o);
+      const double c = from.dot(d);
+      if (c < least) least = c, arg = d;
     }
-    return std::pair{best, arg};
+    return std::pair{angle_between_deg(from, arg), arg};
   };
-  const auto [d1, far1] = farthest(obs.front().u_i);
-  g.max_separation_deg = std::max(d1, farthest(far1).first);
-  return g;
+  const auto [d1, far1] = farthest(dir(obs.front()));
+  return std::max(d1, farthest(far1).first);
 }
 
 }  // namespace
 
 /// Largest angle between the sightings' encoder directions (2-approximation).
 double encoder_spread_deg(const ObsList& obs) {
-  auto dir = [](const Obs& o) { return direction_from_azel_rad(o.az, o.el); };
-  auto farthest = [&](const Vec3& from) {
-    double best = -1;
-    Vec3 arg = from;
-    for (const auto& o : obs) {
-      const double a = angle_between_deg(from, dir(o));
-      if (a > best) best = a, arg = dir(o);
-    }
-    return std::pair{best, arg};
-  };
-  const auto [d1, far1] = farthest(dir(obs.front()));
-  return std::max(d1, farthest(far1).first);
+  return spread_deg(obs, [](const Obs& o) {
+    return Vec3(o.cos_el * o.sin_az, o.cos_el * o.cos_az, o.sin_el);  // eq. 4
+  });
 }
 
 void check_geometry(const ObsList& obs, const AttitudeSpan& span,
                     std::vector<std::string>& warnings) {
-  const Geometry g = geometry_of(obs);
+  const double separation_deg = spread_deg(obs, [](const Obs& o) { return o.u_i; });
   const double enc = encoder_spread_deg(obs);
-  if (enc < 0.1 && g.max_separation_deg >= 0.1)
+  if (enc < 0.1 && separation_deg >= 0.1)
     throw ModelError(fmt::format(
         "the turntable never moved: every encoder reading lies within {:.4f}° while the targets "
         "span {:.2f}° in the INS frame; no rotation maps the one onto the other (check the "
         "encoder columns)",
-        enc, g.max_separation_deg));
-  if (g.max_separation_deg < 0.1)
+        enc, separation_deg));
+  if (separation_deg < 0.1)
     throw ModelError(fmt::format(
         "fewer than two distinct directions: all sightings lie within {:.4f}° of each other in "
         "the INS frame, so the rotation about that direction is not determined; change the "
         "vehicle heading or the target between sightings",
-        g.max_separation_deg));
-  if (g.max_separation_deg < 5.0)
+        separation_deg));
+  if (separation_deg < 5.0)
     warnings.push_back(fmt::format(
         "weak geometry: the sightings span only {:.2f}° in the INS frame (near-parallel "
         "directions); the rotation about their mean direction is poorly determined",
-        g.max_separation_deg));
+        separation_deg));
   if (span.spread_deg < 0.01)
     warnings.push_back(
         "all sightings at one vehicle attitude: INS attitude errors are not averaged out");

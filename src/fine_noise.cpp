@@ -262,11 +262,20 @@ bool solve_ratio(const Design& d, NoiseScale& s, std::array<double, kNoiseGroups
                      [](double t) { return std::isfinite(t) && t > 0; });
 }
 
-double group_variance(const ObsList& obs, const Fit& f, int g) {
-  double t = 0;
-  for (std::size_t k = 0; k < obs.size(); ++k)
-    if (f.inlier[k]) t += obs[k].Q(g).trace();
-  return t;
+/// Σ tr Q_g over the inliers of `f`, each group.
+std::array<double, kNoiseGroups> group_variances(const ObsList& obs, const Fit& f) {
+  struct Sum {
+    std::array<double, kNoiseGroups> t{0.0, 0.0};
+    Sum& operator+=(const Sum& o) {
+      for (int g = 0; g < kNoiseGroups; ++g) t[g] += o.t[g];
+      return *this;
+    }
+  };
+  return reduce_chunks(obs.size(), Sum{}, [&](std::size_t b, std::size_t e, Sum& acc) {
+           for (std::size_t k = b; k < e; ++k)
+             if (f.inlier[k])
+               for (int g = 0; g < kNoiseGroups; ++g) acc.t[g] += obs[k].Q(g).trace();
+         }).t;
 }
 
 /// The common factor: χ²/dof of the inliers of `f` at the scale `s`.
@@ -301,15 +310,16 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   NoiseEstimate e;
   e.scale = f.scale;
   const Design d = design_of(obs, f);
-  if (d.n == 0) return e;
   const int u = d.u;
   const double redundancy = 2.0 * static_cast<double>(d.n) - u;
-  if (redundancy < kMinRedundancy) {
-    e.method = "given (too little redundancy to estimate the noise)";
+  if (d.n == 0 || redundancy < kMinRedundancy) {
+    if (d.n > 0) e.method = "given (too little redundancy to estimate the noise)";
+    rescale_whitening(obs, e.scale);
     return e;
   }
   // Groups that the noise model leaves empty are not estimated.
-  bool both = group_variance(obs, f, kInsGroup) > 0 && group_variance(obs, f, kLosGroup) > 0;
+  const std::array<double, kNoiseGroups> var = group_variances(obs, f);
+  bool both = var[kInsGroup] > 0 && var[kLosGroup] > 0;
   NoiseScale s = f.scale;
   std::array<double, kNoiseGroups> red{0, 0};
   bool ok = both;
@@ -326,6 +336,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     e.method = "variance components";
     e.redundancy = red;
   } else {
+    rescale_whitening(obs, f.scale);  // χ² at the input scale and f.p
     e.scale = common_factor(obs, f, f.scale, u);
     e.method = "common factor";
     e.redundancy = {redundancy, redundancy};

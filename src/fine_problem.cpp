@@ -167,11 +167,15 @@ Movable movable(const FineOptions& opt) {
   return {ml && !opt.latency_s, ml && opt.estimate_lever_arm};
 }
 
-Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
-                const Vec3& lever_arm_i_m, Movable moves) {
+void check_preparable(const Sighting& s) {
   if (!s.encoder || !s.target_n)
     throw InputError("sighting " + s.id + " (line " + std::to_string(s.line) +
                      ") lacks an encoder reading or a target");
+}
+
+Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
+                const Vec3& lever_arm_i_m, Movable moves) {
+  check_preparable(s);
   Obs o;
   o.id = s.id;
   o.line = s.line;
@@ -352,15 +356,30 @@ void rescale_whitening(ObsList& obs, const NoiseScale& scale) {
   });
 }
 
+namespace {
+
+void set_covariances(Obs& o, const Mat3& R, const Terms& terms, const NoiseModel& nm) {
+  const auto Q = group_covariances(o, R, terms, nm);
+  for (int g = 0; g < kNoiseGroups; ++g) o.set_Q(g, Q[g]);
+}
+
+}  // namespace
+
 void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale) {
   const Mat3 R = p.R();
   for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
-      const auto Q = group_covariances(obs[k], R, p.terms, nm);
-      for (int g = 0; g < kNoiseGroups; ++g) obs[k].set_Q(g, Q[g]);
+      set_covariances(obs[k], R, p.terms, nm);
       whiten(obs[k], scale);
     }
+  });
+}
+
+void update_covariances(ObsList& obs, const Params& p, const NoiseModel& nm) {
+  const Mat3 R = p.R();
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) set_covariances(obs[k], R, p.terms, nm);
   });
 }
 

@@ -88,11 +88,25 @@ struct DirectionSource {
 /// most of the fit's memory, and every pass streams them: only what the
 /// passes need is kept (about 300 bytes), the rest is derived.
 struct Obs {
+  // What every pass reads comes first, in the record's first two cache
+  // lines: a pass streams 10⁶ records, and the lines it skips need not be
+  // fetched.
   /// Target direction in i, T_n_i u_n, at the latency and lever arm of the
   /// parameters last given to refresh_directions().
   Vec3 u_i;
-  double az = 0, el = 0;  // encoder readings, rad
   double sin_az = 0, cos_az = 1, sin_el = 0, cos_el = 1;
+
+ private:
+  std::array<double, 3> w_{1.0, 0.0, 1.0};
+  // The cache is keyed by a 64-bit fingerprint of the terms rather than a
+  // copy of them (128 bytes a sighting): two term sets that differ share a
+  // fingerprint with probability 2⁻⁶³. Fingerprints are never 0, the key
+  // of an empty cache.
+  mutable std::uint64_t cached_key_ = 0;
+  mutable Vec3 cached_w_ = Vec3::Zero();
+
+ public:
+  double az = 0, el = 0;  // encoder readings, rad
   double sigma_target = 0;  // rad, each axis on the sky
   /// Covariance of u_i from the INS attitude at the given figures,
   /// G diag(σ_H², σ_P², σ_R²) Gᵀ with G = ∂u_i/∂(H, P, R): lower triangle
@@ -145,14 +159,7 @@ struct Obs {
   bool measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const;
 
  private:
-  std::array<double, 3> w_{1.0, 0.0, 1.0};
   std::array<std::array<double, 3>, kNoiseGroups> q_{};
-  // The cache is keyed by a 64-bit fingerprint of the terms rather than a
-  // copy of them (128 bytes a sighting): two term sets that differ share a
-  // fingerprint with probability 2⁻⁶³. Fingerprints are never 0, the key
-  // of an empty cache.
-  mutable std::uint64_t cached_key_ = 0;
-  mutable Vec3 cached_w_ = Vec3::Zero();
   static std::uint64_t fingerprint(const Terms& terms);
 };
 
@@ -239,6 +246,8 @@ struct Movable {
 /// given), the lever arm when ml is asked to estimate it.
 Movable movable(const FineOptions& opt);
 
+/// Throws tcal::InputError for a sighting without encoder or target.
+void check_preparable(const Sighting& s);
 /// One sighting prepared at the latency `latency_s` and with the lever arm
 /// `lever_arm_i_m` its position target was read with, its direction's
 /// source kept for what `moves` allows. Throws tcal::InputError for a
@@ -328,6 +337,9 @@ std::vector<double> normalized2_all(const ObsList& obs, const Mat3& R, const Ter
 /// model the sightings were prepared with: its INS σ are already in S_att.
 void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
                       const NoiseScale& scale);
+/// The group covariances at `p` only, leaving the whitening as it was (for
+/// estimate_noise(), which whitens at the scale it finds).
+void update_covariances(ObsList& obs, const Params& p, const NoiseModel& nm);
 /// Whitening only, from the stored group covariances (after a new scale).
 void rescale_whitening(ObsList& obs, const NoiseScale& scale);
 
@@ -477,6 +489,8 @@ struct NoiseEstimate {
   std::array<double, kNoiseGroups> redundancy{0.0, 0.0};
 };
 /// Estimates the variance factors from the inliers of `f` at its parameters
+/// (the group covariances must be at f.p; the whitening may be stale: it is
+/// left at f.p and the estimate)
 /// (REML variance components: the fixed point of Förstner's step, found by
 /// a safeguarded secant on the log ratio of the factors; a common factor
 /// when a group's redundancy is too small to tell it from the other; the

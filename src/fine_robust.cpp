@@ -116,7 +116,7 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
     }
     bool scale_moved = false;
     if (estimate) {
-      update_whitening(obs, f.p, opt.noise, f.scale);
+      update_covariances(obs, f.p, opt.noise);  // estimate_noise() whitens
       const NoiseScale before = f.scale;
       std::swap(f.inlier, next);
       const NoiseEstimate e = estimate_noise(obs, f);
