@@ -125,6 +125,40 @@ struct VceSums {
   }
 };
 
+/// The sums of rows [b, e) of the design at the factors (t0, t1), for U
+/// parameters (0: d.u at run time). The common sizes are compiled apart so
+/// that the triangles' loops unroll: the same operations in the same order.
+template <int U>
+void vce_rows(const Design& d, std::size_t b, std::size_t e, double t0, double t1, VceSums& acc) {
+  const int u = U > 0 ? U : d.u;
+  double* N = acc.N.data();
+  double* M = acc.M0.data();
+  for (std::size_t j = b; j < e; ++j) {
+    const float* B = d.b(j);
+    const double* c = d.c(j);
+    const double* ev = c + 2;
+    for (int i = 0; i < 2; ++i) {
+      const double w = 1.0 / (t0 * ev[i] + t1 * (1.0 - ev[i]));
+      const double beta = t0 * ev[i] * w * w;
+      acc.vpv += w * c[i] * c[i];
+      acc.num0 += beta * c[i] * c[i];
+      acc.tr0 += t0 * ev[i] * w;
+      // Lower triangles of N += w b bᵀ and M_0 += β b bᵀ, b = row i of B.
+      for (int col = 0; col < u; ++col) {
+        const double bc = double(B[2 * col + i]);
+        const double wc = w * bc, pc = beta * bc;
+        double* n = N + static_cast<std::ptrdiff_t>(col) * u;
+        double* m = M + static_cast<std::ptrdiff_t>(col) * u;
+        for (int row = col; row < u; ++row) {
+          const double br = double(B[2 * row + i]);
+          n[row] += wc * br;
+          m[row] += pc * br;
+        }
+      }
+    }
+  }
+}
+
 /// One Förstner step at the scale `s`; returns the new factors and the
 /// groups' redundancies. `ok` false when N is singular.
 NoiseScale vce_step(const Design& d, const NoiseScale& s,
@@ -134,31 +168,12 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
   const double t0 = s.theta[0], t1 = s.theta[1];
   VceSums sum = reduce_chunks(d.n, VceSums{Z, Z, 0, 0, 0},
                               [&](std::size_t b, std::size_t e, VceSums& acc) {
-    double* N = acc.N.data();
-    double* M = acc.M0.data();
-    for (std::size_t j = b; j < e; ++j) {
-      const float* B = d.b(j);
-      const double* c = d.c(j);
-      const double* ev = c + 2;
-      for (int i = 0; i < 2; ++i) {
-        const double w = 1.0 / (t0 * ev[i] + t1 * (1.0 - ev[i]));
-        const double beta = t0 * ev[i] * w * w;
-        acc.vpv += w * c[i] * c[i];
-        acc.num0 += beta * c[i] * c[i];
-        acc.tr0 += t0 * ev[i] * w;
-        // Lower triangles of N += w b bᵀ and M_0 += β b bᵀ, b = row i of B.
-        for (int col = 0; col < u; ++col) {
-          const double bc = double(B[2 * col + i]);
-          const double wc = w * bc, pc = beta * bc;
-          double* n = N + static_cast<std::ptrdiff_t>(col) * u;
-          double* m = M + static_cast<std::ptrdiff_t>(col) * u;
-          for (int row = col; row < u; ++row) {
-            const double br = double(B[2 * row + i]);
-            n[row] += wc * br;
-            m[row] += pc * br;
-          }
-        }
-      }
+    switch (u) {
+      case 3: return vce_rows<3>(d, b, e, t0, t1, acc);
+      case 4: return vce_rows<4>(d, b, e, t0, t1, acc);
+      case 5: return vce_rows<5>(d, b, e, t0, t1, acc);
+      case 6: return vce_rows<6>(d, b, e, t0, t1, acc);
+      default: return vce_rows<0>(d, b, e, t0, t1, acc);
     }
   });
   symmetrize_lower(sum.N);

@@ -369,12 +369,26 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
 /// 2 × u column-major `J` and the symmetric 2 × 2 X = (x00, x01; x01, x11):
 /// the inner loop of the normal equations, written out because Eigen's
 /// dynamic products cost more than the arithmetic at these sizes.
-inline void add_sandwich(double* H, int u, const double* J, double x00, double x01, double x11) {
+template <int U>
+inline void add_sandwich_n(double* H, int u_run, const double* J, double x00, double x01,
+                           double x11) {
+  const int u = U > 0 ? U : u_run;
   for (int c = 0; c < u; ++c) {
     const double y0 = x00 * J[2 * c] + x01 * J[2 * c + 1];
     const double y1 = x01 * J[2 * c] + x11 * J[2 * c + 1];
     double* h = H + static_cast<std::ptrdiff_t>(c) * u;
     for (int r = c; r < u; ++r) h[r] += J[2 * r] * y0 + J[2 * r + 1] * y1;
+  }
+}
+/// The common sizes compiled apart, so that the loops unroll (the same
+/// operations in the same order).
+inline void add_sandwich(double* H, int u, const double* J, double x00, double x01, double x11) {
+  switch (u) {
+    case 3: return add_sandwich_n<3>(H, u, J, x00, x01, x11);
+    case 4: return add_sandwich_n<4>(H, u, J, x00, x01, x11);
+    case 5: return add_sandwich_n<5>(H, u, J, x00, x01, x11);
+    case 6: return add_sandwich_n<6>(H, u, J, x00, x01, x11);
+    default: return add_sandwich_n<0>(H, u, J, x00, x01, x11);
   }
 }
 /// The full matrix from its lower triangle.
