@@ -54,7 +54,9 @@ constexpr Terms kNoTerms = [] {
 
 const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
   constinit thread_local TermsMemo m{kNoTerms, 0, false, 0.0, 1.0};
-  if (terms != m.terms) {
+  // The same bits (stricter than ==, which would take −0 for +0: a
+  // recomputation, no harm), compared in a few vector loads.
+  if (std::memcmp(terms.data(), m.terms.data(), sizeof(Terms)) != 0) {
     m.terms = terms;
     m.key = fingerprint(terms);
     const int ie = static_cast<int>(MountTerm::IE);
@@ -68,9 +70,12 @@ const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const 
 
 }  // namespace
 
-bool Obs::measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const {
-  const TermsMemo& m = memo_of(terms, &fingerprint);
+namespace {
+
+/// measured_ie_only() with the memo of its terms.
+bool ie_only_los(const Obs& o, const TermsMemo& m, Vec3& w, Vec3* dw_dE) {
   if (!m.ie_only) return false;
+  const double sin_el = o.sin_el, cos_el = o.cos_el, sin_az = o.sin_az, cos_az = o.cos_az;
   // E0 = E + IE: sin and cos by angle addition (mount_los() without its
   // shifts, CA and NPAE, which are all 0 here).
   const double se = sin_el * m.cos_ie + cos_el * m.sin_ie;
@@ -80,11 +85,17 @@ bool Obs::measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const {
   return true;
 }
 
+}  // namespace
+
+bool Obs::measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const {
+  return ie_only_los(*this, memo_of(terms, &fingerprint), w, dw_dE);
+}
+
 const Vec3& Obs::measured(const Terms& terms) const {
   const TermsMemo& m = memo_of(terms, &fingerprint);
   if (m.key == cached_key_) return cached_w_;
   cached_key_ = m.key;
-  if (!measured_ie_only(terms, cached_w_, nullptr)) mount_los(terms.data(), az, el, cached_w_.data());
+  if (!ie_only_los(*this, m, cached_w_, nullptr)) mount_los(terms.data(), az, el, cached_w_.data());
   return cached_w_;
 }
 
@@ -668,8 +679,9 @@ SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& f
   if (optimize) {
     // Levenberg–Marquardt with Nielsen's update of the damping μ, on the
     // diagonal of H. It stops at a step below 1e-14 (rad, s, m: far below
-    // any sensor), a relative decrease of the cost below 1e-15, or when no
-    // damped step lowers the cost (the minimum to rounding).
+    // any sensor), an undamped step below 1e-11 (taken), a step below 1e-11
+    // or a relative decrease of the cost below 1e-15 after a pass, or when
+    // no damped step lowers the cost (the minimum to rounding).
     constexpr double kStep = 1e-14, kSmallStep = 1e-11, kDecrease = 1e-15;
     double mu = 1e-4, nu = 2.0;
     status = {false, 0, "no convergence in 100 iterations"};
@@ -688,6 +700,19 @@ SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& f
       }
       if (delta.lpNorm<Eigen::Infinity>() <= kStep) {
         status = {true, it + 1, "step below 1e-14"};
+        break;
+      }
+      if (delta.lpNorm<Eigen::Infinity>() <= kSmallStep && mu <= 1e-3) {
+        // At the minimum already (a fit started from its own solution, as
+        // the robust rounds and the covariance do): a step this small is
+        // taken without the pass that would confirm it, and the normal
+        // equations of the start stand for the end's. At 10⁶ sightings
+        // such steps are the rounding of g (4e-12 … 1e-11), whose cost
+        // change no pass can tell from zero; confirming them was a fifth
+        // of the fit. Where a confirming pass would have refused one (the
+        // cost's rounding), the result differs by the step, < 1e-11.
+        p = plus(p, delta, fitted);
+        status = {true, it + 1, "step below 1e-11 (at the minimum)"};
         break;
       }
       const Params trial = plus(p, delta, fitted);
