@@ -273,7 +273,8 @@ struct FineSightings::Impl {
   void prepare(const std::vector<Sighting>& b) {
     for (const Sighting& s : b)
       obs.push_back(prepare_one(s, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m,
-                                movable(opt)));
+                                movable(opt)),
+                    s.id);
   }
 
   void run() {

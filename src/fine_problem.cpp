@@ -188,7 +188,6 @@ Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
                 const Vec3& lever_arm_i_m, Movable moves) {
   check_preparable(s);
   Obs o;
-  o.id = s.id;
   o.line = s.line;
   o.has_time = s.time_utc_ns.has_value();
   o.time_utc_ns = s.time_utc_ns.value_or(0);
@@ -224,7 +223,7 @@ ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm, do
   ObsList obs;
   obs.reserve(sightings.size());
   for (const auto& s : sightings) {
-    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, moves));
+    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, moves), s.id);
     if (span) span->add(s.attitude);
   }
   return obs;
@@ -501,7 +500,7 @@ void packed_residual(const Obs& o, const Params& p, const Mat3& R, const FreeSet
       // Without a source the direction cannot move (movable()); a fit that
       // moves it anyway would see it fixed and call the block undetermined.
       if ((fitted.latency && o.has_rates) || (fitted.lever_arm && o.near))
-        throw std::logic_error("fine: sighting " + o.id +
+        throw std::logic_error("fine: the sighting of line " + std::to_string(o.line) +
                                " was prepared without the direction source this fit moves");
       u = o.u_i.cast<Jet>();
     }
@@ -778,7 +777,7 @@ void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release) {
     Obs& o = obs[k];
     const Eigen::Vector2d r = residual_of(o, R, f.p.terms);
     SightingResidual sr;
-    sr.id = release ? std::move(o.id) : o.id;
+    sr.id = obs.id(k);
     sr.line = o.line;
     sr.az_deg = rad_to_deg(r[0]);
     sr.el_deg = rad_to_deg(r[1]);

@@ -20,6 +20,7 @@
 #include <memory>
 #include <type_traits>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -115,8 +116,8 @@ struct Obs {
   std::array<double, 6> S_att{};
   /// The source of u_i when the fit can move it (DirectionSource), else null.
   std::unique_ptr<const DirectionSource> src;
-  // Identity of the sighting, for the residual table and the track test.
-  std::string id;
+  // Identity of the sighting, for the residual table and the track test
+  // (its id is kept by the ObsList: a string a sighting is 32 bytes).
   std::size_t line = 0;
   std::int64_t time_utc_ns = 0;
   bool has_time = false;
@@ -196,13 +197,21 @@ class ObsList {
   std::size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
   void reserve(std::size_t n) { blocks_.reserve((n + kObsBlock - 1) / kObsBlock); }
-  void push_back(Obs o) {
+  /// Appends a sighting and its id.
+  void push_back(Obs o, std::string_view id) {
     if (n_ % kObsBlock == 0) {
       blocks_.emplace_back();
       blocks_.back().reserve(kObsBlock);
     }
     blocks_.back().push_back(std::move(o));
+    ids_.append(id);
+    id_end_.push_back(ids_.size());
     ++n_;
+  }
+  /// The id of sighting k (the `id` column, or its row number).
+  std::string_view id(std::size_t k) const {
+    const std::size_t b = k == 0 ? 0 : id_end_[k - 1];
+    return std::string_view(ids_).substr(b, id_end_[k] - b);
   }
   Obs& operator[](std::size_t k) { return blocks_[k >> kObsBlockShift][k & (kObsBlock - 1)]; }
   const Obs& operator[](std::size_t k) const {
@@ -221,6 +230,10 @@ class ObsList {
  private:
   std::vector<std::vector<Obs>> blocks_;
   std::size_t n_ = 0;
+  // The ids end to end, and where each ends: 8 bytes and its characters a
+  // sighting.
+  std::string ids_;
+  std::vector<std::size_t> id_end_;
 };
 
 /// The vehicle attitudes of the sightings, for the diagnostics: the

@@ -196,7 +196,7 @@ TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
   ASSERT_EQ(obs.size(), n);
   std::size_t seen = 0;
   for (const Obs& o : obs) {
-    EXPECT_EQ(o.id, s[seen].id);
+    EXPECT_EQ(obs.id(seen), s[seen].id);
     EXPECT_EQ(o.line, s[seen].line);
     ++seen;
   }
