@@ -126,8 +126,7 @@ struct VceSums {
 };
 
 /// The sums of rows [b, e) of the design at the factors (t0, t1), for U
-/// parameters (0: d.u at run time). The common sizes are compiled apart so
-/// that the triangles' loops unroll: the same operations in the same order.
+/// parameters (0: d.u at run time; with_size()).
 template <int U>
 void vce_rows(const Design& d, std::size_t b, std::size_t e, double t0, double t1, VceSums& acc) {
   const int u = U > 0 ? U : d.u;
@@ -168,13 +167,7 @@ NoiseScale vce_step(const Design& d, const NoiseScale& s,
   const double t0 = s.theta[0], t1 = s.theta[1];
   VceSums sum = reduce_chunks(d.n, VceSums{Z, Z, 0, 0, 0},
                               [&](std::size_t b, std::size_t e, VceSums& acc) {
-    switch (u) {
-      case 3: return vce_rows<3>(d, b, e, t0, t1, acc);
-      case 4: return vce_rows<4>(d, b, e, t0, t1, acc);
-      case 5: return vce_rows<5>(d, b, e, t0, t1, acc);
-      case 6: return vce_rows<6>(d, b, e, t0, t1, acc);
-      default: return vce_rows<0>(d, b, e, t0, t1, acc);
-    }
+    with_size(u, [&](auto U) { vce_rows<decltype(U)::value>(d, b, e, t0, t1, acc); });
   });
   symmetrize_lower(sum.N);
   symmetrize_lower(sum.M0);

@@ -393,16 +393,22 @@ inline void add_sandwich_n(double* H, int u_run, const double* J, double x00, do
     for (int r = c; r < u; ++r) h[r] += J[2 * r] * y0 + J[2 * r + 1] * y1;
   }
 }
-/// The common sizes compiled apart, so that the loops unroll (the same
+/// `f(std::integral_constant<int, U>{})` with U = u for the common numbers
+/// of free parameters (3–6) and U = 0 (the number at run time) otherwise: a
+/// row kernel compiled apart for each, so that its loops unroll (the same
 /// operations in the same order).
-inline void add_sandwich(double* H, int u, const double* J, double x00, double x01, double x11) {
+template <typename F>
+inline void with_size(int u, const F& f) {
   switch (u) {
-    case 3: return add_sandwich_n<3>(H, u, J, x00, x01, x11);
-    case 4: return add_sandwich_n<4>(H, u, J, x00, x01, x11);
-    case 5: return add_sandwich_n<5>(H, u, J, x00, x01, x11);
-    case 6: return add_sandwich_n<6>(H, u, J, x00, x01, x11);
-    default: return add_sandwich_n<0>(H, u, J, x00, x01, x11);
+    case 3: return f(std::integral_constant<int, 3>{});
+    case 4: return f(std::integral_constant<int, 4>{});
+    case 5: return f(std::integral_constant<int, 5>{});
+    case 6: return f(std::integral_constant<int, 6>{});
+    default: return f(std::integral_constant<int, 0>{});
   }
+}
+inline void add_sandwich(double* H, int u, const double* J, double x00, double x01, double x11) {
+  with_size(u, [&](auto U) { add_sandwich_n<decltype(U)::value>(H, u, J, x00, x01, x11); });
 }
 /// The full matrix from its lower triangle.
 inline void symmetrize_lower(Eigen::MatrixXd& H) {
