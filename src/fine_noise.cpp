@@ -56,7 +56,7 @@ void clamp(NoiseScale& s) {
 /// itself (κ the condition of N, r the redundancy): below 1e-8 unless the
 /// fit is near singular, which the identifiability check refuses. It halves
 /// the design (at 10⁶ sightings, 48 of its 80 bytes a
-/// sighting beside the prepared sightings' 300).
+/// sighting beside the prepared sightings' 270).
 struct Design {
   std::size_t n = 0;  // inliers
   int u = 0;

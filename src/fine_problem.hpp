@@ -87,7 +87,7 @@ struct DirectionSource {
 
 /// One sighting prepared for the fit. At 10⁶ sightings these records are
 /// most of the fit's memory, and every pass streams them: only what the
-/// passes need is kept (about 300 bytes), the rest is derived.
+/// passes need is kept (about 270 bytes), the rest is derived.
 struct Obs {
   // What every pass reads comes first, in the record's first two cache
   // lines: a pass streams 10⁶ records, and the lines it skips need not be
@@ -582,7 +582,7 @@ void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitt
 /// Residual table and summary of `f` into `out`. With `release` the
 /// sightings are consumed: each block is freed once its rows are out, so
 /// that the filled part of the table (80 bytes a row) and the sightings
-/// (300) are never resident together; it must then be the fit's last use of
+/// (270) are never resident together; it must then be the fit's last use of
 /// them.
 void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release = false);
 

@@ -132,7 +132,7 @@ struct FineResult {
 
 /// The sightings of a fine calibration, prepared one by one as they are
 /// read: a large campaign need not be held as `Sighting`s (about 250 bytes
-/// each) beside the compact form the fit works on (about 300). The options
+/// each) beside the compact form the fit works on (about 270). The options
 /// given here fix how each sighting is prepared (noise figures, latency,
 /// lever arm) and are the calibration's.
 class FineSightings {
