@@ -348,7 +348,7 @@ void FineSightings::add(const Sighting& s) {
   in.span.add(s.attitude);
   in.batch.push_back(s);
   ++in.added;
-  if (in.batch.size() == Impl::kBatch) in.hand_over();
+  if (in.batch.size() >= Impl::kBatch) in.hand_over();
 }
 void FineSightings::reserve(std::size_t n) {
   Impl& in = impl();

@@ -38,6 +38,7 @@ namespace {
 /// a pass asks with the same terms for every sighting, so this costs a
 /// plain comparison a sighting.
 struct TermsMemo {
+  bool valid = false;
   Terms terms{};
   std::uint64_t key = 0;
   bool ie_only = true;  // every term but IE exactly 0
@@ -53,10 +54,11 @@ constexpr Terms kNoTerms = [] {
 }();
 
 const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
-  constinit thread_local TermsMemo m{kNoTerms, 0, false, 0.0, 1.0};
+  constinit thread_local TermsMemo m{false, kNoTerms, 0, false, 0.0, 1.0};
   // The same bits (stricter than ==, which would take −0 for +0: a
   // recomputation, no harm), compared in a few vector loads.
-  if (std::memcmp(terms.data(), m.terms.data(), sizeof(Terms)) != 0) {
+  if (!m.valid || std::memcmp(terms.data(), m.terms.data(), sizeof(Terms)) != 0) {
+    m.valid = true;
     m.terms = terms;
     m.key = fingerprint(terms);
     const int ie = static_cast<int>(MountTerm::IE);
@@ -348,7 +350,7 @@ void whiten(Obs& o, const NoiseScale& scale) {
   const double l00 = std::sqrt(S(0, 0));
   const double l10 = S(1, 0) / l00;
   const double l11 = std::sqrt(S(1, 1) - l10 * l10);
-  if (!(S(0, 0) > 0) || !(l11 > 0) || !std::isfinite(l11) || !(S.determinant() > 0))
+  if (!(S(0, 0) > 0) || !(l11 > 0) || !(S.determinant() > 0))
     throw ModelError("the noise model gives a zero variance; make some noise figure positive");
   const double w00 = 1.0 / l00;
   Eigen::Matrix2d W;

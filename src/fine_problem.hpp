@@ -196,7 +196,10 @@ class ObsList {
   ObsList() = default;
   std::size_t size() const { return n_; }
   bool empty() const { return n_ == 0; }
-  void reserve(std::size_t n) { blocks_.reserve((n + kObsBlock - 1) / kObsBlock); }
+  void reserve(std::size_t n) {
+    blocks_.reserve((n + kObsBlock - 1) / kObsBlock);
+    id_end_.reserve(n);
+  }
   /// Appends a sighting and its id.
   void push_back(Obs o, std::string_view id) {
     if (n_ % kObsBlock == 0) {

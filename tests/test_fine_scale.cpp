@@ -288,3 +288,90 @@ TEST(FineScale, DirectionSourcesAreKeptOnlyForWhatTheFitCanMove) {
   (void)fine_calibrate(std::move(in));
   EXPECT_THROW(in.add(s.front()), std::logic_error);  // NOLINT(bugprone-use-after-move)
 }
+
+// With IE the only term the measured LOS, its IE column and its encoder
+// derivatives come by angle addition from the stored sines and cosines;
+// the reference is the mount model itself, by jets, and the rotation
+// columns by central differences over the manifold.
+TEST(FineScale, IndexErrorAloneByAngleAdditionEqualsTheModel) {
+  std::mt19937_64 rng(test::kSeed + 89);
+  const Calibration truth = random_truth(rng, 0.0);
+  const auto s = campaign(200, truth, rng);
+  const ObsList obs = prepare(s, NoiseModel{});
+  const int ie = static_cast<int>(MountTerm::IE);
+  using Jet = ceres::Jet<double, 1>;
+  using Jet2 = ceres::Jet<double, 2>;
+  for (int trial = 0; trial < 12; ++trial) {
+    Params p;
+    p.set_R(truth.T_i_t);
+    p.terms[ie] = trial == 0 ? 0.0 : deg_to_rad(test::uniform(rng, -0.5, 0.5));
+    FreeSet fitted;
+    fitted.terms[ie] = true;
+    for (std::size_t k = 0; k < obs.size(); k += 5) {
+      const Obs& o = obs[k];
+      Eigen::Vector2d r;
+      JacobianRows J;
+      residual_and_jacobian(o, p, p.R(), fitted, r, J);
+      ASSERT_EQ(J.cols(), 4);
+      std::array<Jet, 4> q;
+      for (int c = 0; c < 4; ++c) q[c] = Jet(p.q[c]);
+      std::array<Jet, kMountTermCount> terms;
+      for (int t = 0; t < kMountTermCount; ++t) terms[t] = Jet(p.terms[t]);
+      terms[ie] = Jet(p.terms[ie], 0);
+      Jet ref[2];
+      residual_t(o, o.u_i.cast<Jet>().eval(), q.data(), terms.data(), ref);
+      for (int row = 0; row < 2; ++row) {
+        EXPECT_NEAR(r[row], ref[row].a, 1e-15);
+        EXPECT_NEAR(J(row, 3), ref[row].v[0], 1e-13);
+      }
+      const double h = 1e-6;
+      for (int c = 0; c < 3; ++c) {
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(4);
+        d[c] = h;
+        const Eigen::Vector2d up = residual_of(o, plus(p, d, fitted).R(), p.terms);
+        d[c] = -h;
+        const Eigen::Vector2d down = residual_of(o, plus(p, d, fitted).R(), p.terms);
+        for (int row = 0; row < 2; ++row)
+          EXPECT_NEAR(J(row, c), (up[row] - down[row]) / (2 * h), 1e-8) << "rotation " << c;
+      }
+      // The measured LOS and its encoder derivatives against mount_los().
+      Vec3 w_ref;
+      mount_los(p.terms.data(), o.az, o.el, w_ref.data());
+      EXPECT_LT((o.measured(p.terms) - w_ref).norm(), 1e-15);
+      std::array<Jet2, kMountTermCount> t2;
+      for (int t = 0; t < kMountTermCount; ++t) t2[t] = Jet2(p.terms[t]);
+      Jet2 w2[3];
+      mount_los(t2.data(), Jet2(o.az, 0), Jet2(o.el, 1), w2);
+      const Eigen::Matrix<double, 3, 2> dw = o.measured_derivatives(p.terms);
+      for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 2; ++c) EXPECT_NEAR(dw(i, c), w2[i].v[c], 1e-15);
+    }
+  }
+}
+
+// The sightings are prepared on a second thread in batches while they are
+// added: across several batches they stay in order and are prepared as
+// prepare() does it alone, and a FineSightings dropped unused stops its
+// thread.
+TEST(FineScale, SightingsPreparedWhileAddedKeepTheirOrder) {
+  std::mt19937_64 rng(test::kSeed + 97);
+  const Calibration truth = random_truth(rng, 0.02);
+  const auto s = campaign(3 * 4096 + 17, truth, rng);
+  FineOptions opt;
+  opt.terms = TermSelection::none;
+  const FineResult r = fine_calibrate(s, opt);
+  ASSERT_EQ(r.residuals.size(), s.size());
+  const ObsList obs = prepare(s, NoiseModel{});
+  const Mat3 R = r.calibration.T_i_t;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    ASSERT_EQ(r.residuals[k].id, s[k].id) << k;
+    const Eigen::Vector2d v = residual_of(obs[k], R, r.calibration.mount.term_rad);
+    EXPECT_EQ(r.residuals[k].az_deg, rad_to_deg(v[0])) << k;
+    EXPECT_EQ(r.residuals[k].el_deg, rad_to_deg(v[1])) << k;
+  }
+  {
+    FineSightings unused(opt);
+    for (const Sighting& x : s) unused.add(x);
+    EXPECT_EQ(unused.size(), s.size());
+  }  // joins its thread
+}
