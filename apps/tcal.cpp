@@ -2,6 +2,9 @@
 // electro-optical tracking system. Each verb lives in apps/<verb>.cpp.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
@@ -9,6 +12,14 @@
 #include "tcal/version.hpp"
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // The fine calibration frees its prepared sightings block by block (about
+  // 540 kB each) while the residual table fills. glibc raises its mmap
+  // threshold past such blocks after the first is freed, and then keeps
+  // their memory in the heap instead of returning it: at 10⁶ sightings that
+  // was 45 MB of peak. A fixed threshold keeps every block mapped alone.
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+#endif
   CLI::App app{"tcal: calibrate and point the tracking turntable of a vehicle-borne EO system"};
   app.set_version_flag("--version", std::string("tcal ") + tcal::kVersion);
   app.require_subcommand(1);
