@@ -271,10 +271,8 @@ struct FineSightings::Impl {
   }
 
   void prepare(const std::vector<Sighting>& b) {
-    for (const Sighting& s : b)
-      obs.push_back(prepare_one(s, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m,
-                                movable(opt)),
-                    s.id);
+    append_prepared(obs, b, opt.noise, opt.latency_s.value_or(0.0), opt.lever_arm_i_m,
+                    movable(opt));
   }
 
   void run() {

@@ -220,14 +220,17 @@ Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
   return o;
 }
 
+void append_prepared(ObsList& obs, const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                     double latency_s, const Vec3& lever_arm_i_m, Movable moves) {
+  for (const auto& s : sightings)
+    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, moves), s.id);
+}
+
 ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm, double latency_s,
-                const Vec3& lever_arm_i_m, Movable moves, AttitudeSpan* span) {
+                const Vec3& lever_arm_i_m, Movable moves) {
   ObsList obs;
   obs.reserve(sightings.size());
-  for (const auto& s : sightings) {
-    obs.push_back(prepare_one(s, nm, latency_s, lever_arm_i_m, moves), s.id);
-    if (span) span->add(s.attitude);
-  }
+  append_prepared(obs, sightings, nm, latency_s, lever_arm_i_m, moves);
   return obs;
 }
 

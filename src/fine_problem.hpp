@@ -270,10 +270,13 @@ void check_preparable(const Sighting& s);
 /// sighting without encoder or target.
 Obs prepare_one(const Sighting& s, const NoiseModel& nm, double latency_s,
                 const Vec3& lever_arm_i_m, Movable moves);
+/// prepare_one() of every sighting, appended to `obs`.
+void append_prepared(ObsList& obs, const std::vector<Sighting>& sightings, const NoiseModel& nm,
+                     double latency_s, const Vec3& lever_arm_i_m, Movable moves);
 /// prepare_one() of every sighting.
 ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm,
                 double latency_s = 0.0, const Vec3& lever_arm_i_m = Vec3::Zero(),
-                Movable moves = {}, AttitudeSpan* span = nullptr);
+                Movable moves = {});
 
 /// The parameter blocks of the fit. Each block is declared once, in
 /// block_table(): its name, unit, the names of its parameters and where
