@@ -38,11 +38,13 @@ namespace {
 /// a pass asks with the same terms for every sighting, so this costs a
 /// plain comparison a sighting.
 struct TermsMemo {
-  bool valid = false;
-  Terms terms{};
-  std::uint64_t key = 0;
-  bool ie_only = true;  // every term but IE exactly 0
-  double sin_ie = 0, cos_ie = 1;
+  bool valid;
+  Terms terms;
+  std::uint64_t key;
+  double sin_ie, cos_ie, sin_ca, cos_ca, sin_npae, cos_npae;
+  int n_shift;  // shift terms not exactly 0, their indices in table order
+  std::array<std::int8_t, kMountTermCount> shift;
+  bool az_shifted, el_shifted;  // some azimuth / elevation shift among them
 };
 
 /// Never equal to any terms (NaN), so that the first call computes: a
@@ -53,75 +55,190 @@ constexpr Terms kNoTerms = [] {
   return t;
 }();
 
+bool is_shift(TermRole r) { return r == TermRole::az_shift || r == TermRole::el_shift; }
+
 const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
-  constinit thread_local TermsMemo m{false, kNoTerms, 0, false, 0.0, 1.0};
+  constinit thread_local TermsMemo m{false, kNoTerms, 0, 0, 1, 0, 1, 0, 1, 0, {}, false, false};
   // The same bits (stricter than ==, which would take −0 for +0: a
   // recomputation, no harm), compared in a few vector loads.
   if (!m.valid || std::memcmp(terms.data(), m.terms.data(), sizeof(Terms)) != 0) {
     m.valid = true;
     m.terms = terms;
     m.key = fingerprint(terms);
-    const int ie = static_cast<int>(MountTerm::IE);
-    m.ie_only = true;
-    for (int t = 0; t < kMountTermCount; ++t) m.ie_only = m.ie_only && (t == ie || terms[t] == 0.0);
-    m.sin_ie = std::sin(terms[ie]);
-    m.cos_ie = std::cos(terms[ie]);
+    const auto sin_cos = [&](MountTerm t, double& s, double& c) {
+      s = std::sin(terms[static_cast<int>(t)]);
+      c = std::cos(terms[static_cast<int>(t)]);
+    };
+    sin_cos(MountTerm::IE, m.sin_ie, m.cos_ie);
+    sin_cos(MountTerm::CA, m.sin_ca, m.cos_ca);
+    sin_cos(MountTerm::NPAE, m.sin_npae, m.cos_npae);
+    m.n_shift = 0;
+    m.az_shifted = m.el_shifted = false;
+    for (const MountTermDef& d : kMountTermTable) {
+      const int t = static_cast<int>(d.id);
+      if (!is_shift(d.role) || terms[t] == 0.0) continue;
+      m.shift[m.n_shift++] = static_cast<std::int8_t>(t);
+      (d.role == TermRole::az_shift ? m.az_shifted : m.el_shifted) = true;
+    }
   }
   return m;
 }
 
-}  // namespace
+/// sin kx and cos kx (k ≥ 1) from sin x and cos x by angle addition.
+void multiple_angle(int k, double s, double c, double& sk, double& ck) {
+  sk = s, ck = c;
+  for (int j = 1; j < k; ++j) {
+    const double t = sk * c + ck * s;
+    ck = ck * c - sk * s;
+    sk = t;
+  }
+}
 
-namespace {
+/// A shift term's basis (mount_term_basis()) and its derivatives in the
+/// encoder azimuth A and the index-corrected elevation E0.
+struct Basis {
+  double b = 0, db_da = 0, db_de0 = 0;
+};
 
-/// measured_ie_only() with the memo of its terms.
-bool ie_only_los(const Obs& o, const TermsMemo& m, Vec3& w, Vec3* dw_dE) {
-  if (!m.ie_only) return false;
-  const double sin_el = o.sin_el, cos_el = o.cos_el, sin_az = o.sin_az, cos_az = o.cos_az;
-  // E0 = E + IE: sin and cos by angle addition (mount_los() without its
-  // shifts, CA and NPAE, which are all 0 here).
-  const double se = sin_el * m.cos_ie + cos_el * m.sin_ie;
-  const double ce = cos_el * m.cos_ie - sin_el * m.sin_ie;
-  w = Vec3(ce * sin_az, ce * cos_az, se);
-  if (dw_dE) *dw_dE = Vec3(-se * sin_az, -se * cos_az, ce);
-  return true;
+/// The trigonometry of one sighting under the memo's terms: E0 = E + IE,
+/// the shifted angles A′ and E′ of mount_los(), and how they move with A
+/// and E0 through the bases.
+struct Angles {
+  double az, e0, sa0, ca0, se0, ce0;  // A and E0
+  double sa, ca, se, ce;              // A′ and E′
+  double da_da = 1, de_da = 0, da_de0 = 0, de_de0 = 1;
+};
+
+Basis basis_of(const MountTermDef& d, const Angles& g) {
+  Basis r;
+  if (d.basis == TermBasis::none) return r;
+  if (d.basis == TermBasis::cot_E) {
+    r.b = g.ce0 / g.se0;
+    r.db_de0 = -1.0 / (g.se0 * g.se0);
+    return r;
+  }
+  const bool of_a = d.basis == TermBasis::sin_kA || d.basis == TermBasis::cos_kA;
+  const bool is_sin = d.basis == TermBasis::sin_kA || d.basis == TermBasis::sin_kE;
+  double sk, ck;
+  if (d.k >= 1) {
+    multiple_angle(d.k, of_a ? g.sa0 : g.se0, of_a ? g.ca0 : g.ce0, sk, ck);
+  } else {
+    const double x = d.k * (of_a ? g.az : g.e0);
+    sk = std::sin(x), ck = std::cos(x);
+  }
+  r.b = is_sin ? sk : ck;
+  (of_a ? r.db_da : r.db_de0) = is_sin ? d.k * ck : -d.k * sk;
+  return r;
+}
+
+Angles angles_of(const Obs& o, const TermsMemo& m) {
+  Angles g;
+  g.az = o.az;
+  g.e0 = o.el + m.terms[static_cast<int>(MountTerm::IE)];
+  g.sa0 = o.sin_az, g.ca0 = o.cos_az;
+  g.se0 = o.sin_el * m.cos_ie + o.cos_el * m.sin_ie;
+  g.ce0 = o.cos_el * m.cos_ie - o.sin_el * m.sin_ie;
+  g.sa = g.sa0, g.ca = g.ca0, g.se = g.se0, g.ce = g.ce0;
+  if (m.n_shift == 0) return g;
+  double a = g.az, e = g.e0;  // in mount_los()'s order of the shifts
+  for (int j = 0; j < m.n_shift; ++j) {
+    const MountTermDef& d = kMountTermTable[m.shift[j]];
+    const Basis b = basis_of(d, g);
+    const double sc = d.sign * m.terms[m.shift[j]];
+    if (d.role == TermRole::az_shift) {
+      a += sc * b.b, g.da_da += sc * b.db_da, g.da_de0 += sc * b.db_de0;
+    } else {
+      e += sc * b.b, g.de_da += sc * b.db_da, g.de_de0 += sc * b.db_de0;
+    }
+  }
+  if (m.az_shifted) g.sa = std::sin(a), g.ca = std::cos(a);
+  if (m.el_shifted) g.se = std::sin(e), g.ce = std::cos(e);
+  return g;
+}
+
+/// (x, y, z) turned by mount_los()'s Rz(−A′).
+Vec3 turn_by_azimuth(const Angles& g, double x, double y, double z) {
+  return Vec3(x * g.ca + y * g.sa, -x * g.sa + y * g.ca, z);
+}
+
+/// mount_los() at `g`: (sin CA, cos CA, 0) turned by Rx(E′), Ry(−NPAE),
+/// Rz(−A′); with `dA`/`dE`, its derivatives in A′ and E′.
+Vec3 los_at(const Angles& g, const TermsMemo& m, Vec3* dA = nullptr, Vec3* dE = nullptr) {
+  if (m.sin_ca == 0.0 && m.sin_npae == 0.0) {
+    // Without CA and NPAE their rotations are the identity (mount_los()'s
+    // own shortcut, the same numbers).
+    if (dA) *dA = Vec3(g.ce * g.ca, -g.ce * g.sa, 0.0);
+    if (dE) *dE = Vec3(-g.se * g.sa, -g.se * g.ca, g.ce);
+    return Vec3(g.ce * g.sa, g.ce * g.ca, g.se);
+  }
+  const double sn = m.sin_npae, cn = m.cos_npae;
+  const double x1 = m.sin_ca, y1 = m.cos_ca * g.ce, z1 = m.cos_ca * g.se;
+  const double x2 = x1 * cn - z1 * sn, y2 = y1, z2 = x1 * sn + z1 * cn;
+  if (dA) *dA = Vec3(-x2 * g.sa + y2 * g.ca, -x2 * g.ca - y2 * g.sa, 0.0);
+  if (dE) {
+    const double dz1 = m.cos_ca * g.ce;  // ∂x1/∂E′ = 0, ∂y1/∂E′ = −z1
+    *dE = turn_by_azimuth(g, -dz1 * sn, -z1, dz1 * cn);
+  }
+  return turn_by_azimuth(g, x2, y2, z2);
 }
 
 }  // namespace
-
-bool Obs::measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const {
-  return ie_only_los(*this, memo_of(terms, &fingerprint), w, dw_dE);
-}
 
 const Vec3& Obs::measured(const Terms& terms) const {
   const TermsMemo& m = memo_of(terms, &fingerprint);
   if (m.key == cached_key_) return cached_w_;
   cached_key_ = m.key;
-  if (!ie_only_los(*this, m, cached_w_, nullptr)) mount_los(terms.data(), az, el, cached_w_.data());
+  cached_w_ = los_at(angles_of(*this, m), m);
   return cached_w_;
 }
 
 Eigen::Matrix<double, 3, 2> Obs::measured_derivatives(const Terms& terms) const {
+  const TermsMemo& m = memo_of(terms, &fingerprint);
+  const Angles g = angles_of(*this, m);
+  Vec3 dA, dE;
+  los_at(g, m, &dA, &dE);
   Eigen::Matrix<double, 3, 2> dw;
-  Vec3 w, dE;
-  if (measured_ie_only(terms, w, &dE)) {
-    // ∂w/∂A = cos E0 (cos A, −sin A, 0) (eq. 4), ∂w/∂E = ∂w/∂IE.
-    const double ce = dE[2];
-    dw.col(0) = Vec3(ce * cos_az, -ce * sin_az, 0.0);
-    dw.col(1) = dE;
-    return dw;
-  }
-  using Jet = ceres::Jet<double, 2>;
-  std::array<Jet, kMountTermCount> tj;
-  for (int k = 0; k < kMountTermCount; ++k) tj[k] = Jet(terms[k]);
-  Jet w3[3];
-  mount_los(tj.data(), Jet(az, 0), Jet(el, 1), w3);
-  for (int r = 0; r < 3; ++r) {
-    dw(r, 0) = w3[r].v[0];
-    dw(r, 1) = w3[r].v[1];
+  if (m.n_shift == 0) {
+    dw << dA, dE;
+  } else {
+    dw << dA * g.da_da + dE * g.de_da, dA * g.da_de0 + dE * g.de_de0;
   }
   return dw;
 }
+
+int Obs::measured_columns(const Terms& terms, const TermMask& fitted, Vec3& w,
+                          Eigen::Matrix<double, 3, kMountTermCount>& dW) const {
+  const TermsMemo& m = memo_of(terms, &fingerprint);
+  const Angles g = angles_of(*this, m);
+  Vec3 dA, dE;
+  w = los_at(g, m, &dA, &dE);
+  int c = 0;
+  for (const MountTermDef& d : kMountTermTable) {
+    if (!fitted[static_cast<int>(d.id)]) continue;
+    switch (d.role) {
+      case TermRole::el_index:  // E0 = E + IE
+        dW.col(c++) = m.n_shift == 0 ? dE : Vec3(dA * g.da_de0 + dE * g.de_de0);
+        break;
+      case TermRole::collimation: {
+        // ∂(x1, y1, z1)/∂CA = (cos CA, −sin CA cos E′, −sin CA sin E′).
+        const double dx1 = m.cos_ca, dz1 = -m.sin_ca * g.se;
+        dW.col(c++) = turn_by_azimuth(g, dx1 * m.cos_npae - dz1 * m.sin_npae, -m.sin_ca * g.ce,
+                                      dx1 * m.sin_npae + dz1 * m.cos_npae);
+        break;
+      }
+      case TermRole::npae: {
+        const double x1 = m.sin_ca, z1 = m.cos_ca * g.se;
+        dW.col(c++) = turn_by_azimuth(g, -x1 * m.sin_npae - z1 * m.cos_npae, 0.0,
+                                      x1 * m.cos_npae - z1 * m.sin_npae);
+        break;
+      }
+      case TermRole::az_shift: dW.col(c++) = dA * (d.sign * basis_of(d, g).b); break;
+      case TermRole::el_shift: dW.col(c++) = dE * (d.sign * basis_of(d, g).b); break;
+    }
+  }
+  return c;
+}
+
 
 namespace {
 
@@ -409,66 +526,6 @@ void rotation_columns(const Obs& o, const Vec3& v, JacobianRows& J) {
     J.block<1, 3>(i, 0) = -kTangentToRotation * Vec3(E.row(i).transpose()).cross(v).transpose();
 }
 
-/// The measured LOS under `terms` and its derivatives in the `fitted` terms
-/// (columns in FreeSet order; returns their count), by the chain rule
-/// through mount_los()'s two shifted angles A′ = A + Σ s c b(A, E0) and
-/// E = E0 + Σ s c b(A, E0), E0 = E_enc + IE, and one jet of four (A′, E, CA,
-/// NPAE) through its trigonometry: jets as wide as the fitted terms through
-/// all of it cost most of a pass when many terms are scored at once. The
-/// LOS is mount_los()'s to rounding (a jet's division, TX's cot E, rounds
-/// differently from a double's).
-int los_and_term_columns(const Terms& terms, const TermMask& fitted, double az, double el,
-                         Vec3& w, Eigen::Matrix<double, 3, kMountTermCount>& dW) {
-  using J1 = ceres::Jet<double, 1>;
-  using J4 = ceres::Jet<double, 4>;
-  const double e0 = el + terms[static_cast<int>(MountTerm::IE)];
-  double a = az, e = e0;
-  double da_de0 = 0, de_de0 = 1;  // through the bases: the IE column
-  std::array<double, kMountTermCount> shift{};  // s · b(A, E0) of each shift term
-  // The terms of mount_los() of the shifted angles alone: no index, no
-  // shifts; CA and NPAE are the jet's third and fourth variables.
-  std::array<J4, kMountTermCount> t4;
-  t4.fill(J4(0.0));
-  for (const MountTermDef& d : kMountTermTable) {
-    const int t = static_cast<int>(d.id);
-    const double c = terms[t];
-    if (d.role == TermRole::collimation) t4[t] = J4(c, 2);
-    if (d.role == TermRole::npae) t4[t] = J4(c, 3);
-    if (d.role != TermRole::az_shift && d.role != TermRole::el_shift) continue;
-    if (c == 0.0 && !fitted[t]) continue;
-    const J1 b = mount_term_basis(d, J1(az), J1(e0, 0));
-    shift[t] = d.sign * b.a;
-    if (c == 0.0) continue;
-    const bool on_az = d.role == TermRole::az_shift;
-    (on_az ? a : e) += d.sign * c * b.a;
-    (on_az ? da_de0 : de_de0) += d.sign * c * b.v[0];
-  }
-  J4 v[3];
-  mount_los(t4.data(), J4(a, 0), J4(e, 1), v);
-  Vec3 dA, dE, dC, dN;
-  for (int i = 0; i < 3; ++i) {
-    w[i] = v[i].a;
-    dA[i] = v[i].v[0], dE[i] = v[i].v[1], dC[i] = v[i].v[2], dN[i] = v[i].v[3];
-  }
-  int m = 0;
-  for (int t = 0; t < kMountTermCount; ++t) {
-    if (!fitted[t]) continue;
-    switch (kMountTermTable[t].role) {
-      case TermRole::el_index: dW.col(m++) = dA * da_de0 + dE * de_de0; break;
-      case TermRole::collimation: dW.col(m++) = dC; break;
-      case TermRole::npae: dW.col(m++) = dN; break;
-      case TermRole::az_shift: dW.col(m++) = dA * shift[t]; break;
-      case TermRole::el_shift: dW.col(m++) = dE * shift[t]; break;
-    }
-  }
-  return m;
-}
-
-/// From this many fitted terms on (the score test of a family, a fit of
-/// all terms), los_and_term_columns() is cheaper than jets; below, the jets'
-/// one pass through the trigonometry costs less than its jet of four.
-constexpr int kWideTermJacobian = 4;
-
 /// residual_and_jacobian() with jets of M ≥ fitted.extra() derivatives
 /// for the packed block (FreeSet order).
 template <int M>
@@ -544,26 +601,12 @@ void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const F
     J.resize(2, 3);
     return rotation_columns(o, v, J);
   }
-  const int ie = static_cast<int>(MountTerm::IE);
-  if (m == 1 && fitted.terms[ie]) {
-    // The index error alone (the default's usual choice) by angle addition.
-    Vec3 w, dE;
-    if (o.measured_ie_only(p.terms, w, &dE)) {
-      const Vec3 v = R * o.u_i;
-      const Eigen::Matrix<double, 2, 3> E = o.E();
-      r = E * (v - w);
-      J.resize(2, 4);
-      rotation_columns(o, v, J);
-      J.col(3) = -E * dE;
-      return;
-    }
-  }
-  if (!fitted.moves_direction() && m >= kWideTermJacobian) {
-    // Rotation and many terms: the term columns by los_and_term_columns().
+  if (!fitted.moves_direction()) {
+    // Rotation and terms: the term columns in doubles (Obs::measured_columns).
     const Vec3 v = R * o.u_i;
     Vec3 w;
     Eigen::Matrix<double, 3, kMountTermCount> dW;
-    const int mt = los_and_term_columns(p.terms, fitted.terms, o.az, o.el, w, dW);
+    const int mt = o.measured_columns(p.terms, fitted.terms, w, dW);
     const Eigen::Matrix<double, 2, 3> E = o.E();
     r = E * (v - w);
     J.resize(2, 3 + mt);

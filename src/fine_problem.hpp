@@ -18,6 +18,7 @@
 #include <functional>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <type_traits>
 #include <string>
 #include <string_view>
@@ -147,17 +148,21 @@ struct Obs {
 
   /// The measured LOS under `terms`, cached for the last terms asked for:
   /// the fit evaluates it for fixed terms far more often than the terms
-  /// change, and each costs trig.
+  /// change.
   const Vec3& measured(const Terms& terms) const;
   /// ∂(measured LOS)/∂(encoder az, el) under `terms`, not cached: only the
-  /// noise propagation asks for it, a few times a fit.
+  /// noise propagation asks for it, once a sighting per re-whitening.
   Eigen::Matrix<double, 3, 2> measured_derivatives(const Terms& terms) const;
-  /// With IE the only non-zero term (the ideal turntable, or the index
-  /// error alone: most fits), the measured LOS w and ∂w/∂IE (= ∂w/∂E) by
-  /// angle addition from the stored sines and cosines, with no trig per
-  /// sighting; false, and nothing set, for other terms. Equal to
-  /// mount_los() to rounding.
-  bool measured_ie_only(const Terms& terms, Vec3& w, Vec3* dw_dE) const;
+  /// The measured LOS w under `terms` and its derivatives in the `fitted`
+  /// terms, columns in table (FreeSet) order; returns their count.
+  int measured_columns(const Terms& terms, const TermMask& fitted, Vec3& w,
+                       Eigen::Matrix<double, 3, kMountTermCount>& dW) const;
+  // All three evaluate mount_los() in doubles from the stored sines and
+  // cosines of the encoder angles and those of the constant terms (IE, CA,
+  // NPAE), the shift terms' bases by multiple angles: the only trig a
+  // sighting costs is the sine and cosine of a shifted angle (A′ when an
+  // azimuth shift is non-zero, E′ when an elevation shift is), none with
+  // IE, CA and NPAE alone. Equal to mount_los() to rounding.
 
  private:
   std::array<std::array<double, 3>, kNoiseGroups> q_{};
@@ -519,6 +524,16 @@ struct Fit {
   /// lags it spans.
   double correlation_time = 1.0;
   int correlation_lags = 0;
+  /// The fit's first robust round: the parameters its solve (from every
+  /// sighting, with the Cauchy loss when robust) reached, the sightings the
+  /// exclusion at its end kept, the solve's status and the scale it ran at.
+  struct FirstRound {
+    Params p;
+    std::vector<bool> kept;
+    SolverStatus status;
+    NoiseScale scale;
+  };
+  std::optional<FirstRound> first_round;
 };
 
 /// How the noise scale was found (fine_noise.cpp).
@@ -541,9 +556,13 @@ NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
 
 /// Robust or plain fit (robust_fit.cpp). Without `warm`, starts from the
 /// weighted SVD (or the consensus start when robust); with `warm`, from that
-/// fit's parameters.
+/// fit's parameters. With `reuse_first_round`, `warm` a fit of the same
+/// parameters at the same scale, its first round stands for this one's:
+/// this fit's would redo it from `warm`'s end instead of its start, which
+/// the solver reaches to its tolerance (1e-11).
 Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
-            const Fit* warm = nullptr, bool estimate_scale = true);
+            const Fit* warm = nullptr, bool estimate_scale = true,
+            bool reuse_first_round = false);
 
 /// Whether the data can carry term `t`: its basis stays within
 /// ±kMaxTermBasis at every sighting (fine_terms.cpp).

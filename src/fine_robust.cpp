@@ -94,25 +94,38 @@ void add_iterations(SolverStatus& total, const SolverStatus& s) {
 /// until the inlier set and the scale settle. Returns whether the
 /// whitening is that of f.p and f.scale at the end (a pass saved: each
 /// re-whitening streams every sighting).
-bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f) {
+bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f,
+                   const Fit::FirstRound* first) {
   const std::size_t n = obs.size();
   bool whitened = false;  // at f.p and f.scale
   for (int round = 0; round < 12; ++round) {
-    if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
-    whitened = false;
-    if (ml) {
-      add_iterations(f.status, solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr));
+    std::vector<bool> next;
+    if (round == 0 && first) {
+      f.p = first->p;
+      if (f.fitted.moves_direction()) refresh_directions(obs, f.p);  // as the solve leaves them
+      next = first->kept;
+      add_iterations(f.status, first->status);  // the fit's effort, reported alike
+      whitened = false;
     } else {
-      f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
-    }
-    // Exclusion at the current scale first, then the scale from the
-    // sightings kept: estimated with the outliers in, it would swallow them.
-    std::vector<bool> next = f.inlier;
-    if (opt.robust) {
-      std::size_t kept = 0;
-      const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
-      for (std::size_t k = 0; k < n; ++k) kept += next[k] = d2[k] < opt.outlier_chi2;
-      if (kept < 2) break;  // the noise model is far too tight: keep everyone
+      if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
+      whitened = false;
+      SolverStatus s{true, 0, ""};
+      if (ml) {
+        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr);
+        add_iterations(f.status, s);
+      } else {
+        f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
+      }
+      // Exclusion at the current scale first, then the scale from the
+      // sightings kept: estimated with the outliers in, it would swallow them.
+      next = f.inlier;
+      if (opt.robust) {
+        std::size_t kept = 0;
+        const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
+        for (std::size_t k = 0; k < n; ++k) kept += next[k] = d2[k] < opt.outlier_chi2;
+        if (kept < 2) break;  // the noise model is far too tight: keep everyone
+      }
+      if (round == 0) f.first_round = Fit::FirstRound{f.p, next, s, f.scale};
     }
     bool scale_moved = false;
     if (estimate) {
@@ -138,7 +151,7 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
 }  // namespace
 
 Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
-            const Fit* warm, bool estimate_scale) {
+            const Fit* warm, bool estimate_scale, bool reuse_first_round) {
   const std::size_t n = obs.size();
   Fit f;
   f.fitted = fitted;
@@ -156,7 +169,12 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   }
   f.inlier.assign(n, true);
   f.status = {true, 0, ""};
-  const bool whitened = robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f);
+  const Fit::FirstRound* first = nullptr;
+  if (reuse_first_round && warm && warm->first_round && warm->fitted == fitted &&
+      warm->first_round->scale.theta == f.scale.theta)
+    first = &*warm->first_round;
+  const bool whitened =
+      robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f, first);
   SolverStatus total = f.status;
   if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
   if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);

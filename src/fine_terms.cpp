@@ -254,8 +254,11 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
     Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, log);
     if (c.term < 0) break;
     // The noise scale was held while candidates competed; with the term
-    // accepted, it is estimated again (the residuals shrank).
-    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true) : std::move(c.fit);
+    // accepted, it is estimated again (the residuals shrank). The refit
+    // starts as the candidate's fit did, from every sighting at the same
+    // scale, so the candidate's first round stands for its own.
+    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
+                           : std::move(c.fit);
     bic = bic_of(f, opt, n_obs);
   }
   return f;

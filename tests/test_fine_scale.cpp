@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -289,44 +290,62 @@ TEST(FineScale, DirectionSourcesAreKeptOnlyForWhatTheFitCanMove) {
   EXPECT_THROW(in.add(s.front()), std::logic_error);  // NOLINT(bugprone-use-after-move)
 }
 
-// With IE the only term the measured LOS, its IE column and its encoder
-// derivatives come by angle addition from the stored sines and cosines;
-// the reference is the mount model itself, by jets, and the rotation
-// columns by central differences over the manifold.
-TEST(FineScale, IndexErrorAloneByAngleAdditionEqualsTheModel) {
+// The mount model in doubles (Obs::measured, measured_derivatives,
+// measured_columns: the shifted angles' sines and cosines by angle addition,
+// the bases by multiple angles) against the model itself by jets: the LOS,
+// its encoder derivatives and every fitted term's column, for random terms
+// and random fitted sets (terms fitted at 0 included, IE alone included);
+// the rotation columns by central differences over the manifold.
+TEST(FineScale, TheMountModelInDoublesEqualsItsJets) {
   std::mt19937_64 rng(test::kSeed + 89);
   const Calibration truth = random_truth(rng, 0.0);
   const auto s = campaign(200, truth, rng);
   const ObsList obs = prepare(s, NoiseModel{});
   const int ie = static_cast<int>(MountTerm::IE);
-  using Jet = ceres::Jet<double, 1>;
+  const bool tx_ok = term_supported(obs, MountTerm::TX);
+  using JetT = ceres::Jet<double, kMountTermCount>;
   using Jet2 = ceres::Jet<double, 2>;
-  for (int trial = 0; trial < 12; ++trial) {
+  int shifted = 0, rotated = 0;
+  for (int trial = 0; trial < 40; ++trial) {
     Params p;
     p.set_R(truth.T_i_t);
-    p.terms[ie] = trial == 0 ? 0.0 : deg_to_rad(test::uniform(rng, -0.5, 0.5));
     FreeSet fitted;
-    fitted.terms[ie] = true;
+    // Trials 0-3: IE alone (the angle-addition path with no trig), then
+    // any mixture of terms.
+    for (int t = 0; t < kMountTermCount; ++t) {
+      if (t == static_cast<int>(MountTerm::TX) && !tx_ok) continue;
+      const bool any = trial >= 4 || t == ie;
+      if (any && test::uniform(rng, 0, 1) < 0.4)
+        p.terms[t] = deg_to_rad(test::uniform(rng, -0.3, 0.3));
+      fitted.terms[t] = any && test::uniform(rng, 0, 1) < 0.5;
+    }
+    if (trial == 0) p.terms = {}, fitted.terms = {}, fitted.terms[ie] = true;
+    shifted += p.terms[static_cast<int>(MountTerm::TF)] != 0.0 ||
+               p.terms[static_cast<int>(MountTerm::HASA)] != 0.0;
+    rotated += p.terms[static_cast<int>(MountTerm::CA)] != 0.0 ||
+               p.terms[static_cast<int>(MountTerm::NPAE)] != 0.0;
+    const int m = fitted.extra();
     for (std::size_t k = 0; k < obs.size(); k += 5) {
       const Obs& o = obs[k];
       Eigen::Vector2d r;
       JacobianRows J;
       residual_and_jacobian(o, p, p.R(), fitted, r, J);
-      ASSERT_EQ(J.cols(), 4);
-      std::array<Jet, 4> q;
-      for (int c = 0; c < 4; ++c) q[c] = Jet(p.q[c]);
-      std::array<Jet, kMountTermCount> terms;
-      for (int t = 0; t < kMountTermCount; ++t) terms[t] = Jet(p.terms[t]);
-      terms[ie] = Jet(p.terms[ie], 0);
-      Jet ref[2];
-      residual_t(o, o.u_i.cast<Jet>().eval(), q.data(), terms.data(), ref);
+      ASSERT_EQ(J.cols(), 3 + m);
+      std::array<JetT, 4> q;
+      for (int c = 0; c < 4; ++c) q[c] = JetT(p.q[c]);
+      std::array<JetT, kMountTermCount> terms;
+      for (int t = 0, c = 0; t < kMountTermCount; ++t)
+        terms[t] = fitted.terms[t] ? JetT(p.terms[t], c++) : JetT(p.terms[t]);
+      JetT ref[2];
+      residual_t(o, o.u_i.cast<JetT>().eval(), q.data(), terms.data(), ref);
       for (int row = 0; row < 2; ++row) {
-        EXPECT_NEAR(r[row], ref[row].a, 1e-15);
-        EXPECT_NEAR(J(row, 3), ref[row].v[0], 1e-13);
+        EXPECT_NEAR(r[row], ref[row].a, 1e-15) << "trial " << trial;
+        for (int c = 0; c < m; ++c)
+          EXPECT_NEAR(J(row, 3 + c), ref[row].v[c], 1e-13) << "trial " << trial << " column " << c;
       }
       const double h = 1e-6;
       for (int c = 0; c < 3; ++c) {
-        Eigen::VectorXd d = Eigen::VectorXd::Zero(4);
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(3 + m);
         d[c] = h;
         const Eigen::Vector2d up = residual_of(o, plus(p, d, fitted).R(), p.terms);
         d[c] = -h;
@@ -337,16 +356,61 @@ TEST(FineScale, IndexErrorAloneByAngleAdditionEqualsTheModel) {
       // The measured LOS and its encoder derivatives against mount_los().
       Vec3 w_ref;
       mount_los(p.terms.data(), o.az, o.el, w_ref.data());
-      EXPECT_LT((o.measured(p.terms) - w_ref).norm(), 1e-15);
+      EXPECT_LT((o.measured(p.terms) - w_ref).norm(), 1e-15) << "trial " << trial;
       std::array<Jet2, kMountTermCount> t2;
       for (int t = 0; t < kMountTermCount; ++t) t2[t] = Jet2(p.terms[t]);
       Jet2 w2[3];
       mount_los(t2.data(), Jet2(o.az, 0), Jet2(o.el, 1), w2);
       const Eigen::Matrix<double, 3, 2> dw = o.measured_derivatives(p.terms);
       for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 2; ++c) EXPECT_NEAR(dw(i, c), w2[i].v[c], 1e-15);
+        for (int c = 0; c < 2; ++c) EXPECT_NEAR(dw(i, c), w2[i].v[c], 1e-14) << "trial " << trial;
     }
   }
+  EXPECT_GT(shifted, 5);  // the draws reach the shifted and the rotated forms
+  EXPECT_GT(rotated, 5);
+}
+
+// Term selection refits the accepted candidate with the noise scale
+// re-estimated, from every sighting at the scale the candidate was fitted
+// at: the candidate's first round stands for the refit's own. The refit
+// that takes it equals the one that redoes it, to the solver's tolerance.
+TEST(FineScale, ARefitTakesItsCandidatesFirstRound) {
+  std::mt19937_64 rng(test::kSeed + 101);
+  const Calibration truth = random_truth(rng, 0.03);
+  auto s = campaign(3000, truth, rng);
+  for (std::size_t k = 0; k < s.size(); k += 97) s[k].target_n->az_deg += 0.5;  // false targets
+  FineOptions opt;
+  ObsList obs = prepare(s, opt.noise);
+  FreeSet none;
+  const Fit f0 = run_fit(obs, opt, none, true);
+  ASSERT_TRUE(f0.first_round);
+  FreeSet with_ie;
+  with_ie.terms[static_cast<int>(MountTerm::IE)] = true;
+  const Fit cand = run_fit(obs, opt, with_ie, true, &f0, /*estimate_scale=*/false);
+  ASSERT_TRUE(cand.first_round);
+  EXPECT_EQ(cand.first_round->scale.theta, f0.scale.theta);
+  const Fit redone = run_fit(obs, opt, with_ie, true, &cand, true, /*reuse_first_round=*/false);
+  const Fit taken = run_fit(obs, opt, with_ie, true, &cand, true, /*reuse_first_round=*/true);
+  EXPECT_EQ(taken.inlier, redone.inlier);
+  EXPECT_LT(std::count(taken.inlier.begin(), taken.inlier.end(), false), 40);
+  EXPECT_GE(std::count(taken.inlier.begin(), taken.inlier.end(), false), 30);
+  const Eigen::AngleAxisd d(taken.p.R() * redone.p.R().transpose());
+  EXPECT_LT(rad_to_deg(d.angle()), 1e-9);
+  EXPECT_NEAR(taken.p.terms[0], redone.p.terms[0], deg_to_rad(1e-9));
+  for (int g = 0; g < kNoiseGroups; ++g)
+    EXPECT_NEAR(taken.scale.theta[g] / redone.scale.theta[g], 1.0, 1e-9);
+  EXPECT_NEAR(rad_to_deg(taken.p.terms[0]), 0.03, 0.003);
+  // The round taken counts in the fit's effort; one at another scale, or
+  // of other parameters, is not taken.
+  Fit marked = cand;
+  marked.first_round->status.iterations = 1000;
+  EXPECT_GE(run_fit(obs, opt, with_ie, true, &marked, true, true).status.iterations, 1000);
+  Fit other = marked;
+  other.first_round->scale.theta[0] *= 2;
+  EXPECT_LT(run_fit(obs, opt, with_ie, true, &other, true, true).status.iterations, 1000);
+  other = marked;
+  other.fitted.terms[static_cast<int>(MountTerm::TF)] = true;
+  EXPECT_LT(run_fit(obs, opt, with_ie, true, &other, true, true).status.iterations, 1000);
 }
 
 // The sightings are prepared on a second thread in batches while they are
