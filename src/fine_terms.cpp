@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string_view>
 #include <tuple>
 
@@ -166,27 +167,55 @@ Score score_of(const NormalEquations& ne, const FreeSet& aug, const FreeSet& tri
 constexpr double kScoreBicMargin = 10.0;
 constexpr double kScoreZMargin = 0.7;
 
-/// Tries each offered term on top of `f`: every one is scored from the
-/// augmented normal equations of one pass at `f` (score_of); those that may
-/// pass are fitted (run_fit, warm from `f`) and judged on the fit. The best
-/// one that lowers the BIC, is significant (|value − seed| > 3σ) and is not
-/// degenerate with a parameter already fitted, if any.
+/// The terms of `family` offered on top of `f`, in table order.
+std::vector<int> offered_terms(const Fit& f, TermFamily family, const TermMask& supported) {
+  std::vector<int> out;
+  for (int t = 0; t < kMountTermCount; ++t)
+    if (offered(supported, f.fitted.terms, t, family)) out.push_back(t);
+  return out;
+}
+
+/// The augmented normal equations of one pass at `f` (its inliers and
+/// whitening): its parameters and the terms offered of the families asked
+/// for, which score_of() scores.
+struct ScoreEquations {
+  FreeSet aug;
+  NormalEquations ne;
+  std::array<bool, 2> families{false, false};  // physical, harmonic
+  bool covers(TermFamily family) const { return families[family == TermFamily::harmonic]; }
+};
+
+ScoreEquations score_equations(ObsList& obs, const FineOptions& opt, const Fit& f,
+                               const TermMask& supported, bool physical, bool harmonic) {
+  ScoreEquations se;
+  se.aug = f.fitted;
+  se.families = {physical, harmonic};
+  bool any = false;
+  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) {
+    if (!se.covers(family)) continue;
+    for (int t : offered_terms(f, family, supported)) se.aug.terms[t] = any = true;
+  }
+  if (!any) return se;  // nothing to score: no pass
+  update_whitening(obs, f.p, opt.noise, f.scale);
+  se.ne = normal_equations(obs, f.inlier, f.p, se.aug, false);
+  return se;
+}
+
+/// Tries each offered term of `family` on top of `f`: every one is scored
+/// from the augmented normal equations `se` of one pass at `f` (score_of);
+/// those that may pass are fitted (run_fit, warm from `f`) and judged on
+/// the fit. The best one that lowers the BIC, is significant (|value −
+/// seed| > 3σ) and is not degenerate with a parameter already fitted, if
+/// any.
 Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
-                        const TermMask& supported, std::vector<std::string>& log) {
+                        const TermMask& supported, const ScoreEquations& se,
+                        std::vector<std::string>& log) {
   Candidate best;
   best.bic = current_bic;
-  FreeSet aug = f.fitted;
-  std::vector<int> offered_terms;
-  for (int t = 0; t < kMountTermCount; ++t)
-    if (offered(supported, f.fitted.terms, t, family)) {
-      offered_terms.push_back(t);
-      aug.terms[t] = true;
-    }
-  if (offered_terms.empty()) return best;
-  update_whitening(obs, f.p, opt.noise, f.scale);
-  const NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
-  for (int t : offered_terms) {
+  const FreeSet& aug = se.aug;
+  const NormalEquations& ne = se.ne;
+  for (int t : offered_terms(f, family, supported)) {
     FreeSet trial = f.fitted;
     trial.terms[t] = true;
     const char* name = mount_term_name(static_cast<MountTerm>(t));
@@ -249,10 +278,19 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
   TermMask supported{};
   for (int t = 0; t < kMountTermCount; ++t)
     supported[t] = term_supported(obs, static_cast<MountTerm>(t));
-  // Physical terms first; the harmonics only for what they leave.
+  // Physical terms first; the harmonics only for what they leave. Once a
+  // physical term is in, the next physical pass scores the harmonics too:
+  // it usually adds nothing, and they are then scored at the same fit.
+  std::optional<ScoreEquations> se;  // at f
+  bool added = false;
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
-    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, log);
+    if (!se || !se->covers(family))
+      se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
+                           family == TermFamily::harmonic || added);
+    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log);
     if (c.term < 0) break;
+    se.reset();
+    added = true;
     // The noise scale was held while candidates competed; with the term
     // accepted, it is estimated again (the residuals shrank). The refit
     // starts as the candidate's fit did, from every sighting at the same
