@@ -385,7 +385,9 @@ using JacobianRows = Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxFree>;
 /// evaluation, no allocation: the inner loop of every
 /// pass over the sightings.
 /// `R` is p.R(), computed once per pass by the caller. The rotation's
-/// columns are in closed form, the packed block's by jets.
+/// columns are in closed form, the terms' too (Obs::measured_columns) when
+/// the fit does not move the directions; the latency's and lever arm's,
+/// and the terms' beside them, by jets.
 void residual_and_jacobian(const Obs& o, const Params& p, const Mat3& R, const FreeSet& fitted,
                            Eigen::Vector2d& r, JacobianRows& J);
 
@@ -557,9 +559,11 @@ NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
 /// Robust or plain fit (robust_fit.cpp). Without `warm`, starts from the
 /// weighted SVD (or the consensus start when robust); with `warm`, from that
 /// fit's parameters. With `reuse_first_round`, `warm` a fit of the same
-/// parameters at the same scale, its first round stands for this one's:
-/// this fit's would redo it from `warm`'s end instead of its start, which
-/// the solver reaches to its tolerance (1e-11).
+/// parameters at the same scale whose first round converged, that round
+/// stands for this one's: this fit's would redo it from `warm`'s end
+/// instead of its start, reaching the same minimum to the solver's
+/// tolerance (1e-11) under a whitening a step away (warm's was taken at its
+/// start); the later rounds re-judge every sighting.
 Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm = nullptr, bool estimate_scale = true,
             bool reuse_first_round = false);

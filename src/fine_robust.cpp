@@ -170,8 +170,8 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   f.inlier.assign(n, true);
   f.status = {true, 0, ""};
   const Fit::FirstRound* first = nullptr;
-  if (reuse_first_round && warm && warm->first_round && warm->fitted == fitted &&
-      warm->first_round->scale.theta == f.scale.theta)
+  if (reuse_first_round && warm && warm->first_round && warm->first_round->status.converged &&
+      warm->fitted == fitted && warm->first_round->scale.theta == f.scale.theta)
     first = &*warm->first_round;
   const bool whitened =
       robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f, first);

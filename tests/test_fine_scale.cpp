@@ -29,12 +29,13 @@ Calibration random_truth(std::mt19937_64& rng, double ie_deg) {
   return truth;
 }
 
-std::vector<Sighting> campaign(int n, const Calibration& truth, std::mt19937_64& rng) {
+std::vector<Sighting> campaign(int n, const Calibration& truth, std::mt19937_64& rng,
+                               double el_lo_deg = -2, double el_hi_deg = 60) {
   std::vector<Sighting> s;
   s.reserve(n);
   for (int k = 0; k < n; ++k) {
     const TruePose pose{{test::uniform(rng, 0, 360), test::uniform(rng, -3, 3), test::uniform(rng, -3, 3)},
-                        {test::uniform(rng, 0, 360), test::uniform(rng, -2, 60)}};
+                        {test::uniform(rng, 0, 360), test::uniform(rng, el_lo_deg, el_hi_deg)}};
     s.push_back(simulate_sighting(truth, pose, NoiseModel{}, rng, std::to_string(k + 1)));
   }
   return s;
@@ -294,18 +295,21 @@ TEST(FineScale, DirectionSourcesAreKeptOnlyForWhatTheFitCanMove) {
 // measured_columns: the shifted angles' sines and cosines by angle addition,
 // the bases by multiple angles) against the model itself by jets: the LOS,
 // its encoder derivatives and every fitted term's column, for random terms
-// and random fitted sets (terms fitted at 0 included, IE alone included);
-// the rotation columns by central differences over the manifold.
+// and random fitted sets (terms fitted at 0 included, IE alone included),
+// near the horizon and, for TX's cot E, away from it; the rotation columns
+// by central differences over the manifold.
 TEST(FineScale, TheMountModelInDoublesEqualsItsJets) {
   std::mt19937_64 rng(test::kSeed + 89);
   const Calibration truth = random_truth(rng, 0.0);
-  const auto s = campaign(200, truth, rng);
-  const ObsList obs = prepare(s, NoiseModel{});
-  const int ie = static_cast<int>(MountTerm::IE);
-  const bool tx_ok = term_supported(obs, MountTerm::TX);
   using JetT = ceres::Jet<double, kMountTermCount>;
   using Jet2 = ceres::Jet<double, 2>;
-  int shifted = 0, rotated = 0;
+  const int ie = static_cast<int>(MountTerm::IE);
+  int shifted = 0, rotated = 0, tx = 0;
+  for (const auto& [el_lo, el_hi] : {std::pair{-2.0, 60.0}, std::pair{10.0, 80.0}}) {
+  const auto s = campaign(200, truth, rng, el_lo, el_hi);
+  const ObsList obs = prepare(s, NoiseModel{});
+  const bool tx_ok = term_supported(obs, MountTerm::TX);
+  EXPECT_EQ(tx_ok, el_lo > 6);
   for (int trial = 0; trial < 40; ++trial) {
     Params p;
     p.set_R(truth.T_i_t);
@@ -324,6 +328,7 @@ TEST(FineScale, TheMountModelInDoublesEqualsItsJets) {
                p.terms[static_cast<int>(MountTerm::HASA)] != 0.0;
     rotated += p.terms[static_cast<int>(MountTerm::CA)] != 0.0 ||
                p.terms[static_cast<int>(MountTerm::NPAE)] != 0.0;
+    tx += fitted.terms[static_cast<int>(MountTerm::TX)];
     const int m = fitted.extra();
     for (std::size_t k = 0; k < obs.size(); k += 5) {
       const Obs& o = obs[k];
@@ -366,8 +371,10 @@ TEST(FineScale, TheMountModelInDoublesEqualsItsJets) {
         for (int c = 0; c < 2; ++c) EXPECT_NEAR(dw(i, c), w2[i].v[c], 1e-14) << "trial " << trial;
     }
   }
-  EXPECT_GT(shifted, 5);  // the draws reach the shifted and the rotated forms
-  EXPECT_GT(rotated, 5);
+  }
+  EXPECT_GT(shifted, 10);  // the draws reach the shifted and the rotated forms, and TX
+  EXPECT_GT(rotated, 10);
+  EXPECT_GT(tx, 5);
 }
 
 // Term selection refits the accepted candidate with the noise scale
@@ -400,8 +407,8 @@ TEST(FineScale, ARefitTakesItsCandidatesFirstRound) {
   for (int g = 0; g < kNoiseGroups; ++g)
     EXPECT_NEAR(taken.scale.theta[g] / redone.scale.theta[g], 1.0, 1e-9);
   EXPECT_NEAR(rad_to_deg(taken.p.terms[0]), 0.03, 0.003);
-  // The round taken counts in the fit's effort; one at another scale, or
-  // of other parameters, is not taken.
+  // The round taken counts in the fit's effort; one at another scale, of
+  // other parameters, or unconverged is not taken.
   Fit marked = cand;
   marked.first_round->status.iterations = 1000;
   EXPECT_GE(run_fit(obs, opt, with_ie, true, &marked, true, true).status.iterations, 1000);
@@ -411,6 +418,11 @@ TEST(FineScale, ARefitTakesItsCandidatesFirstRound) {
   other = marked;
   other.fitted.terms[static_cast<int>(MountTerm::TF)] = true;
   EXPECT_LT(run_fit(obs, opt, with_ie, true, &other, true, true).status.iterations, 1000);
+  other = marked;  // nor one that did not converge: the refit's own may
+  other.first_round->status.converged = false;
+  const Fit unconverged = run_fit(obs, opt, with_ie, true, &other, true, true);
+  EXPECT_LT(unconverged.status.iterations, 1000);
+  EXPECT_TRUE(unconverged.status.converged);
 }
 
 // The sightings are prepared on a second thread in batches while they are
