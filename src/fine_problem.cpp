@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
@@ -47,18 +46,12 @@ struct TermsMemo {
   bool az_shifted, el_shifted;  // some azimuth / elevation shift among them
 };
 
-/// Never equal to any terms (NaN), so that the first call computes: a
-/// constant initialiser keeps the thread-local access a plain load.
-constexpr Terms kNoTerms = [] {
-  Terms t{};
-  for (double& x : t) x = std::numeric_limits<double>::quiet_NaN();
-  return t;
-}();
-
 bool is_shift(TermRole r) { return r == TermRole::az_shift || r == TermRole::el_shift; }
 
 const TermsMemo& memo_of(const Terms& terms, std::uint64_t (*fingerprint)(const Terms&)) {
-  constinit thread_local TermsMemo m{false, kNoTerms, 0, 0, 1, 0, 1, 0, 1, 0, {}, false, false};
+  // Invalid until the first call computes it; a constant initialiser keeps
+  // the thread-local access a plain load.
+  constinit thread_local TermsMemo m{false, {}, 0, 0, 1, 0, 1, 0, 1, 0, {}, false, false};
   // The same bits (stricter than ==, which would take −0 for +0: a
   // recomputation, no harm), compared in a few vector loads.
   if (!m.valid || std::memcmp(terms.data(), m.terms.data(), sizeof(Terms)) != 0) {
@@ -198,11 +191,7 @@ Eigen::Matrix<double, 3, 2> Obs::measured_derivatives(const Terms& terms) const 
   Vec3 dA, dE;
   los_at(g, m, &dA, &dE);
   Eigen::Matrix<double, 3, 2> dw;
-  if (m.n_shift == 0) {
-    dw << dA, dE;
-  } else {
-    dw << dA * g.da_da + dE * g.de_da, dA * g.da_de0 + dE * g.de_de0;
-  }
+  dw << dA * g.da_da + dE * g.de_da, dA * g.da_de0 + dE * g.de_de0;
   return dw;
 }
 
@@ -216,9 +205,7 @@ int Obs::measured_columns(const Terms& terms, const TermMask& fitted, Vec3& w,
   for (const MountTermDef& d : kMountTermTable) {
     if (!fitted[static_cast<int>(d.id)]) continue;
     switch (d.role) {
-      case TermRole::el_index:  // E0 = E + IE
-        dW.col(c++) = m.n_shift == 0 ? dE : Vec3(dA * g.da_de0 + dE * g.de_de0);
-        break;
+      case TermRole::el_index: dW.col(c++) = dA * g.da_de0 + dE * g.de_de0; break;  // E0 = E + IE
       case TermRole::collimation: {
         // ∂(x1, y1, z1)/∂CA = (cos CA, −sin CA cos E′, −sin CA sin E′).
         const double dx1 = m.cos_ca, dz1 = -m.sin_ca * g.se;
@@ -238,7 +225,6 @@ int Obs::measured_columns(const Terms& terms, const TermMask& fitted, Vec3& w,
   }
   return c;
 }
-
 
 namespace {
 

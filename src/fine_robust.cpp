@@ -105,7 +105,6 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
       if (f.fitted.moves_direction()) refresh_directions(obs, f.p);  // as the solve leaves them
       next = first->kept;
       add_iterations(f.status, first->status);  // the fit's effort, reported alike
-      whitened = false;
     } else {
       if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
       whitened = false;
