@@ -22,6 +22,7 @@ struct SightingsOptions {
   std::string ins, turntable;
   std::optional<std::string> targets, output;
   double max_gap_s = 0.1, max_position_gap_s = 1.0, rate_window_s = 0.0;
+  InsLogOptions ins_options;
 };
 
 std::string kinds(const std::map<std::string, std::size_t>& m) {
@@ -35,7 +36,7 @@ int run(const SightingsOptions& o) {
   // through a window of the samples the next turntable rows can need.
   std::ifstream ins_file(o.ins, std::ios::binary);
   if (!ins_file) throw InputError(o.ins, 0, 0, "cannot open file");
-  InsLogReader ins_reader(ins_file, o.ins, /*background=*/true);
+  InsLogReader ins_reader(ins_file, o.ins, /*background=*/true, o.ins_options);
   std::optional<std::map<std::string, TargetEntry>> targets;
   if (o.targets) targets = read_target_table(*o.targets);
   const auto in_file = open_input(o.turntable);
@@ -137,7 +138,9 @@ int run(const SightingsOptions& o) {
     if (ins_positions) {
       put(kPos, format_fixed(q.state.position->lat_deg, 10));
       put(kPos + 1, format_fixed(q.state.position->lon_deg, 10));
-      put(kPos + 2, format_fixed(q.state.position->h_m, 4));
+      // A fix without a height (NMEA GGA with null altitude or separation)
+      // leaves the cell empty: `fine` then refuses it for targets that need it.
+      put(kPos + 2, q.state.height_known ? format_fixed(q.state.position->h_m, 4) : std::string());
     }
     if (targets) {
       const std::size_t col = *tt.target_column();
@@ -222,7 +225,7 @@ void register_sightings(CLI::App& app, Action& action) {
       "sightings",
       "sightings CSV from an INS log (NMEA 0183, NovAtel OEM ASCII or CSV) and a turntable log "
       "(SPEC 5.1)");
-  cmd->add_option("--ins", o->ins, "INS log: $PASHR/$GPGGA/$GPZDA, #INSPVAA/%INSPVASA or CSV")
+  cmd->add_option("--ins", o->ins, "INS log: NMEA ($PASHR, $..GGA, $..ZDA or $..RMC), NovAtel #INSPVAA/%INSPVASA or CSV")
       ->required();
   cmd->add_option("--turntable", o->turntable,
                   "turntable log CSV: time_utc, encoder_az_deg, encoder_el_deg, [tracker_x_deg, "
@@ -241,6 +244,18 @@ void register_sightings(CLI::App& app, Action& action) {
                   "time span for the INS rates, s (default 0: the two bracketing samples; 0.1 "
                   "suits NMEA angles written to 0.01 deg)")
       ->check(finite_in(0.0, 10.0));
+  cmd->add_option_function<std::string>(
+         "--pashr-status",
+         [o](const std::string& v) {
+           try {
+             o->ins_options.pashr_status = nmea::PashrStatusFilter::parse(v);
+           } catch (const std::invalid_argument& e) {
+             throw CLI::ValidationError("--pashr-status", e.what());
+           }
+         },
+         "which $PASHR INS status values mean aligned: novatel (default: 1), trimble (1-4), any, "
+         "or a list such as 0,1 (docs/logs.md)")
+      ->type_name("VALUES");
   cmd->add_option("-o,--output", o->output, "output sightings CSV (default: standard output)");
   cmd->callback([o, &action] { action = [o] { return run(*o); }; });
 }

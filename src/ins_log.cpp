@@ -76,17 +76,67 @@ void sort_unique(std::vector<S>& v, InsLog& log, const char* what) {
   v.erase(end, v.end());
 }
 
-/// Whether the first lines of an NMEA log have a position fix ($GPGGA with
-/// quality > 0): the output columns are chosen before the rows are read.
-bool nmea_has_positions(std::istream& in) {
+/// What a first pass over an NMEA log finds: whether it has position fixes
+/// (the output columns are chosen before the rows are read) and its date
+/// source and first trustworthy date (so that no line waits for a date).
+/// It reads until it has both, the whole log at worst, and parses only the
+/// GGA, ZDA and RMC lines.
+struct NmeaPrescan {
+  bool has_positions = false;
+  bool zda = false;  ///< the date source: ZDA when the log has one, else RMC
+  std::optional<nmea::Zda> anchor;
+};
+
+std::string days_text(std::int64_t days) {
+  std::string t = std::to_string(days < 0 ? -days : days) + (days == 1 || days == -1 ? " day" : " days");
+  t += days < 0 ? " earlier" : " later";
+  if (days % 7168 == 0) t += ", a GPS week-number rollover?";  // 1024 weeks
+  return t;
+}
+
+std::string fmt_status_skip(int status) {
+  return "PASHR: INS status " + std::to_string(status) +
+         " not accepted as aligned (--pashr-status; NovAtel: 0 = not aligned)";
+}
+
+std::string fmt_date_mismatch(const char* kind, std::int64_t days) {
+  return std::string(kind) + ": date disagrees with the log's " +
+         (std::string_view(kind) == "ZDA" ? "RMC" : "ZDA") + " dates (" + days_text(days) +
+         "): not used";
+}
+
+std::string fmt_date_rejected(const char* kind, std::int64_t days) {
+  return std::string(kind) + ": date far from the log's running date (" + days_text(days) +
+         "): not used";
+}
+
+bool has_type(const std::string& l, const char* type) {
+  return l.size() > 7 && l[0] == '$' && l[6] == ',' && l.compare(3, 3, type) == 0;
+}
+
+NmeaPrescan prescan_nmea(std::istream& in) {
+  NmeaPrescan p;
+  nmea::DateAnchorFinder zda, rmc;
+  bool zda_done = false, rmc_done = false;
   std::string line;
-  for (int seen = 0; seen < kPositionLookaheadLines && std::getline(in, line); ++seen) {
+  while (!(p.has_positions && zda_done) && std::getline(in, line)) {
     strip(line);
-    const nmea::ParseResult r = nmea::parse_sentence(line);
-    if (r.status != nmea::Status::ok) continue;
-    if (const auto* g = std::get_if<nmea::Gga>(&*r.sentence); g && g->quality != 0) return true;
+    const bool gga = !p.has_positions && has_type(line, "GGA");
+    const bool z = !zda_done && has_type(line, "ZDA");
+    const bool r = !rmc_done && has_type(line, "RMC");
+    if (!gga && !z && !r) continue;
+    const nmea::ParseResult res = nmea::parse_sentence(line);
+    if (res.status != nmea::Status::ok) continue;
+    if (std::get_if<nmea::Gga>(&*res.sentence)) p.has_positions = true;
+    if (const auto* d = std::get_if<nmea::Zda>(&*res.sentence); d && d->time_of_day_s < 86400)
+      zda_done = zda.push(*d);
+    if (const auto* m = std::get_if<nmea::Rmc>(&*res.sentence);
+        m && m->valid && m->date.time_of_day_s < 86400)
+      rmc_done = rmc.push(m->date);
   }
-  return false;
+  p.zda = zda.anchor().has_value();
+  p.anchor = p.zda ? zda.anchor() : rmc.anchor();
+  return p;
 }
 
 }  // namespace
@@ -139,15 +189,19 @@ void InsLogReader::produce() {
   b.cv.notify_all();
 }
 
-InsLogReader::InsLogReader(std::istream& in, const std::string& source, bool background)
-    : in_(in) {
+InsLogReader::InsLogReader(std::istream& in, const std::string& source, bool background,
+                           const InsLogOptions& options)
+    : in_(in), options_(options) {
   summary_.source = source;
   summary_.format = detect(in);
   in.clear();
   in.seekg(0);
   if (!in) throw InputError(source, 0, 0, "cannot rewind the INS log");
   if (summary_.format == InsLogFormat::nmea) {
-    has_positions_ = nmea_has_positions(in);
+    const NmeaPrescan scan = prescan_nmea(in);
+    has_positions_ = scan.has_positions;
+    date_from_zda_ = scan.zda;
+    if (scan.anchor) dater_.emplace(*scan.anchor);
     in.clear();
     in.seekg(0);
   } else if (summary_.format == InsLogFormat::novatel) {
@@ -198,13 +252,7 @@ bool InsLogReader::next(InsSample& out) {
 bool InsLogReader::next_here(InsSample& out) {
   while (ready_.empty()) {
     if (done_) return false;
-    if (!read_more()) {
-      done_ = true;
-      if (summary_.format == InsLogFormat::nmea && !dater_.has_date() && dater_.waiting() > 0)
-        throw InputError(summary_.source, 0, 0,
-                         "no $GPZDA sentence with a valid checksum: the date of the NMEA times is "
-                         "unknown (SPEC 5.1)");
-    }
+    if (!read_more()) done_ = true;
   }
   out = ready_.front();
   ready_.pop_front();
@@ -231,32 +279,58 @@ void InsLogReader::nmea_line(const std::string& line) {
   const nmea::ParseResult r = nmea::parse_sentence(line);
   if (r.status == nmea::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == nmea::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
-  InsSample pending;
+  if (r.status == nmea::Status::no_data)
+    return void(++summary_.ignored[r.type + ": no data (" + r.problem + ")"]);
+  InsSample s;
   nmea::TimeOfDayStamp stamp;
+  const char* date_kind = nullptr;
   if (const auto* p = std::get_if<nmea::Pashr>(&*r.sentence)) {
-    if (p->ins_status && *p->ins_status == 0)
-      return void(++summary_.ignored["PASHR: INS not aligned (status 0)"]);
+    if (!options_.pashr_status.accepts(p->ins_status))
+      return void(++summary_.ignored[fmt_status_skip(*p->ins_status)]);
     stamp.time_of_day_s = p->time_of_day_s;
-    pending.attitude = Attitude{p->heading_deg, p->pitch_deg, p->roll_deg};
+    s.attitude = Attitude{p->heading_deg, p->pitch_deg, p->roll_deg};
   } else if (const auto* g = std::get_if<nmea::Gga>(&*r.sentence)) {
-    if (g->quality == 0) return void(++summary_.ignored["GGA: no fix"]);
     stamp.time_of_day_s = g->time_of_day_s;
-    pending.position = GeodeticPosition{g->lat_deg, g->lon_deg, g->ellipsoidal_height_m()};
+    const auto h = g->ellipsoidal_height_m();
+    s.position = GeodeticPosition{g->lat_deg, g->lon_deg, h.value_or(0.0)};
+    s.height_known = h.has_value();
+    if (!h) ++summary_.ignored["GGA: height unknown (null altitude or geoid separation; position kept)"];
   } else if (const auto* z = std::get_if<nmea::Zda>(&*r.sentence)) {
     stamp = {z->time_of_day_s, *z};
+    date_kind = "ZDA";
+  } else if (const auto* m = std::get_if<nmea::Rmc>(&*r.sentence)) {
+    if (!m->valid) return void(++summary_.ignored["RMC: status V (no valid fix): date not used"]);
+    stamp = {m->date.time_of_day_s, m->date};
+    date_kind = "RMC";
   } else {
-    // $GPHDT: heading only, no time; the attitude comes from $PASHR.
+    // $..HDT: heading only, no time; the attitude comes from $PASHR.
     return void(++summary_.ignored["HDT: heading taken from $PASHR"]);
   }
-  waiting_.push_back(pending);  // a ZDA waits too (as a sample of nothing)
-  dated_.clear();
-  dater_.push(stamp, dated_);
-  for (const std::int64_t t : dated_) {
-    InsSample s = waiting_.front();
-    waiting_.pop_front();
-    s.t_utc_ns = t;
-    if (s.attitude || s.position) ready_.push_back(s);
+  // POSIX time has no 23:59:60: a line in a leap second cannot be dated
+  // apart from the second after it, so it is skipped (and counted).
+  if (stamp.time_of_day_s >= 86400)
+    return void(++summary_.ignored[r.type + ": in a leap second (23:59:60), skipped"]);
+  if (!dater_)
+    throw InputError(summary_.source, 0, 0,
+                     "the date of the NMEA times is unknown: no $..ZDA, nor $..RMC with status A, "
+                     "with a valid checksum (SPEC 5.1)");
+  // The date source (ZDA when the log has one, else RMC) sets the date; the
+  // other kind is only checked against it.
+  const bool source = date_kind && (std::string_view(date_kind) == "ZDA") == date_from_zda_;
+  if (date_kind && !source) {
+    const std::int64_t t = dater_->date_time_of_day(stamp.time_of_day_s);
+    if (t != nmea::utc_ns(*stamp.date))
+      ++summary_.ignored[fmt_date_mismatch(date_kind, (nmea::utc_ns(*stamp.date) - t) /
+                                                         (86400 * kNsPerS))];
+    stamp.date.reset();
   }
+  nmea::UtcDater::DateVerdict verdict{};
+  s.t_utc_ns = dater_->push(stamp, &verdict);
+  if (verdict == nmea::UtcDater::DateVerdict::rejected)
+    ++summary_.ignored[fmt_date_rejected(date_kind, dater_->last_rejected_days())];
+  else if (verdict == nmea::UtcDater::DateVerdict::changed)
+    ++summary_.ignored[std::string(date_kind) + ": the log's date changed (three date lines in a row agree)"];
+  if (s.attitude || s.position) ready_.push_back(s);
 }
 
 void InsLogReader::novatel_line(const std::string& line) {
@@ -303,14 +377,14 @@ bool InsLogReader::read_csv_row() {
   return true;
 }
 
-InsLog read_ins_log(std::istream& in, const std::string& source) {
-  InsLogReader reader(in, source);
+InsLog read_ins_log(std::istream& in, const std::string& source, const InsLogOptions& options) {
+  InsLogReader reader(in, source, /*background=*/false, options);
   std::vector<AttitudeSample> att;
   std::vector<PositionSample> pos;
   InsSample s;
   while (reader.next(s)) {
     if (s.attitude) att.push_back({s.t_utc_ns, *s.attitude});
-    if (s.position) pos.push_back({s.t_utc_ns, *s.position});
+    if (s.position) pos.push_back({s.t_utc_ns, *s.position, s.height_known});
   }
   InsLog log = reader.summary();
   log.attitude = std::move(att);
@@ -321,17 +395,31 @@ InsLog read_ins_log(std::istream& in, const std::string& source) {
   return log;
 }
 
-InsLog read_ins_log(const std::string& path) {
+InsLog read_ins_log(const std::string& path, const InsLogOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, 0, "cannot open file");
-  return read_ins_log(in, path);
+  return read_ins_log(in, path, options);
 }
 
 InputError no_attitude(const InsLog& log) {
+  std::string why;
+  std::size_t status = 0, no_data = 0;
+  for (const auto& [k, v] : log.ignored) {
+    if (k.rfind("PASHR: INS status", 0) == 0) status += v;
+    if (k.rfind("PASHR: no data", 0) == 0) no_data += v;
+  }
+  if (no_data > 0) why += ", " + std::to_string(no_data) + " $PASHR with null fields";
+  if (status > 0)
+    why += "; " + std::to_string(status) +
+           " $PASHR lines were skipped for their INS status field (read as NovAtel's: 1 = "
+           "aligned, 0 = not yet). Makers define that field differently: if yours is aligned, "
+           "give --pashr-status any (or the values that mean aligned, e.g. --pashr-status "
+           "trimble or 0,1; docs/logs.md)";
   return InputError(log.source, 0, 0,
                     std::string("no usable attitude line in the INS log (") + to_string(log.format) +
                         ", " + std::to_string(log.lines) + " lines, " +
-                        std::to_string(log.corrupt_total()) + " corrupt)");
+                        std::to_string(log.corrupt_total()) + " corrupt" +
+                        (why.empty() || why[0] == ';' ? ")" + why : why + ")"));
 }
 
 Attitude slerp_attitude(const Attitude& a, const Attitude& b, double f) {
@@ -417,6 +505,7 @@ InsQuery query(const VA& v, const VP& p, bool positions, const Limits& lim, std:
         GeodeticPosition{pa.position.lat_deg + g * (pb.position.lat_deg - pa.position.lat_deg),
                          wrap_pm180_deg(pa.position.lon_deg + g * dlon),
                          pa.position.h_m + g * (pb.position.h_m - pa.position.h_m)};
+    q.state.height_known = pa.height_known && pb.height_known;
   }
   q.status = InsLookup::ok;
   return q;
@@ -475,7 +564,7 @@ void InsStreamInterpolator::take(const InsSample& s, bool keep) {
     } else {
       ++n_pos_;
       last_pos_ = s.t_utc_ns;
-      if (keep) pos_.push_back({s.t_utc_ns, *s.position});
+      if (keep) pos_.push_back({s.t_utc_ns, *s.position, s.height_known});
     }
   }
 }

@@ -1,8 +1,10 @@
 #include "tcal/nmea.hpp"
 
-#include <charconv>
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
+#include "tcal/number.hpp"
 #include "tcal/utc_time.hpp"
 
 namespace tcal::nmea {
@@ -33,24 +35,17 @@ std::vector<std::string_view> split_fields(std::string_view body) {
   return f;
 }
 
-// A finite decimal number; NMEA fields carry no exponents, but from_chars
-// accepts them, which does no harm.
+// Numbers in number.hpp's one syntax (the CSV reader's): no "+-0.5", no hex.
 std::optional<double> number(std::string_view s) {
-  if (s.empty()) return std::nullopt;
-  if (s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return std::nullopt;
-  double v = 0;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
-  return v;
+  const ParsedNumber p = parse_number(s);
+  if (p.status != NumberStatus::ok) return std::nullopt;
+  return p.value;
 }
 
 std::optional<int> integer(std::string_view s) {
-  if (s.empty()) return std::nullopt;
-  int v = 0;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
-  return v;
+  const ParsedInteger p = parse_integer(s);
+  if (p.status != NumberStatus::ok || p.value < -1000000 || p.value > 1000000) return std::nullopt;
+  return static_cast<int>(p.value);
 }
 
 // hhmmss[.sss] → seconds of the day.
@@ -88,11 +83,36 @@ ParseResult corrupt(std::string type, std::string problem) {
   return r;
 }
 
+ParseResult no_data(std::string type, std::string what) {
+  ParseResult r = corrupt(std::move(type), std::move(what));
+  r.status = Status::no_data;
+  return r;
+}
+
+template <class T>
+ParseResult ok(std::string type, T sentence) {
+  ParseResult r;
+  r.status = Status::ok;
+  r.type = std::move(type);
+  r.sentence = std::move(sentence);
+  return r;
+}
+
+// A calendar date that exists (no 31 February).
+bool date_exists(int y, int m, int d) {
+  if (y < 1970 || y > 2200 || m < 1 || m > 12 || d < 1 || d > 31) return false;
+  const std::int64_t first_next =
+      m < 12 ? days_from_civil(y, m + 1, 1) : days_from_civil(y + 1, 1, 1);
+  return days_from_civil(y, m, 1) + (d - 1) < first_next;
+}
+
 ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   // f[0] PASHR, 1 time, 2 heading, 3 T, 4 roll, 5 pitch, 6 heave,
   // 7..9 roll/pitch/heading accuracy, 10 GPS quality, 11 INS status.
   if (f.size() < 6) return corrupt("PASHR", "too few fields");
   if (f.size() > 12) return corrupt("PASHR", "too many fields");
+  if (f[1].empty()) return no_data("PASHR", "empty time");
+  if (f[2].empty() || f[4].empty() || f[5].empty()) return no_data("PASHR", "empty attitude");
   Pashr p;
   const auto t = time_of_day(f[1]);
   const auto h = number(f[2]);
@@ -114,11 +134,7 @@ ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   p.heading_sigma_deg = opt(9);
   if (f.size() > 10) p.gps_quality = integer(f[10]);
   if (f.size() > 11) p.ins_status = integer(f[11]);
-  ParseResult res;
-  res.status = Status::ok;
-  res.type = "PASHR";
-  res.sentence = p;
-  return res;
+  return ok("PASHR", p);
 }
 
 ParseResult parse_gga(const std::vector<std::string_view>& f) {
@@ -126,68 +142,83 @@ ParseResult parse_gga(const std::vector<std::string_view>& f) {
   // 9-10 altitude M, 11-12 geoid separation M, 13 age, 14 station.
   if (f.size() < 13) return corrupt("GGA", "too few fields");
   if (f.size() > 15) return corrupt("GGA", "too many fields");
+  // Null fields are "no data": a receiver without a fix writes
+  // `$GPGGA,,,,,,0,…` or its time alone.
+  if (f[6].empty()) return no_data("GGA", "empty fix quality");
+  const auto q = integer(f[6]);
+  if (!q || *q < 0 || *q > 9) return corrupt("GGA", "bad fix quality");
+  if (*q == 0) return no_data("GGA", "no fix");
+  if (f[1].empty()) return no_data("GGA", "empty time");
+  if (f[2].empty() || f[3].empty() || f[4].empty() || f[5].empty())
+    return no_data("GGA", "empty position");
   Gga g;
   const auto t = time_of_day(f[1]);
-  const auto q = integer(f[6]);
   if (!t) return corrupt("GGA", "bad time");
-  if (!q || *q < 0 || *q > 9) return corrupt("GGA", "bad fix quality");
   g.time_of_day_s = *t;
   g.quality = *q;
-  ParseResult res;
-  res.type = "GGA";
-  if (*q == 0) {  // no fix: the other fields are usually empty
-    res.status = Status::ok;
-    res.sentence = g;
-    return res;
-  }
   const auto lat = angle_dm(f[2], f[3], 2, 'N', 'S', 90);
   const auto lon = angle_dm(f[4], f[5], 3, 'E', 'W', 180);
-  const auto alt = number(f[9]);
-  const auto sep = number(f[11]);
   if (!lat) return corrupt("GGA", "bad latitude");
   if (!lon) return corrupt("GGA", "bad longitude");
-  if (!alt || f[10] != "M") return corrupt("GGA", "bad altitude");
-  if (!sep || f[12] != "M") return corrupt("GGA", "bad geoid separation");
   g.lat_deg = *lat;
   g.lon_deg = *lon;
-  g.altitude_m = *alt;
-  g.geoid_separation_m = *sep;
-  res.status = Status::ok;
-  res.sentence = g;
-  return res;
+  // Altitude and separation: each may be null (POS MV's $INGGA leaves
+  // them empty); the fix keeps its latitude and longitude, height unknown.
+  auto metres = [&](std::size_t v, std::size_t unit, std::optional<double>& out) {
+    if (f[v].empty()) return f[unit].empty() || f[unit] == "M";
+    out = number(f[v]);
+    return out.has_value() && f[unit] == "M" && std::abs(*out) <= 1e5;
+  };
+  if (!metres(9, 10, g.altitude_m)) return corrupt("GGA", "bad altitude");
+  if (!metres(11, 12, g.geoid_separation_m)) return corrupt("GGA", "bad geoid separation");
+  return ok("GGA", g);
 }
 
 ParseResult parse_zda(const std::vector<std::string_view>& f) {
   // 0 xxZDA, 1 time, 2 day, 3 month, 4 year, 5-6 local zone.
   if (f.size() < 5 || f.size() > 7) return corrupt("ZDA", "wrong number of fields");
+  if (f[1].empty() || f[2].empty() || f[3].empty() || f[4].empty())
+    return no_data("ZDA", "empty time or date");
   const auto t = time_of_day(f[1]);
   const auto d = integer(f[2]);
   const auto m = integer(f[3]);
   const auto y = integer(f[4]);
   if (!t) return corrupt("ZDA", "bad time");
-  if (!y || f[4].size() != 4 || !m || *m < 1 || *m > 12 || !d || *d < 1 || *d > 31)
+  if (!y || f[4].size() != 4 || !m || !d || !date_exists(*y, *m, *d))
     return corrupt("ZDA", "bad date");
-  // Reject 31 February & co: the day must exist.
-  if (days_from_civil(*y, *m, *d) != days_from_civil(*y, *m, 1) + (*d - 1) ||
-      (*m < 12 ? days_from_civil(*y, *m + 1, 1) : days_from_civil(*y + 1, 1, 1)) <=
-          days_from_civil(*y, *m, *d))
-    return corrupt("ZDA", "bad date");
-  ParseResult res;
-  res.status = Status::ok;
-  res.type = "ZDA";
-  res.sentence = Zda{*t, *y, *m, *d};
-  return res;
+  return ok("ZDA", Zda{*t, *y, *m, *d});
+}
+
+ParseResult parse_rmc(const std::vector<std::string_view>& f) {
+  // 0 xxRMC, 1 time, 2 status A/V, 3-4 lat, 5-6 lon, 7 speed, 8 course,
+  // 9 date ddmmyy, 10-11 magnetic variation, [12 mode (2.3+), 13 nav status (4.1+)].
+  if (f.size() < 10) return corrupt("RMC", "too few fields");
+  if (f.size() > 14) return corrupt("RMC", "too many fields");
+  if (f[1].empty() || f[9].empty()) return no_data("RMC", "empty time or date");
+  if (f[2] != "A" && f[2] != "V") return corrupt("RMC", "bad status");
+  const auto t = time_of_day(f[1]);
+  if (!t) return corrupt("RMC", "bad time");
+  const std::string_view ds = f[9];
+  if (ds.size() != 6 ||
+      !std::all_of(ds.begin(), ds.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return corrupt("RMC", "bad date");
+  const int d = (ds[0] - '0') * 10 + (ds[1] - '0');
+  const int m = (ds[2] - '0') * 10 + (ds[3] - '0');
+  const int yy = (ds[4] - '0') * 10 + (ds[5] - '0');
+  const int y = yy >= 80 ? 1900 + yy : 2000 + yy;
+  if (!date_exists(y, m, d)) return corrupt("RMC", "bad date");
+  Rmc r;
+  r.date = Zda{*t, y, m, d};
+  r.valid = f[2] == "A" && !(f.size() > 12 && f[12] == "N");
+  return ok("RMC", r);
 }
 
 ParseResult parse_hdt(const std::vector<std::string_view>& f) {
   if (f.size() != 3) return corrupt("HDT", "wrong number of fields");
+  if (f[1].empty()) return no_data("HDT", "empty heading");
   const auto h = number(f[1]);
   if (!h || *h < 0 || *h > 360 || f[2] != "T") return corrupt("HDT", "bad heading");
-  ParseResult res;
-  res.status = Status::ok;
-  res.type = "HDT";
-  res.sentence = Hdt{*h};
-  return res;
+  return ok("HDT", Hdt{*h});
 }
 
 }  // namespace
@@ -199,8 +230,11 @@ ParseResult parse_sentence(std::string_view line) {
   if (line.empty() || line.front() != '$') return corrupt("?", "not an NMEA sentence");
   // The sentence type first, so that a truncated line is counted under it.
   const std::string_view address = line.substr(1, line.find_first_of(",*") - 1);
+  // An approved sentence: a two-letter talker and the type; proprietary
+  // ones start with 'P' (PASHR).
   std::string type(address);
-  if (address.size() == 5 && address != "PASHR") type = std::string(address.substr(2));
+  const bool approved = address.size() == 5 && address[0] != 'P';
+  if (approved) type = std::string(address.substr(2));
   for (const char c : type)
     if (c < 'A' || c > 'Z') {
       if (c < '0' || c > '9') return corrupt("?", "not an NMEA sentence");
@@ -210,15 +244,20 @@ ParseResult parse_sentence(std::string_view line) {
   const std::string_view body = line.substr(1, star - 1);
   for (const char c : body)
     if (c < 0x20 || c > 0x7e || c == '$' || c == '*') return corrupt(type, "bad character");
+  if (line.size() > star + 3) return corrupt(type, "text after the checksum");
   if (line.size() != star + 3) return corrupt(type, "no checksum");
   const int hi = hex_value(line[star + 1]), lo = hex_value(line[star + 2]);
   if (hi < 0 || lo < 0) return corrupt(type, "no checksum");
   if (checksum(body) != hi * 16 + lo) return corrupt(type, "bad checksum");
   const auto fields = split_fields(body);
   if (address == "PASHR") return parse_pashr(fields);
-  if (address == "GPGGA" || address == "GNGGA") return parse_gga(fields);
-  if (address == "GPZDA" || address == "GNZDA") return parse_zda(fields);
-  if (address == "GPHDT" || address == "GNHDT" || address == "HEHDT") return parse_hdt(fields);
+  if (approved && address[0] >= 'A' && address[0] <= 'Z' && address[1] >= 'A' &&
+      address[1] <= 'Z') {
+    if (type == "GGA") return parse_gga(fields);
+    if (type == "ZDA") return parse_zda(fields);
+    if (type == "RMC") return parse_rmc(fields);
+    if (type == "HDT") return parse_hdt(fields);
+  }
   ParseResult r;
   r.status = Status::unsupported;
   r.type = type;
@@ -226,43 +265,136 @@ ParseResult parse_sentence(std::string_view line) {
 }
 
 namespace {
-std::int64_t midnight_ns(const Zda& z) { return days_from_civil(z.year, z.month, z.day) * 86400 * kNsPerS; }
-std::int64_t tod_ns(double tod_s) { return std::llround(tod_s * 1e9); }
 constexpr std::int64_t kDayNs = 86400 * kNsPerS;
+constexpr std::int64_t kHalfDayNs = kDayNs / 2;
+constexpr std::int64_t kHourNs = 3600 * kNsPerS;
+std::int64_t tod_ns(double tod_s) {
+  return std::llround(tod_s * 1e9);
+}
+std::int64_t abs_ns(std::int64_t x) {
+  return x < 0 ? -x : x;
+}
+
+// The instant with time of day `tod_s` nearest to `ref` (ties: the later).
+std::int64_t nearest(std::int64_t ref, double tod_s) {
+  const std::int64_t day = ref >= 0 ? ref / kDayNs : -((-ref + kDayNs - 1) / kDayNs);
+  std::int64_t t = day * kDayNs + tod_ns(tod_s);
+  if (t - ref > kHalfDayNs) t -= kDayNs;
+  if (ref - t >= kHalfDayNs) t += kDayNs;
+  return t;
+}
 }  // namespace
 
-void UtcDater::push(const TimeOfDayStamp& s, std::vector<std::int64_t>& dated) {
-  const double tod = s.time_of_day_s;
-  if (!dated_) {
-    if (!s.zda) {
-      waiting_.push_back(tod);
-      return;
-    }
-    // Lines before the first ZDA take its date, the day before when their
-    // time of day is later than the ZDA's.
-    const Zda& z0 = *s.zda;
-    for (const double w : waiting_)
-      dated.push_back(midnight_ns(z0) + tod_ns(w) - (w > z0.time_of_day_s ? kDayNs : 0));
-    waiting_.clear();
-    dated_ = true;
-    day_start_ = midnight_ns(z0);
-    prev_tod_ = z0.time_of_day_s;
+std::int64_t utc_ns(const Zda& d) {
+  return days_from_civil(d.year, d.month, d.day) * kDayNs + tod_ns(d.time_of_day_s);
+}
+
+bool dates_agree(const Zda& a, const Zda& b) {
+  return abs_ns(utc_ns(a) - utc_ns(b)) <= kHalfDayNs;
+}
+
+bool DateAnchorFinder::push(const Zda& d) {
+  if (anchor_index_ >= 0) return true;
+  seen_.push_back(d);
+  const std::size_t n = seen_.size();
+  if (n >= 2 && dates_agree(seen_[n - 2], seen_[n - 1])) {
+    anchor_index_ = static_cast<int>(n - 2);
+    return true;
   }
-  if (s.zda)
-    day_start_ = midnight_ns(*s.zda);
-  else if (tod < prev_tod_ - 12 * 3600.0)
-    day_start_ += kDayNs;  // midnight passed
-  dated.push_back(day_start_ + tod_ns(tod));
-  prev_tod_ = tod;
+  if (n > static_cast<std::size_t>(kMaxCandidates)) {
+    anchor_index_ = 0;  // no two agree: the first, as without the check
+    return true;
+  }
+  return false;
+}
+
+std::optional<Zda> DateAnchorFinder::anchor() const {
+  if (seen_.empty()) return std::nullopt;
+  return seen_[anchor_index_ >= 0 ? static_cast<std::size_t>(anchor_index_) : 0];
+}
+
+UtcDater::UtcDater(const Zda& anchor) : ref_ns_(utc_ns(anchor)) {}
+
+std::int64_t UtcDater::date_time_of_day(double tod) const {
+  return nearest(ref_ns_, tod);
+}
+
+std::int64_t UtcDater::push(const TimeOfDayStamp& s, DateVerdict* verdict) {
+  DateVerdict v = DateVerdict::none;
+  std::int64_t t = nearest(ref_ns_, s.time_of_day_s);
+  if (s.date) {
+    const std::int64_t td = utc_ns(*s.date);
+    if (td == t) {
+      v = DateVerdict::agrees;
+      pending_.reset();
+      pending_count_ = 0;
+    } else if (pending_ && dates_agree(*pending_, *s.date) &&
+               pending_count_ + 1 >= kConfirmations) {
+      // kConfirmations date lines in a row say the same other date: the
+      // log's date really changed (a receiver that is a second late with
+      // its date after midnight says it once or twice, not three times).
+      v = DateVerdict::changed;
+      t = td;
+      pending_.reset();
+      pending_count_ = 0;
+    } else {
+      v = DateVerdict::rejected;
+      rejected_days_ = (td - t) / kDayNs;
+      pending_count_ = pending_ && dates_agree(*pending_, *s.date) ? pending_count_ + 1 : 1;
+      pending_ = *s.date;
+    }
+  }
+  // The next line is dated nearest to this one: a time of day that falls
+  // by more than 12 h has passed midnight. One line with a wild time moves
+  // the reference, but the next line, within 12 h of both, is dated right.
+  ref_ns_ = t;
+  if (verdict) *verdict = v;
+  return t;
 }
 
 std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps) {
-  UtcDater dater;
+  DateAnchorFinder finder;
+  for (const auto& s : stamps)
+    if (s.date && finder.push(*s.date)) break;
+  const auto anchor = finder.anchor();
+  if (!anchor) return std::nullopt;
+  UtcDater dater(*anchor);
   std::vector<std::int64_t> out;
   out.reserve(stamps.size());
-  for (const auto& s : stamps) dater.push(s, out);
-  if (!dater.has_date()) return std::nullopt;
+  for (const auto& s : stamps) out.push_back(dater.push(s));
   return out;
+}
+
+PashrStatusFilter PashrStatusFilter::parse(std::string_view spec) {
+  PashrStatusFilter f;
+  if (spec == "any") {
+    f.any = true;
+    f.accepted.clear();
+    return f;
+  }
+  if (spec == "novatel") return f;
+  if (spec == "trimble") {
+    f.accepted = {1, 2, 3, 4};
+    return f;
+  }
+  f.accepted.clear();
+  std::size_t start = 0;
+  while (start <= spec.size()) {
+    const std::size_t comma = std::min(spec.find(',', start), spec.size());
+    const ParsedInteger v = parse_integer(spec.substr(start, comma - start));
+    if (v.status != NumberStatus::ok || v.value < 0 || v.value > 99)
+      throw std::invalid_argument("'" + std::string(spec) +
+                                  "': expected any, novatel, trimble or a comma list of status "
+                                  "values 0-99 (e.g. 1,2)");
+    f.accepted.push_back(static_cast<int>(v.value));
+    start = comma + 1;
+  }
+  return f;
+}
+
+bool PashrStatusFilter::accepts(std::optional<int> status) const {
+  if (any || !status) return true;
+  return std::find(accepted.begin(), accepted.end(), *status) != accepted.end();
 }
 
 }  // namespace tcal::nmea

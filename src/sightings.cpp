@@ -191,11 +191,26 @@ Sighting SightingParser::parse(const CsvRow& row) const {
           r_.fail(row, *pos_[k], std::string("the ") + what + " is incomplete");
     return filled != 0;
   };
-  const bool vehicle = pos_[0] && group_filled(0, 3, "vehicle position");
+  // `tcal sightings` leaves the height empty where the INS log's fix had
+  // none (an NMEA GGA without altitude or geoid separation): such a row
+  // serves targets given by angles, and is refused for any that needs the
+  // vehicle's position.
+  const bool no_height = pos_[0] && !row.fields[*pos_[0]].empty() &&
+                         !row.fields[*pos_[1]].empty() && row.fields[*pos_[2]].empty();
+  const bool vehicle = pos_[0] && !no_height && group_filled(0, 3, "vehicle position");
   if (vehicle)
     s.vehicle_position = GeodeticPosition{ranged(*pos_[0], -90, 90), ranged(*pos_[1], -540, 540),
                                           ranged(*pos_[2], kMinHeightM, kMaxHeightM)};
+  if (no_height) {
+    ranged(*pos_[0], -90, 90);
+    ranged(*pos_[1], -540, 540);
+  }
   const bool target_pos = pos_[3] && group_filled(3, 6, "target position");
+  const bool celestial = (ra_ && !row.fields[*ra_].empty()) || (body_ && !row.fields[*body_].empty());
+  if (no_height && (target_pos || celestial))
+    r_.fail(row, *pos_[2],
+            "the vehicle height is empty (the INS log's fix had no altitude or geoid "
+            "separation): a target given by position or a celestial target needs it");
   if (target_pos) {
     if (!vehicle) r_.fail(row, *pos_[0], "the vehicle position is empty");
     const GeodeticPosition tgt{ranged(*pos_[3], -90, 90), ranged(*pos_[4], -540, 540),

@@ -78,7 +78,8 @@ TEST(InsLog, ReadsNmeaAcrossMidnight) {
   EXPECT_EQ(log.corrupt_total(), 2u);
   EXPECT_EQ(log.corrupt.at("PASHR: bad checksum"), 1u);
   EXPECT_EQ(log.corrupt.at("PASHR: no checksum"), 1u);
-  EXPECT_EQ(log.ignored.at("RMC: not used"), 1u);
+  // The RMC's date agrees with the ZDA's: a check, counted nowhere.
+  EXPECT_EQ(log.ignored.count("RMC: not used"), 0u);
   EXPECT_EQ(log.ignored.at("HDT: heading taken from $PASHR"), 1u);
 }
 
@@ -89,7 +90,8 @@ TEST(InsLog, NmeaWithoutZdaOrAttitudeIsAnError) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("a.nmea"), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("GPZDA"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("ZDA"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("RMC"), std::string::npos);
   }
   std::istringstream junk("$GPGGA,bad*00\n$PASHR*11\n");
   EXPECT_THROW((void)read_ins_log(junk, "b.nmea"), InputError);

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <numeric>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include "tcal/nmea.hpp"
 #include "tcal/utc_time.hpp"
@@ -36,7 +38,7 @@ TEST(Nmea, KnownPublishedChecksum) {
   EXPECT_NEAR(g.time_of_day_s, 12 * 3600 + 35 * 60 + 19, 1e-12);
   EXPECT_NEAR(g.lat_deg, 48 + 7.038 / 60, 1e-12);
   EXPECT_NEAR(g.lon_deg, 11 + 31.0 / 60, 1e-12);
-  EXPECT_NEAR(g.ellipsoidal_height_m(), 545.4 + 46.9, 1e-9);
+  EXPECT_NEAR(*g.ellipsoidal_height_m(), 545.4 + 46.9, 1e-9);
   EXPECT_EQ(g.quality, 1);
 }
 
@@ -84,7 +86,7 @@ TEST(Nmea, CorruptLines) {
   EXPECT_EQ(parse_sentence(framed("PASHR,126016.80,312.95,T,-3.51,+1.25")).problem, "bad time");
   EXPECT_EQ(parse_sentence(framed("GPZDA,201530.00,30,02,2002,00,00")).problem, "bad date");
   EXPECT_EQ(
-      parse_sentence(framed("GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W"))
+      parse_sentence(framed("GPGSV,3,1,11,03,03,111,00,04,15,270,00,06,01,010,00,13,06,292,00"))
           .status,
       Status::unsupported);
   EXPECT_EQ(parse_sentence("garbage").status, Status::corrupt);
@@ -118,6 +120,197 @@ TEST(Nmea, DateRules) {
   const auto u = assign_utc({{10.0, Zda{10.0, 2026, 3, 1}}, {9.0, {}}});
   EXPECT_EQ((*u)[1], midnight(2026, 3, 1) + ns(9.0));
   EXPECT_FALSE(assign_utc({{1.0, {}}, {2.0, {}}}));
+}
+
+TEST(Nmea, EveryTalker) {
+  // The same approved sentences from every talker: GPS, GNSS, GLONASS,
+  // Galileo, BeiDou, integrated navigation (POS MV, Seapath), gyro.
+  for (const char* talker : {"GP", "GN", "GL", "GA", "GB", "IN", "HE"}) {
+    const std::string t(talker);
+    const ParseResult g =
+        parse_sentence(framed(t + "GGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,"));
+    EXPECT_EQ(g.status, Status::ok) << t;
+    EXPECT_EQ(g.type, "GGA");
+    EXPECT_EQ(parse_sentence(framed(t + "ZDA,201530.00,04,07,2002,00,00")).status, Status::ok) << t;
+    EXPECT_EQ(parse_sentence(framed(t + "HDT,274.07,T")).status, Status::ok) << t;
+    EXPECT_EQ(
+        parse_sentence(framed(t + "RMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W"))
+            .status,
+        Status::ok)
+        << t;
+  }
+  // A lower-case or numeric talker is not a talker.
+  EXPECT_NE(parse_sentence(framed("gpGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,"))
+                .status,
+            Status::ok);
+}
+
+TEST(Nmea, NullFieldsAreNoDataNotCorrupt) {
+  // gpsd's captures of receivers without a fix, and a gyro without heading.
+  for (const char* body :
+       {"GPGGA,,,,,,0,00,99.99,,,,,,", "GPGGA,172814.0,,,,,0,,,,,,,,",
+        "GNGGA,172814.0,3723.46587704,N,12202.26957864,W,,,,,,,,,", "GPHDT,,T", "GPZDA,,,,,,",
+        "GPRMC,,V,,,,,,,,,,N", "PASHR,,,,,,,,,,,", "PASHR,123816.80,,T,,,,,,,,"}) {
+    const ParseResult r = parse_sentence(framed(body));
+    EXPECT_EQ(r.status, Status::no_data) << body << ": " << r.problem;
+    EXPECT_FALSE(r.problem.empty());
+  }
+  // A fix without geoid separation (and POS MV's $INGGA without altitude
+  // either) keeps its latitude and longitude; the height is unknown.
+  const ParseResult a =
+      parse_sentence(framed("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,,,,"));
+  ASSERT_EQ(a.status, Status::ok) << a.problem;
+  const Gga& ga = std::get<Gga>(*a.sentence);
+  EXPECT_NEAR(ga.lat_deg, 48 + 7.038 / 60, 1e-12);
+  EXPECT_NEAR(ga.lon_deg, 11 + 31.0 / 60, 1e-12);
+  EXPECT_EQ(ga.altitude_m, 545.4);
+  EXPECT_FALSE(ga.geoid_separation_m);
+  EXPECT_FALSE(ga.ellipsoidal_height_m());
+  const ParseResult b =
+      parse_sentence(framed("INGGA,123519.000,4807.03800,S,01131.00000,W,2,10,0.9,,,,,1.0,0000"));
+  ASSERT_EQ(b.status, Status::ok) << b.problem;
+  EXPECT_NEAR(std::get<Gga>(*b.sentence).lat_deg, -(48 + 7.038 / 60), 1e-12);
+  EXPECT_NEAR(std::get<Gga>(*b.sentence).lon_deg, -(11 + 31.0 / 60), 1e-12);
+  EXPECT_FALSE(std::get<Gga>(*b.sentence).ellipsoidal_height_m());
+  // A value that is present but wrong is still corrupt.
+  EXPECT_EQ(
+      parse_sentence(framed("GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,4x,M,,")).problem,
+      "bad geoid separation");
+  EXPECT_EQ(parse_sentence(framed("GPHDT,x,T")).status, Status::corrupt);
+}
+
+TEST(Nmea, RmcDate) {
+  // NMEA 2.0 (12 fields), 2.3 (mode indicator), 4.1 (navigational status).
+  const ParseResult r20 =
+      parse_sentence(framed("GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W"));
+  ASSERT_EQ(r20.status, Status::ok) << r20.problem;
+  const Rmc& m = std::get<Rmc>(*r20.sentence);
+  EXPECT_TRUE(m.valid);
+  EXPECT_EQ(m.date.year, 1994);
+  EXPECT_EQ(m.date.month, 3);
+  EXPECT_EQ(m.date.day, 23);
+  EXPECT_DOUBLE_EQ(m.date.time_of_day_s, 12 * 3600 + 35 * 60 + 19);
+  const ParseResult r23 =
+      parse_sentence(framed("GNRMC,001031.00,A,4404.13993,N,12118.86023,W,0.146,,100117,,,A"));
+  ASSERT_EQ(r23.status, Status::ok) << r23.problem;
+  EXPECT_EQ(std::get<Rmc>(*r23.sentence).date.year, 2017);
+  EXPECT_EQ(std::get<Rmc>(*r23.sentence).date.month, 1);
+  EXPECT_EQ(std::get<Rmc>(*r23.sentence).date.day, 10);
+  const ParseResult r41 =
+      parse_sentence(framed("GNRMC,235959.50,A,4404.13993,N,12118.86023,W,0.146,,311279,,,D,V"));
+  ASSERT_EQ(r41.status, Status::ok) << r41.problem;
+  EXPECT_EQ(std::get<Rmc>(*r41.sentence).date.year, 1979 + 100);
+  // Status V, or mode N (data not valid): read, but not valid.
+  EXPECT_FALSE(
+      std::get<Rmc>(*parse_sentence(framed("GPRMC,123519,V,,,,,,,230394,,,N")).sentence).valid);
+  EXPECT_FALSE(std::get<Rmc>(*parse_sentence(framed("GPRMC,123519,A,4807.038,N,01131.000,E,0,0,"
+                                                    "230394,,,N"))
+                                  .sentence)
+                   .valid);
+  EXPECT_EQ(parse_sentence(framed("GPRMC,123519,A,4807.038,N,01131.000,E,0,0,300219,,")).problem,
+            "bad date");
+  EXPECT_EQ(parse_sentence(framed("GPRMC,123519,X,4807.038,N,01131.000,E,0,0,230394,,")).problem,
+            "bad status");
+}
+
+TEST(Nmea, OneNumberSyntaxAndNothingAfterTheChecksum) {
+  // The CSV reader's syntax (number.hpp): a second sign or hexadecimal is
+  // not a number, in NMEA fields too.
+  EXPECT_EQ(parse_sentence(framed("PASHR,123816.80,312.95,T,+-27.17,+1.25")).problem, "bad roll");
+  EXPECT_EQ(parse_sentence(framed("PASHR,123816.80,0x10,T,-3.51,+1.25")).problem, "bad heading");
+  EXPECT_EQ(parse_sentence(framed("GPHDT,nan,T")).status, Status::corrupt);
+  const std::string good = framed("GPHDT,274.07,T");
+  EXPECT_EQ(parse_sentence(good).status, Status::ok);
+  EXPECT_EQ(parse_sentence(good + " junk").problem, "text after the checksum");
+  EXPECT_EQ(parse_sentence(good + "0").problem, "text after the checksum");
+}
+
+TEST(Nmea, DateWithinTwelveHours) {
+  // A line 55 s after 17:06:00 in time but before the ZDA in the file is
+  // on the ZDA's day (reproduced bug: it was dated the day before).
+  const auto t = assign_utc({{17 * 3600 + 6 * 60 + 55.0, {}},
+                             {17 * 3600 + 6 * 60.0, Zda{17 * 3600 + 6 * 60.0, 2026, 5, 4}}});
+  ASSERT_TRUE(t);
+  EXPECT_EQ((*t)[0], midnight(2026, 5, 4) + ns(17 * 3600 + 6 * 60 + 55.0));
+  // A line written just after midnight, then one from just before it (a
+  // line out of order): the second is on the day before.
+  const auto u = assign_utc({{1.0, Zda{1.0, 2026, 5, 4}}, {86399.0, {}}, {2.0, {}}});
+  EXPECT_EQ((*u)[1], midnight(2026, 5, 3) + ns(86399.0));
+  EXPECT_EQ((*u)[2], midnight(2026, 5, 4) + ns(2.0));
+}
+
+TEST(Nmea, ADateThatDisagreesIsRejected) {
+  // ZDA every second; one with the wrong year in the middle: rejected, the
+  // lines around it keep the log's date.
+  std::vector<TimeOfDayStamp> s;
+  for (int k = 0; k < 10; ++k) {
+    const double tod = 3600.0 + k;
+    s.push_back({tod, Zda{tod, k == 5 ? 2027 : 2026, 6, 1}});
+    s.push_back({tod + 0.5, {}});
+  }
+  const auto t = assign_utc(s);
+  ASSERT_TRUE(t);
+  for (std::size_t k = 0; k < s.size(); ++k)
+    EXPECT_EQ((*t)[k], midnight(2026, 6, 1) + ns(s[k].time_of_day_s)) << k;
+  UtcDater d(Zda{3600.0, 2026, 6, 1});
+  UtcDater::DateVerdict v{};
+  d.push({3601.0, Zda{3601.0, 2026, 6, 1}}, &v);
+  EXPECT_EQ(v, UtcDater::DateVerdict::agrees);
+  d.push({3602.0, Zda{3602.0, 2026, 6, 2}}, &v);
+  EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
+  EXPECT_EQ(d.last_rejected_days(), 1);
+  // A second one is still rejected (a receiver late with its date after
+  // midnight says it once or twice); the third in a row changes the date.
+  EXPECT_EQ(d.push({3603.0, Zda{3603.0, 2026, 6, 2}}, &v), midnight(2026, 6, 1) + ns(3603.0));
+  EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
+  EXPECT_EQ(d.push({3604.0, Zda{3604.0, 2026, 6, 2}}, &v), midnight(2026, 6, 2) + ns(3604.0));
+  EXPECT_EQ(v, UtcDater::DateVerdict::changed);
+  EXPECT_EQ(d.push({3605.0, {}}), midnight(2026, 6, 2) + ns(3605.0));
+  // Two wrong dates, then the right one: nothing changes.
+  UtcDater e(Zda{3600.0, 2026, 6, 1});
+  e.push({3601.0, Zda{3601.0, 2026, 5, 31}}, &v);
+  e.push({3602.0, Zda{3602.0, 2026, 5, 31}}, &v);
+  EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
+  EXPECT_EQ(e.push({3603.0, Zda{3603.0, 2026, 6, 1}}, &v), midnight(2026, 6, 1) + ns(3603.0));
+  EXPECT_EQ(v, UtcDater::DateVerdict::agrees);
+}
+
+TEST(Nmea, AnchorIsAConfirmedDate) {
+  // The first ZDA is 1024 weeks early (a receiver's week rollover); the
+  // next two agree: the anchor is the second.
+  DateAnchorFinder f;
+  EXPECT_FALSE(f.push(Zda{10.0, 2006, 10, 16}));
+  EXPECT_FALSE(f.push(Zda{11.0, 2026, 6, 1}));
+  EXPECT_TRUE(f.push(Zda{12.0, 2026, 6, 1}));
+  ASSERT_TRUE(f.anchor());
+  EXPECT_EQ(f.anchor()->year, 2026);
+  EXPECT_DOUBLE_EQ(f.anchor()->time_of_day_s, 11.0);
+  EXPECT_EQ(f.rejected(), 1);
+  // 2006-10-16 is 7168 days (1024 weeks) before 2026-06-01.
+  EXPECT_EQ(days_from_civil(2026, 6, 1) - days_from_civil(2006, 10, 16), 7168);
+  // One date line alone is the anchor; none, no anchor.
+  DateAnchorFinder one;
+  one.push(Zda{5.0, 2026, 1, 1});
+  EXPECT_EQ(one.anchor()->day, 1);
+  EXPECT_FALSE(DateAnchorFinder().anchor());
+}
+
+TEST(Nmea, PashrStatusFilter) {
+  const PashrStatusFilter novatel;  // the default
+  EXPECT_TRUE(novatel.accepts(1));
+  EXPECT_FALSE(novatel.accepts(0));
+  EXPECT_TRUE(novatel.accepts(std::nullopt));  // a writer without the field
+  EXPECT_TRUE(PashrStatusFilter::parse("any").accepts(0));
+  const auto trimble = PashrStatusFilter::parse("trimble");
+  EXPECT_TRUE(trimble.accepts(4));
+  EXPECT_FALSE(trimble.accepts(0));
+  const auto list = PashrStatusFilter::parse("0,2");
+  EXPECT_TRUE(list.accepts(0));
+  EXPECT_TRUE(list.accepts(2));
+  EXPECT_FALSE(list.accepts(1));
+  EXPECT_THROW(PashrStatusFilter::parse("aligned"), std::invalid_argument);
+  EXPECT_THROW(PashrStatusFilter::parse("1,"), std::invalid_argument);
+  EXPECT_THROW(PashrStatusFilter::parse("+-1"), std::invalid_argument);
 }
 
 }  // namespace

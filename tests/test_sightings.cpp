@@ -241,3 +241,22 @@ TEST(Sightings, RatesAndLatency) {
 
 }  // namespace
 }  // namespace tcal
+
+TEST(Sightings, AVehicleFixWithoutHeightServesAngleTargetsOnly) {
+  // `tcal sightings` leaves vehicle_h_m empty where the INS log's GGA had
+  // no altitude or geoid separation (issue 26).
+  const std::string head =
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,"
+      "target_az_deg,target_el_deg,target_lat_deg,target_lon_deg,target_h_m\n";
+  const auto s = read(head + "33,2,-3,45,7,,120,1,,,\n");
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_FALSE(s[0].vehicle_position);
+  EXPECT_EQ(s[0].target_n->az_deg, 120.0);
+  EXPECT_EQ(error_of(head + "33,2,-3,45,7,,,,45.003,7.002,110\n"),
+            "c.csv:2:14: the vehicle height is empty (the INS log's fix had no altitude or geoid "
+            "separation): a target given by position or a celestial target needs it");
+  EXPECT_EQ(error_of(head + "33,2,-3,95,7,,120,1,,,\n").rfind("c.csv:2:9: column 'vehicle_lat_deg'", 0),
+            0u);
+  // Half a position is still an error.
+  EXPECT_EQ(error_of(head + "33,2,-3,45,,,120,1,,,\n"), "c.csv:2:12: the vehicle position is incomplete");
+}

@@ -45,6 +45,10 @@ struct AttitudeSample {
 struct PositionSample {
   std::int64_t t_utc_ns = 0;
   GeodeticPosition position;
+  /// False for a fix without a height (an NMEA GGA with a null altitude or
+  /// geoid separation): latitude and longitude hold, `position.h_m` is 0
+  /// and means nothing.
+  bool height_known = true;
 };
 
 struct InsLog {
@@ -61,17 +65,26 @@ struct InsLog {
   std::size_t corrupt_total() const;
 };
 
+/// How INS logs are read (`tcal sightings` flags).
+struct InsLogOptions {
+  /// Which `$PASHR` INS status values mean an aligned INS (`--pashr-status`).
+  nmea::PashrStatusFilter pashr_status;
+};
+
 /// Reads an INS log, detecting its format from the content: NovAtel when a
 /// line starts with `#` or `%` followed by an upper-case log name and `,`,
 /// else NMEA when lines start with `$`, else the CSV form (`time_utc`,
 /// `ins_heading_deg`, `ins_pitch_deg`, `ins_roll_deg`, optionally
 /// `vehicle_lat_deg`, `vehicle_lon_deg`, `vehicle_h_m`). Corrupt lines are
-/// skipped and counted. Throws tcal::InputError naming the source when no
-/// line gives an attitude, when an NMEA log has no `$GPZDA` (no date), or
-/// when the CSV header lacks a column. `in` must be seekable (the first
-/// lines are read twice).
-InsLog read_ins_log(std::istream& in, const std::string& source);
-InsLog read_ins_log(const std::string& path);
+/// skipped and counted, lines whose data fields are null (NMEA "no data")
+/// counted apart. Throws tcal::InputError naming the source when no
+/// line gives an attitude, when an NMEA log has neither `$..ZDA` nor a valid
+/// `$..RMC` (no date), or when the CSV header lacks a column. `in` must be
+/// seekable (an NMEA log is read twice: a first pass finds its date and
+/// whether it has positions).
+InsLog read_ins_log(std::istream& in, const std::string& source,
+                    const InsLogOptions& options = {});
+InsLog read_ins_log(const std::string& path, const InsLogOptions& options = {});
 
 /// One sample of an INS log: an attitude, a position, or both (NovAtel's
 /// INSPVA and the CSV rows carry both).
@@ -79,33 +92,33 @@ struct InsSample {
   std::int64_t t_utc_ns = 0;
   std::optional<Attitude> attitude;
   std::optional<GeodeticPosition> position;
+  bool height_known = true;  ///< as PositionSample::height_known
 };
-
-/// Lines of a log per position check: an NMEA log has positions when a
-/// `$GPGGA` with a fix comes within its first this many lines.
-inline constexpr int kPositionLookaheadLines = 5000;
 
 /// An INS log read as a stream, in file order and in constant memory (the
 /// reader behind read_ins_log(), and what `tcal sightings` uses on logs of
-/// any length). Formats and rules as read_ins_log(); NMEA lines before the
-/// first `$GPZDA` wait for it. `in` must be seekable and outlive the reader.
+/// any length). Formats and rules as read_ins_log(); an NMEA log is read
+/// once ahead, in the constructor, up to its first GGA fix and its first
+/// trustworthy date (the whole log when it has no ZDA), so that no line
+/// waits. `in` must be seekable and outlive the reader.
 class InsLogReader {
  public:
   /// With `background`, the log is parsed on a second thread, a few
   /// thousand samples ahead of next() (bounded: memory stays constant):
   /// parsing is half of `tcal sightings`' work.
-  InsLogReader(std::istream& in, const std::string& source, bool background = false);
+  InsLogReader(std::istream& in, const std::string& source, bool background = false,
+               const InsLogOptions& options = {});
   ~InsLogReader();
   InsLogReader(const InsLogReader&) = delete;
   InsLogReader& operator=(const InsLogReader&) = delete;
   /// The next sample in file order; false at the end. Throws at the end of
-  /// an NMEA log without `$GPZDA` (and what the background thread threw).
+  /// an NMEA log without a date (and what the background thread threw).
   bool next(InsSample& s);
   /// Source, format and the counts so far (its vectors stay empty; with
   /// `background`, complete once next() returned false).
   const InsLog& summary() const { return summary_; }
   /// Whether the log gives positions (NovAtel and CSV with vehicle columns:
-  /// from the format; NMEA: kPositionLookaheadLines).
+  /// from the format; NMEA: a GGA with a fix anywhere in the log).
   bool has_positions() const { return has_positions_; }
 
  private:
@@ -117,12 +130,13 @@ class InsLogReader {
   bool read_csv_row();
 
   std::istream& in_;
+  InsLogOptions options_;
   InsLog summary_;
   bool has_positions_ = false, done_ = false;
   std::string line_;
-  std::deque<InsSample> ready_, waiting_;
-  nmea::UtcDater dater_;
-  std::vector<std::int64_t> dated_;
+  std::deque<InsSample> ready_;
+  std::optional<nmea::UtcDater> dater_;  // NMEA: from the first pass's date
+  bool date_from_zda_ = false;           // NMEA: the date source (else RMC)
   std::optional<CsvReader> csv_;
   CsvRow row_;
   std::optional<std::size_t> time_, h_, p_, ro_, la_, lo_, hm_;
@@ -141,6 +155,7 @@ struct InsState {
   Attitude attitude;
   Eigen::Vector3d rate_deg_s = Eigen::Vector3d::Zero();  ///< dH/dt, dP/dt, dR/dt
   std::optional<GeodeticPosition> position;              ///< when the log has positions
+  bool height_known = true;  ///< false when a bracketing fix had no height
 };
 
 enum class InsLookup {

@@ -729,6 +729,41 @@ case_sightings_from_nmea() {
   near "$(col s.csv ins_roll_deg 1)" 1 1e-6
 }
 
+case_sightings_from_receivers_defaults() {
+  # As ArduPilot and most receivers write NMEA (issue 26): the date in RMC
+  # (no ZDA), POS MV's $INGGA without altitude or separation, null fields,
+  # and an OxTS-style $PASHR whose INS status field is 0.
+  {
+    nmea_line "GPGGA,,,,,,0,00,99.99,,,,,,"
+    nmea_line "GPHDT,,T"
+    local k tod
+    for k in 0 1 2 3 4; do
+      tod=$(awk -v k="$k" 'BEGIN { printf "1706%05.2f", 55 + 0.05 * k }')
+      nmea_line "PASHR,$tod,$(awk -v k="$k" 'BEGIN { printf "%.2f", 10 + k }'),T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,0"
+      nmea_line "INGGA,$tod,4352.8000,N,12521.0000,E,2,10,0.9,,,,,1.0,0000"
+      nmea_line "GNRMC,$tod,A,4352.8000,N,12521.0000,E,0.0,0.0,040526,,,A"
+    done
+  } > ardu.nmea
+  printf 'time_utc,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n2026-05-04T17:06:55.075Z,0,0,0,0\n2026-05-04T17:06:55.125Z,0,0,0,0\n' > tt.csv
+  expect_exit 2 "$TCAL" sightings --ins ardu.nmea --turntable tt.csv -o s.csv
+  expect_err "5 \$PASHR lines were skipped for their INS status field"
+  expect_err "give --pashr-status any"
+  [ ! -e s.csv ] || fail "output left behind"
+  expect_exit 2 "$TCAL" sightings --ins ardu.nmea --turntable tt.csv --pashr-status aligned -o s.csv
+  expect_err "--pashr-status"
+  expect_exit 0 "$TCAL" sightings --ins ardu.nmea --turntable tt.csv --pashr-status any -o s.csv
+  expect_err "2 written"
+  expect_err "corrupt lines: none"
+  expect_err "GGA: no data (no fix)"
+  expect_err "HDT: no data (empty heading)"
+  near "$(col s.csv ins_heading_deg 1)" 11.5 1e-6
+  near "$(col s.csv vehicle_lat_deg 1)" 43.88 1e-9
+  [ -z "$(col s.csv vehicle_h_m 1)" ] || fail "the height of a fix without one"
+  # Angle targets do not need the height: fine and display read the rows.
+  ident_cal cal.json
+  expect_exit 0 "$TCAL" display --calibration cal.json s.csv -o d.csv
+}
+
 case_output_to_a_pipe_keeps_the_pipe() {
   # -o on a device or FIFO writes into it; a rename would replace the node
   # (as root, -o /dev/null would have replaced /dev/null by a file).
@@ -794,7 +829,7 @@ case_sightings_bad_logs() {
   echo precious > s.csv
   nmea_line "PASHR,000000.00,0.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1" > bad.nmea
   expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv -o s.csv
-  expect_err "bad.nmea: no \$GPZDA sentence"
+  expect_err "bad.nmea: the date of the NMEA times is unknown"
   [ "$(cat s.csv)" = precious ] || fail "existing output changed"
   expect_exit 2 "$TCAL" sightings --ins bad.nmea --turntable tt.csv --max-gap -1 -o s.csv
 }

@@ -1,0 +1,216 @@
+// NMEA INS logs as real receivers write them (issue 26): the date from RMC
+// where there is no ZDA, null fields counted apart from corrupt lines, every
+// talker, the $PASHR INS status, fixes without a height, and no line limit
+// on the first pass (ins_log.hpp, nmea.hpp). The lines are written here in
+// the forms of the receivers' published formats, checksums computed
+// independently of the parser.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <sstream>
+#include <string>
+
+#include "tcal/error.hpp"
+#include "tcal/ins_log.hpp"
+#include "tcal/utc_time.hpp"
+
+namespace tcal {
+namespace {
+
+std::string line(const std::string& body) {
+  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
+    return a ^ static_cast<unsigned char>(c);
+  });
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "*%02X", x);
+  return "$" + body + buf + "\r\n";
+}
+
+// hhmmss.ss; a time of day from 86400 on is the leap second 23:59:60.
+std::string hhmmss(double tod) {
+  char buf[32];
+  if (tod >= 86400) {
+    std::snprintf(buf, sizeof buf, "2359%05.2f", tod - 86340);
+    return buf;
+  }
+  const int h = static_cast<int>(tod / 3600), m = static_cast<int>(tod / 60) % 60;
+  std::snprintf(buf, sizeof buf, "%02d%02d%05.2f", h, m, tod - h * 3600 - m * 60);
+  return buf;
+}
+
+std::string pashr(double tod, double heading, int status = 1) {
+  char body[160];
+  std::snprintf(body, sizeof body, "PASHR,%s,%.2f,T,%+.2f,%+.2f,+0.00,0.010,0.010,0.050,2,%d",
+                hhmmss(tod).c_str(), heading, 0.5, -0.25, status);
+  return line(body);
+}
+
+std::string gga(double tod, const char* talker = "GP", const char* sep = "-12.5") {
+  return line(std::string(talker) + "GGA," + hhmmss(tod) +
+              ",4352.8000,N,12521.0000,E,4,12,0.8,200.0,M," + sep + "," + (*sep ? "M" : "") + ",,");
+}
+
+std::string rmc(double tod, const char* ddmmyy, const char* status = "A") {
+  return line("GNRMC," + hhmmss(tod) + "," + status + ",4352.8000,N,12521.0000,E,0.0,0.0," +
+              ddmmyy + ",,,A");
+}
+
+std::string zda(double tod, int d, int m, int y) {
+  char body[80];
+  std::snprintf(body, sizeof body, "GPZDA,%s,%02d,%02d,%04d,00,00", hhmmss(tod).c_str(), d, m, y);
+  return line(body);
+}
+
+std::int64_t at(int y, int m, int d, double tod) {
+  return days_from_civil(y, m, d) * 86400 * kNsPerS + std::llround(tod * 1e9);
+}
+
+InsLog read(const std::string& text, const InsLogOptions& o = {}) {
+  std::istringstream in(text);
+  return read_ins_log(in, "drive.nmea", o);
+}
+
+TEST(NmeaLog, DatedFromRmcWhenThereIsNoZda) {
+  // ArduPilot's NMEA output: GGA, RMC and PASHR, no ZDA.
+  std::string text;
+  for (int k = 0; k < 30; ++k) {
+    const double tod = 86395.0 + 0.5 * k;  // across midnight into 2027-01-01
+    const double wrapped = std::fmod(tod, 86400.0);
+    text += pashr(wrapped, 10.0 + k);
+    if (k % 2 == 0) {
+      text += gga(wrapped);
+      text += rmc(wrapped, tod < 86400 ? "311226" : "010127");
+    }
+  }
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 30u);
+  EXPECT_EQ(log.attitude.front().t_utc_ns, at(2026, 12, 31, 86395.0));
+  EXPECT_EQ(log.attitude.back().t_utc_ns, at(2027, 1, 1, 9.5));
+  EXPECT_EQ(log.position.size(), 15u);
+  EXPECT_EQ(log.corrupt_total(), 0u);
+  EXPECT_TRUE(log.ignored.empty()) << log.ignored.begin()->first;
+}
+
+TEST(NmeaLog, ZdaWinsAndAnRmcRolloverIsReported) {
+  // A receiver whose RMC date is 1024 weeks early (the 2019 rollover bug)
+  // and whose ZDA is right: the ZDA dates the log, the RMC is counted.
+  std::string text;
+  for (int k = 0; k < 10; ++k) {
+    const double tod = 43200.0 + k;
+    text += pashr(tod, 5.0);
+    text += rmc(tod, "161006");  // 2006-10-16 = 2026-06-01 − 7168 days
+    text += zda(tod, 1, 6, 2026);
+  }
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 10u);
+  EXPECT_EQ(log.attitude.front().t_utc_ns, at(2026, 6, 1, 43200.0));
+  bool reported = false;
+  for (const auto& [k, v] : log.ignored)
+    if (k.find("RMC: date disagrees") == 0 && k.find("7168 days earlier") != std::string::npos &&
+        k.find("rollover") != std::string::npos && v == 10)
+      reported = true;
+  EXPECT_TRUE(reported);
+}
+
+TEST(NmeaLog, OneWrongZdaCostsNothing) {
+  // One ZDA with the wrong year: rejected and counted; every PASHR dated.
+  std::string text;
+  for (int k = 0; k < 20; ++k) {
+    const double tod = 3600.0 + 0.5 * k;
+    text += pashr(tod, 1.0 + k);
+    if (k % 2 == 0) text += zda(tod, 1, 6, k == 8 ? 2025 : 2026);
+  }
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 20u);
+  for (std::size_t k = 0; k < 20; ++k)
+    EXPECT_EQ(log.attitude[k].t_utc_ns, at(2026, 6, 1, 3600.0 + 0.5 * static_cast<double>(k)));
+  std::size_t rejected = 0;
+  for (const auto& [k, v] : log.ignored)
+    if (k.find("ZDA: date far from the log's running date (365 days earlier") == 0) rejected += v;
+  EXPECT_EQ(rejected, 1u);
+}
+
+TEST(NmeaLog, NullFieldsAreCountedApartFromCorruptLines) {
+  std::string text = zda(100.0, 2, 3, 2026);
+  text += line("GPGGA,,,,,,0,00,99.99,,,,,,");  // gpsd: a receiver without a fix
+  text += line("GPHDT,,T");
+  text += line("GPGGA,000100.50,,,,,0,,,,,,,,");
+  text += pashr(100.0, 1.0) + pashr(100.5, 2.0) + gga(100.0) + gga(100.5);
+  const InsLog log = read(text);
+  EXPECT_EQ(log.corrupt_total(), 0u);
+  EXPECT_EQ(log.attitude.size(), 2u);
+  EXPECT_EQ(log.ignored.at("GGA: no data (no fix)"), 2u);
+  EXPECT_EQ(log.ignored.at("HDT: no data (empty heading)"), 1u);
+}
+
+TEST(NmeaLog, AFixWithoutSeparationKeepsItsPosition) {
+  // POS MV's $INGGA, with the geoid separation left empty.
+  std::string text = zda(100.0, 2, 3, 2026);
+  for (int k = 0; k < 4; ++k) text += pashr(100.0 + 0.5 * k, 1.0) + gga(100.0 + 0.5 * k, "IN", "");
+  const InsLog log = read(text);
+  ASSERT_EQ(log.position.size(), 4u);
+  EXPECT_NEAR(log.position[0].position.lat_deg, 43.88, 1e-12);
+  EXPECT_NEAR(log.position[0].position.lon_deg, 125.35, 1e-12);
+  EXPECT_FALSE(log.position[0].height_known);
+  InsInterpolator interp(log, /*max_gap_s=*/1.0);
+  const InsQuery q = interp.at(at(2026, 3, 2, 100.25));
+  ASSERT_EQ(q.status, InsLookup::ok);
+  ASSERT_TRUE(q.state.position);
+  EXPECT_FALSE(q.state.height_known);
+  EXPECT_NEAR(q.state.position->lat_deg, 43.88, 1e-12);
+}
+
+TEST(NmeaLog, PashrStatusIsTheUsersChoice) {
+  // An OxTS-style writer leaves the INS status field 0.
+  std::string text = zda(100.0, 2, 3, 2026);
+  for (int k = 0; k < 10; ++k) text += pashr(100.0 + 0.1 * k, 16.0 * 0.1 * k, 0);
+  try {
+    (void)read(text);
+    FAIL() << "status 0 accepted by default";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("10 $PASHR lines were skipped for their INS status"), std::string::npos) << m;
+    EXPECT_NE(m.find("--pashr-status"), std::string::npos) << m;
+  }
+  InsLogOptions any;
+  any.pashr_status = nmea::PashrStatusFilter::parse("any");
+  const InsLog log = read(text, any);
+  ASSERT_EQ(log.attitude.size(), 10u);
+  EXPECT_NEAR(log.attitude[9].attitude.heading_deg, 14.4, 1e-9);
+}
+
+TEST(NmeaLog, NoLineLimitOnTheFirstPass) {
+  // The first fix after 6000 lines, the first ZDA after 8000: positions are
+  // found, and the lines before the ZDA are dated without waiting.
+  std::string text;
+  for (int k = 0; k < 9000; ++k) {
+    const double tod = 36000.0 + 0.01 * k;
+    text += pashr(tod, 1.0);
+    if (k >= 6000 && k % 10 == 0) text += gga(tod);
+    if (k == 8000) text += zda(tod, 5, 5, 2026);
+  }
+  std::istringstream in(text);
+  InsLogReader reader(in, "late.nmea");
+  EXPECT_TRUE(reader.has_positions());
+  InsSample s;
+  ASSERT_TRUE(reader.next(s));
+  EXPECT_EQ(s.t_utc_ns, at(2026, 5, 5, 36000.0));
+}
+
+TEST(NmeaLog, LeapSecondLinesAreSkipped) {
+  // 2016-12-31 ended with 23:59:60 (IERS Bulletin C 52): POSIX time cannot
+  // tell it from the second after, so its lines are skipped and counted.
+  std::string text = zda(86399.0, 31, 12, 2016);
+  text += pashr(86399.5, 1.0) + pashr(86400.0, 2.0) + pashr(86400.5, 3.0);
+  text += pashr(0.0, 4.0) + pashr(0.5, 5.0);
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 3u);
+  EXPECT_EQ(log.attitude[1].t_utc_ns, at(2017, 1, 1, 0.0));
+  EXPECT_DOUBLE_EQ(log.attitude[1].attitude.heading_deg, 4.0);
+  EXPECT_EQ(log.ignored.at("PASHR: in a leap second (23:59:60), skipped"), 2u);
+}
+
+}  // namespace
+}  // namespace tcal
