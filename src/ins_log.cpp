@@ -276,6 +276,8 @@ bool InsLogReader::read_more() {
 }
 
 void InsLogReader::nmea_line(const std::string& line) {
+  // Loggers (gpsd's captures among them) head a log with '#' comments.
+  if (line[0] == '#') return void(++summary_.ignored["comment line (#)"]);
   const nmea::ParseResult r = nmea::parse_sentence(line);
   if (r.status == nmea::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == nmea::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);

@@ -227,7 +227,9 @@ ParseResult parse_sentence(std::string_view line) {
   while (!line.empty() &&
          (line.back() == '\r' || line.back() == '\n' || line.back() == ' ' || line.back() == '\t'))
     line.remove_suffix(1);
-  if (line.empty() || line.front() != '$') return corrupt("?", "not an NMEA sentence");
+  // '!' starts an encapsulated sentence (AIS's !AIVDM): framed alike, not read.
+  if (line.empty() || (line.front() != '$' && line.front() != '!'))
+    return corrupt("?", "not an NMEA sentence");
   // The sentence type first, so that a truncated line is counted under it.
   const std::string_view address = line.substr(1, line.find_first_of(",*") - 1);
   // An approved sentence: a two-letter talker and the type; proprietary
@@ -249,6 +251,12 @@ ParseResult parse_sentence(std::string_view line) {
   const int hi = hex_value(line[star + 1]), lo = hex_value(line[star + 2]);
   if (hi < 0 || lo < 0) return corrupt(type, "no checksum");
   if (checksum(body) != hi * 16 + lo) return corrupt(type, "bad checksum");
+  if (line.front() == '!') {
+    ParseResult r;
+    r.status = Status::unsupported;
+    r.type = type;
+    return r;
+  }
   const auto fields = split_fields(body);
   if (address == "PASHR") return parse_pashr(fields);
   if (approved && address[0] >= 'A' && address[0] <= 'Z' && address[1] >= 'A' &&

@@ -145,6 +145,18 @@ TEST(NmeaLog, NullFieldsAreCountedApartFromCorruptLines) {
   EXPECT_EQ(log.ignored.at("HDT: no data (empty heading)"), 1u);
 }
 
+TEST(NmeaLog, CommentsAndEncapsulatedSentencesAreNotCorrupt) {
+  // A logger's '#' header, and an AIS sentence from the same multiplexer.
+  std::string text = "# Name: a drive\n# Chipset: SPAN\n" + zda(100.0, 2, 3, 2026);
+  text += "!AIVDM,1,1,,B,177KQJ5000G?tO`K>RA1wUbN0TKH,0*5C\r\n";
+  text += pashr(100.0, 1.0) + pashr(100.5, 2.0);
+  const InsLog log = read(text);
+  EXPECT_EQ(log.corrupt_total(), 0u);
+  EXPECT_EQ(log.ignored.at("comment line (#)"), 2u);
+  EXPECT_EQ(log.ignored.at("VDM: not used"), 1u);
+  EXPECT_EQ(log.attitude.size(), 2u);
+}
+
 TEST(NmeaLog, AFixWithoutSeparationKeepsItsPosition) {
   // POS MV's $INGGA, with the geoid separation left empty.
   std::string text = zda(100.0, 2, 3, 2026);
