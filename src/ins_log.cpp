@@ -110,8 +110,8 @@ std::string fmt_date_rejected(const char* kind, std::int64_t days) {
          "): not used";
 }
 
-bool has_type(const std::string& l, const char* type) {
-  return l.size() > 7 && l[0] == '$' && l[6] == ',' && l.compare(3, 3, type) == 0;
+bool has_type(std::string_view l, const char* type) {
+  return l.size() > 7 && l[6] == ',' && l.compare(3, 3, type) == 0;
 }
 
 NmeaPrescan prescan_nmea(std::istream& in) {
@@ -120,19 +120,22 @@ NmeaPrescan prescan_nmea(std::istream& in) {
   bool zda_done = false, rmc_done = false;
   std::string line;
   while (!(p.has_positions && zda_done) && std::getline(in, line)) {
-    strip(line);
-    const bool gga = !p.has_positions && has_type(line, "GGA");
-    const bool z = !zda_done && has_type(line, "ZDA");
-    const bool r = !rmc_done && has_type(line, "RMC");
-    if (!gga && !z && !r) continue;
-    const nmea::ParseResult res = nmea::parse_sentence(line);
-    if (res.status != nmea::Status::ok) continue;
-    if (std::get_if<nmea::Gga>(&*res.sentence)) p.has_positions = true;
-    if (const auto* d = std::get_if<nmea::Zda>(&*res.sentence); d && d->time_of_day_s < 86400)
-      zda_done = zda.push(*d);
-    if (const auto* m = std::get_if<nmea::Rmc>(&*res.sentence);
-        m && m->valid && m->date.time_of_day_s < 86400)
-      rmc_done = rmc.push(m->date);
+    std::string_view rest(line), junk;
+    for (std::string_view l = nmea::next_sentence(rest, junk); !l.empty();
+         l = nmea::next_sentence(rest, junk)) {
+      const bool gga = !p.has_positions && has_type(l, "GGA");
+      const bool z = !zda_done && has_type(l, "ZDA");
+      const bool r = !rmc_done && has_type(l, "RMC");
+      if (!gga && !z && !r) continue;
+      const nmea::ParseResult res = nmea::parse_sentence(l);
+      if (res.status != nmea::Status::ok) continue;
+      if (std::get_if<nmea::Gga>(&*res.sentence)) p.has_positions = true;
+      if (const auto* d = std::get_if<nmea::Zda>(&*res.sentence); d && d->time_of_day_s < 86400)
+        zda_done = zda.push(*d);
+      if (const auto* m = std::get_if<nmea::Rmc>(&*res.sentence);
+          m && m->valid && m->date.time_of_day_s < 86400)
+        rmc_done = rmc.push(m->date);
+    }
   }
   p.zda = zda.anchor().has_value();
   p.anchor = p.zda ? zda.anchor() : rmc.anchor();
@@ -278,6 +281,19 @@ bool InsLogReader::read_more() {
 void InsLogReader::nmea_line(const std::string& line) {
   // Loggers (gpsd's captures among them) head a log with '#' comments.
   if (line[0] == '#') return void(++summary_.ignored["comment line (#)"]);
+  std::string_view rest(line), junk;
+  for (;;) {
+    const std::string_view sentence = nmea::next_sentence(rest, junk);
+    if (nmea::junk_is_text(junk))
+      ++summary_.corrupt[sentence.empty() && junk.size() == line.size()
+                             ? "?: not an NMEA sentence"
+                             : "?: text outside a sentence"];
+    if (sentence.empty()) return;
+    nmea_sentence(sentence);
+  }
+}
+
+void InsLogReader::nmea_sentence(std::string_view line) {
   const nmea::ParseResult r = nmea::parse_sentence(line);
   if (r.status == nmea::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == nmea::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);

@@ -109,6 +109,14 @@ bool date_exists(int y, int m, int d) {
 ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   // f[0] PASHR, 1 time, 2 heading, 3 T, 4 roll, 5 pitch, 6 heave,
   // 7..9 roll/pitch/heading accuracy, 10 GPS quality, 11 INS status.
+  // Ashtech's own $PASHR messages name their kind first ($PASHR,POS,…,
+  // $PASHR,ATT,…): other messages, not the NovAtel attitude read here.
+  if (f.size() > 1 && !f[1].empty() && (f[1][0] < '0' || f[1][0] > '9')) {
+    ParseResult r;
+    r.status = Status::unsupported;
+    r.type = "PASHR," + std::string(f[1].substr(0, 8));
+    return r;
+  }
   if (f.size() < 6) return corrupt("PASHR", "too few fields");
   if (f.size() > 12) return corrupt("PASHR", "too many fields");
   if (f[1].empty()) return no_data("PASHR", "empty time");
@@ -222,6 +230,39 @@ ParseResult parse_hdt(const std::vector<std::string_view>& f) {
 }
 
 }  // namespace
+
+std::string_view next_sentence(std::string_view& rest, std::string_view& junk) {
+  const std::size_t start = rest.find_first_of("$!");
+  if (start == std::string_view::npos) {
+    junk = rest;
+    rest = {};
+    return {};
+  }
+  junk = rest.substr(0, start);
+  std::size_t end = rest.size();
+  for (std::size_t k = start + 1; k < rest.size(); ++k) {
+    const char c = rest[k];
+    if (c == '\r' || c == '\n') {
+      end = k;
+      break;
+    }
+    if ((c == '$' || c == '!') && k >= start + 4 && rest[k - 3] == '*' && hex_value(rest[k - 2]) >= 0 &&
+        hex_value(rest[k - 1]) >= 0) {
+      end = k;
+      break;
+    }
+  }
+  const std::string_view sentence = rest.substr(start, end - start);
+  rest = rest.substr(end);
+  return sentence;
+}
+
+bool junk_is_text(std::string_view junk) {
+  if (junk.size() >= 3 && junk.substr(0, 3) == "\xEF\xBB\xBF") junk.remove_prefix(3);
+  for (const char c : junk)
+    if (static_cast<unsigned char>(c) > 0x20 && c != 0x7f) return true;
+  return false;
+}
 
 ParseResult parse_sentence(std::string_view line) {
   while (!line.empty() &&

@@ -157,6 +157,31 @@ TEST(NmeaLog, CommentsAndEncapsulatedSentencesAreNotCorrupt) {
   EXPECT_EQ(log.attitude.size(), 2u);
 }
 
+TEST(NmeaLog, RawCapturesAsTheyCome) {
+  // CR-only line ends, two sentences run together, a byte-order mark and
+  // serial noise before a sentence, Ashtech's own $PASHR messages.
+  auto cr = [](std::string l) {
+    l.pop_back();  // "\r\n" → "\r"
+    return l;
+  };
+  std::string text = "\xEF\xBB\xBF" + cr(zda(100.0, 2, 3, 2026)) + cr(pashr(100.0, 1.0));
+  std::string two = pashr(100.5, 2.0);
+  two.resize(two.size() - 2);  // no line end: the next sentence follows at once
+  text += two + pashr(101.0, 3.0);
+  text += std::string("\x00\x13", 2) + pashr(101.5, 4.0);
+  text += "xq7" + pashr(102.0, 5.0);  // text before a sentence: corrupt, the sentence read
+  text += line("PASHR,POS,0,10,123516.50,3723.1234,N,12202.5678,W,00012.123,,") +
+          line("PASHR,ATT,123516.50,123.45,-1.23,0.56,0.0012,0.0034,0");
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 5u);
+  for (std::size_t k = 0; k < 5; ++k)
+    EXPECT_DOUBLE_EQ(log.attitude[k].attitude.heading_deg, 1.0 + static_cast<double>(k));
+  EXPECT_EQ(log.corrupt_total(), 1u);
+  EXPECT_EQ(log.corrupt.at("?: text outside a sentence"), 1u);
+  EXPECT_EQ(log.ignored.at("PASHR,POS: not used"), 1u);
+  EXPECT_EQ(log.ignored.at("PASHR,ATT: not used"), 1u);
+}
+
 TEST(NmeaLog, AFixWithoutSeparationKeepsItsPosition) {
   // POS MV's $INGGA, with the geoid separation left empty.
   std::string text = zda(100.0, 2, 3, 2026);

@@ -22,6 +22,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "tcal/csv.hpp"
@@ -126,6 +127,7 @@ class InsLogReader {
   bool next_here(InsSample& s);
   void produce();
   void nmea_line(const std::string& line);
+  void nmea_sentence(std::string_view sentence);
   void novatel_line(const std::string& line);
   bool read_csv_row();
 

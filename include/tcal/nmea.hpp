@@ -122,6 +122,19 @@ struct ParseResult {
 /// Numbers follow number.hpp's one syntax (no "+-0.5", no hexadecimal).
 ParseResult parse_sentence(std::string_view line);
 
+/// The next sentence of what one read line holds. A raw capture's line may
+/// hold several sentences (a CR-only line end, sentences run together) and
+/// bytes before them (serial noise, a byte-order mark): a sentence runs from
+/// `$` or `!` to a CR or LF, or to a `$`/`!` right after its `*hh`. Sets
+/// `junk` to the bytes skipped before the sentence, advances `rest` past it,
+/// and returns it; returns empty (and `junk` = all of `rest`) when no
+/// sentence starts in `rest`.
+std::string_view next_sentence(std::string_view& rest, std::string_view& junk);
+
+/// Whether skipped bytes hold text (anything but blanks, control bytes and
+/// a UTF-8 byte-order mark): such junk is a corrupt line of its own.
+bool junk_is_text(std::string_view junk);
+
 /// A timed line for date assignment: its time of day, and the date when
 /// the line is a date sentence of the log's date source.
 struct TimeOfDayStamp {
