@@ -281,6 +281,13 @@ bool InsLogReader::read_more() {
 void InsLogReader::nmea_line(const std::string& line) {
   // Loggers (gpsd's captures among them) head a log with '#' comments.
   if (line[0] == '#') return void(++summary_.ignored["comment line (#)"]);
+  // The common case, one sentence a line, in one parse; a line that holds
+  // more (or noise before its sentence) is split.
+  if (line[0] == '$' || line[0] == '!') {
+    nmea::ParseResult r = nmea::parse_sentence(line);
+    if (r.status != nmea::Status::corrupt || line.find_first_of("$!\r", 1) == std::string::npos)
+      return nmea_parsed(r);
+  }
   std::string_view rest(line), junk;
   for (;;) {
     const std::string_view sentence = nmea::next_sentence(rest, junk);
@@ -289,12 +296,11 @@ void InsLogReader::nmea_line(const std::string& line) {
                              ? "?: not an NMEA sentence"
                              : "?: text outside a sentence"];
     if (sentence.empty()) return;
-    nmea_sentence(sentence);
+    nmea_parsed(nmea::parse_sentence(sentence));
   }
 }
 
-void InsLogReader::nmea_sentence(std::string_view line) {
-  const nmea::ParseResult r = nmea::parse_sentence(line);
+void InsLogReader::nmea_parsed(const nmea::ParseResult& r) {
   if (r.status == nmea::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == nmea::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
   if (r.status == nmea::Status::no_data)

@@ -127,7 +127,7 @@ class InsLogReader {
   bool next_here(InsSample& s);
   void produce();
   void nmea_line(const std::string& line);
-  void nmea_sentence(std::string_view sentence);
+  void nmea_parsed(const nmea::ParseResult& sentence);
   void novatel_line(const std::string& line);
   bool read_csv_row();
 
