@@ -399,8 +399,9 @@ FineResult fine_calibrate(FineSightings&& sightings) {
         u, 2 * obs.size(), obs.size()));
   check_request(obs, opt, requested, out.warnings);
   Fit f = run_fit(obs, opt, requested, ml);
+  std::vector<std::string> selection_warnings;
   if (opt.terms == TermSelection::automatic && ml)
-    f = select_terms(obs, opt, std::move(f), out.term_selection_log);
+    f = select_terms(obs, opt, std::move(f), out.term_selection_log, selection_warnings);
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
   out.status = f.status;
@@ -414,6 +415,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   fill_residuals(out, obs, f, true);  // the last use of the sightings
   out.dof = static_cast<int>(2 * out.used) - f.fitted.count();
   fit_warnings(out);
+  out.warnings.insert(out.warnings.end(), selection_warnings.begin(), selection_warnings.end());
   return out;
 }
 

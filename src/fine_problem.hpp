@@ -573,8 +573,10 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
 bool term_supported(const ObsList& obs, MountTerm t);
 
 /// Forward selection of mount terms by BIC and significance (fine_terms.cpp).
-Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start,
-                 std::vector<std::string>& log);
+/// Appends to `warnings` each physical term left out because a fitted
+/// parameter cannot be told apart from it on these sightings.
+Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start, std::vector<std::string>& log,
+                 std::vector<std::string>& warnings);
 
 /// Successive sightings of a continuous track share their errors (tracker,
 /// INS and target errors are not white at 50–100 Hz), which the classical

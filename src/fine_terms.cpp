@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string_view>
 #include <tuple>
@@ -207,10 +208,18 @@ ScoreEquations score_equations(ObsList& obs, const FineOptions& opt, const Fit& 
 /// the fit. The best one that lowers the BIC, is significant (|value −
 /// seed| > 3σ) and is not degenerate with a parameter already fitted, if
 /// any.
+/// A physical term left out because a parameter already fitted stands for
+/// it on these sightings.
+struct Degenerate {
+  std::string with;
+  double corr = 0;
+};
+using DegenerateTerms = std::map<int, Degenerate>;
+
 Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
                         const TermMask& supported, const ScoreEquations& se,
-                        std::vector<std::string>& log) {
+                        std::vector<std::string>& log, DegenerateTerms& degenerate) {
   Candidate best;
   best.bic = current_bic;
   const FreeSet& aug = se.aug;
@@ -221,6 +230,7 @@ Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
     const char* name = mount_term_name(static_cast<MountTerm>(t));
     const Score sc = score_of(ne, aug, trial, t, f, opt, n_obs);
     const double bar = significance_bar(family);
+    if (family == TermFamily::physical && sc.corr > kDegenerate) degenerate[t] = {sc.with, sc.corr};
     if (!(sc.bic < current_bic + kScoreBicMargin && sc.z > kScoreZMargin * bar &&
           sc.corr <= kDegenerate)) {
       log.push_back(fmt::format(
@@ -250,6 +260,7 @@ Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
         corr > kDegenerate ? " (degenerate with " + with + ": not fitted)"
         : shadow           ? " (a harmonic the fitted terms explain: not fitted)"
                            : ""));
+    if (family == TermFamily::physical && corr > kDegenerate) degenerate[t] = {with, corr};
     if (corr > kDegenerate || shadow) continue;
     const double bar_b = best.term < 0 ? best.bic : best.bic - kPreferEarlier;
     if (b < bar_b && z > bar) best = {t, std::move(x), b};
@@ -267,8 +278,8 @@ bool term_supported(const ObsList& obs, MountTerm t) {
   return true;
 }
 
-Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
-                 std::vector<std::string>& log) {
+Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::string>& log,
+                 std::vector<std::string>& warnings) {
   // The χ² is capped per sighting at the outlier cut and summed over all
   // sightings, so fits that exclude different sightings compare fairly
   // (unmodelled terms make good sightings look like outliers).
@@ -283,11 +294,12 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
   // it usually adds nothing, and they are then scored at the same fit.
   std::optional<ScoreEquations> se;  // at f
   bool added = false;
+  DegenerateTerms degenerate;
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
     if (!se || !se->covers(family))
       se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
                            family == TermFamily::harmonic || added);
-    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log);
+    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
     if (c.term < 0) break;
     se.reset();
     added = true;
@@ -298,6 +310,22 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f,
     f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
                            : std::move(c.fit);
     bic = bic_of(f, opt, n_obs);
+  }
+  // Every physical term left out because a fitted parameter stands for it
+  // is said (issue 31): that parameter absorbs the term, which holds the
+  // pointing where the sightings are and nowhere else.
+  double el_lo = INFINITY, el_hi = -INFINITY;
+  for (const auto& o : obs) el_lo = std::min(el_lo, o.el), el_hi = std::max(el_hi, o.el);
+  for (const auto& [t, d] : degenerate) {
+    if (f.fitted.terms[t]) continue;
+    const char* name = mount_term_name(static_cast<MountTerm>(t));
+    warnings.push_back(fmt::format(
+        "{} ({}) cannot be told apart from {} on these sightings (correlation {:.3f}): not "
+        "fitted, so {} absorbs it and {}'s σ does not include it; the pointing holds at the "
+        "sightings' elevations ({:.1f}° to {:.1f}°), not beyond. Sightings over a wider range of "
+        "elevations separate them (tcal plan --choose picks such stops)",
+        name, kMountTermTable[t].meaning, d.with, d.corr, d.with, d.with, rad_to_deg(el_lo),
+        rad_to_deg(el_hi)));
   }
   return f;
 }

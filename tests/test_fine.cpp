@@ -281,3 +281,28 @@ TEST(Fine, ParametersAreKeyedByBlockAndName) {
   EXPECT_TRUE(r.status.converged);
   EXPECT_GT(r.status.iterations, 0);
 }
+
+TEST(Fine, ATermLeftOutAsDegenerateIsWarned) {
+  // CA near the horizon moves the LOS in azimuth by CA / cos E ≈ CA, as a
+  // heading offset does: rot_z absorbs it (issue 31). The default must
+  // say so, naming the pair and the elevations the pointing holds at.
+  std::mt19937_64 rng(test::kSeed + 41);
+  Calibration truth;
+  const auto s = one_term_campaign(MountTerm::CA, deg_to_rad(0.03), -2, 5, rng, truth);
+  FineOptions a;
+  a.terms = TermSelection::automatic;
+  const FineResult r = fine_calibrate(s, a);
+  ASSERT_FALSE(r.terms_fitted[static_cast<int>(MountTerm::CA)]);
+  bool said = false;
+  for (const auto& w : r.warnings)
+    if (w.rfind("CA (collimation) cannot be told apart from rot_z", 0) == 0 &&
+        w.find("elevations (") != std::string::npos)
+      said = true;
+  EXPECT_TRUE(said) << (r.warnings.empty() ? std::string("no warning") : r.warnings.front());
+  // Over a wide spread of elevations the terms separate: no such warning.
+  Calibration wide;
+  const auto t = one_term_campaign(MountTerm::CA, deg_to_rad(0.03), 5, 80, rng, wide);
+  const FineResult rw = fine_calibrate(t, a);
+  EXPECT_TRUE(rw.terms_fitted[static_cast<int>(MountTerm::CA)]);
+  for (const auto& w : rw.warnings) EXPECT_EQ(w.find("cannot be told apart"), std::string::npos) << w;
+}
