@@ -20,6 +20,7 @@ run() {  # run OUT: the case's command writing to OUT
     guide) "$TCAL" guide --calibration identity.json "$input" -o "$1" ;;
     guide_mount) "$TCAL" guide --calibration mount_ie.json "$input" -o "$1" ;;
     fine) "$TCAL" fine "$input" -o "$1" ;;
+    fine_tpoint) "$TCAL" fine --format tpoint "$input" -o "$1" ;;
     fine_coarse) "$TCAL" fine good_sightings.csv --coarse "$input" -o "$1" ;;
     verify) "$TCAL" verify --calibration identity.json "$input" --csv "$1" ;;
     verify_calib) "$TCAL" verify --calibration "$input" good_sightings.csv --csv "$1" ;;

@@ -174,9 +174,9 @@ assert abs(m['IE']['value'] * 3600 + 51.8567) < 0.05, m['IE']
 assert abs(m['TF']['value'] * 3600 + 46.4529) < 0.05, m['TF']
 assert abs(j['tpoint_equivalent']['AN_deg'] * 3600 - 3.3511) < 0.05, j['tpoint_equivalent']
 PY
-  printf 'caption\nparams\n1 2 3\n' > bad.dat
+  printf 'caption\n+31 41 19.6 2020 7 8\n1 2 3 x\n' > bad.dat
   expect_exit 2 "$TCAL" fine --format tpoint bad.dat -o x.json
-  expect_err "bad.dat:3:1:"
+  expect_err "bad.dat:3:7: E_raw 'x' is not a number"
   [ ! -e x.json ] || fail "output left behind"
 }
 
