@@ -218,12 +218,7 @@ std::array<bool, kMountTermCount> physical_terms_supported(const std::vector<Sig
   for (int t = 0; t < kMountTermCount; ++t) {
     const MountTermDef& d = kMountTermTable[static_cast<std::size_t>(t)];
     if (d.family != TermFamily::physical) continue;
-    bool taken = false;  // another law of the same mechanism already in
-    for (int v = 0; v < t; ++v)
-      taken = taken ||
-              (out[static_cast<std::size_t>(v)] && *d.mechanism &&
-               std::string(d.mechanism) == kMountTermTable[static_cast<std::size_t>(v)].mechanism);
-    if (!taken && fine_detail::term_supported(obs, static_cast<MountTerm>(t)))
+    if (fine_detail::term_supported(obs, static_cast<MountTerm>(t)))
       out[static_cast<std::size_t>(t)] = true;
   }
   return out;

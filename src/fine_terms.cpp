@@ -21,9 +21,6 @@ namespace {
 bool offered(const TermMask& supported, const TermMask& fitted, int t, TermFamily family) {
   const MountTermDef& d = kMountTermTable[t];
   if (fitted[t] || d.family != family) return false;
-  for (int u = 0; u < kMountTermCount; ++u)  // an alternative law of a mechanism already fitted
-    if (fitted[u] && *d.mechanism && std::string_view(d.mechanism) == kMountTermTable[u].mechanism)
-      return false;
   return supported[t];
 }
 

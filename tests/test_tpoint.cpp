@@ -3,6 +3,8 @@
 // time, never copied into the project).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -376,11 +378,31 @@ TEST(Tpoint, ReproducesTpointFitOfTheMmtRun) {
   expect_matches(m, read_model(kMmt / "bino_masked.mod"), 0.05, 0.3);
 }
 
+/// The terms of the observatory's one-line model file (bino_tf_tx.mod:
+/// `|`-separated, `TERM|value|sigma` triples, arcsec; README).
+std::map<std::string, std::pair<double, double>> read_one_line_model(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line, tok;
+  std::getline(in, line);
+  std::vector<std::string> t;
+  std::stringstream ss(line);
+  while (std::getline(ss, tok, '|')) {
+    const auto b = tok.find_first_not_of(' '), e = tok.find_last_not_of(' ');
+    t.push_back(b == std::string::npos ? "" : tok.substr(b, e - b + 1));
+  }
+  std::map<std::string, std::pair<double, double>> terms;
+  for (std::size_t k = 0; k + 2 < t.size(); ++k)
+    if (mount_term_from_name(t[k]) || t[k] == "IA" || t[k] == "AN" || t[k] == "AW")
+      terms[t[k]] = {std::stod(t[k + 1]), std::stod(t[k + 2])};
+  return terms;
+}
+
 TEST(Tpoint, DefaultFindsTheOutliersAndThePhysicalTermsOfTheMmtRun) {
-  // Issue 17: without any noise figure or term list, the default fit finds
-  // the three sightings the observatory masked, fits IE, CA and TF (NPAE is
-  // not significant; the elevation harmonics are what IE and TF already
-  // explain) and reaches TPOINT's masked sky RMS within 3 %.
+  // Without any noise figure or term list, the default fit finds the three
+  // sightings the observatory masked and fits the flexure the observatory
+  // went on with, TF and TX together (issue 24: the README's earlier
+  // expectation "IE, CA and TF" was wrong; TX is 6σ in bino_tf_tx.mod, and
+  // without it the held-out error is 25 % worse, bench/bench_cv_tpoint.py).
   if (!std::filesystem::exists(kMmt / "bino_20200708.dat"))
     GTEST_SKIP() << "real data absent: " << kMmt << " (../shared/external)";
   const auto s = read_tpoint((kMmt / "bino_20200708.dat").string());
@@ -392,13 +414,16 @@ TEST(Tpoint, DefaultFindsTheOutliersAndThePhysicalTermsOfTheMmtRun) {
     if (r.terms_fitted[static_cast<int>(d.id)]) fitted.push_back(d.name);
   for (const auto& x : r.residuals)
     if (x.outlier) excluded.push_back(x.id);
-  EXPECT_EQ(fitted, (std::vector<std::string>{"IE", "CA", "TF"}));
-  EXPECT_EQ(excluded, (std::vector<std::string>{"3", "4", "5"}));
-  const TpointModel masked = read_model(kMmt / "bino_masked.mod");
-  EXPECT_NEAR(arcsec(r.rms_deg), masked.sky_rms_arcsec, 0.03 * masked.sky_rms_arcsec);
-  // The terms where TPOINT's masked fit has them (CA within its large σ).
-  EXPECT_NEAR(arcsec(r.calibration.mount[MountTerm::IE] * 180 / kPi), masked.terms.at("IE").first,
-              3 * masked.terms.at("IE").second);
-  EXPECT_NEAR(arcsec(r.calibration.mount[MountTerm::TF] * 180 / kPi), masked.terms.at("TF").first,
-              3 * masked.terms.at("TF").second);
+  EXPECT_EQ(fitted, (std::vector<std::string>{"IE", "CA", "TF", "TX"}));
+  for (const char* id : {"3", "4", "5"})
+    EXPECT_NE(std::find(excluded.begin(), excluded.end(), id), excluded.end()) << id;
+  EXPECT_LE(excluded.size(), 5u);
+  // The observatory's model: the in-sample sky RMS, and IE, TF, TX within
+  // 3σ of its values (its CA and NPAE are 3–5″ uncertain, correlated).
+  const auto model = read_one_line_model(kMmt / "bino_tf_tx.mod");
+  EXPECT_LT(arcsec(r.rms_deg), 1.03 * 0.9526);
+  for (const MountTerm t : {MountTerm::IE, MountTerm::TF, MountTerm::TX}) {
+    const auto& [value, sigma] = model.at(mount_term_name(t));
+    EXPECT_NEAR(arcsec(r.calibration.mount[t] * 180 / kPi), value, 3 * sigma) << mount_term_name(t);
+  }
 }

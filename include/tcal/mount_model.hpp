@@ -75,10 +75,10 @@ enum class TermFamily { physical, harmonic };
 struct MountTermDef {
   MountTerm id;
   const char* name;  ///< TPOINT's name
+  /// TF and TX are two laws of tube flexure (cos E and cot E), not
+  /// alternatives: a real tube can show both, and real runs need both
+  /// (MMT 2020-07-08: TX −2.1″ at 6σ beside TF; bench/bench_cv_tpoint.py).
   TermFamily family;
-  /// Terms with the same non-empty mechanism are alternative laws of one
-  /// effect (TF and TX: tube flexure); at most one of them is fitted.
-  const char* mechanism;
   TermRole role;
   TermBasis basis;
   int k;             ///< harmonic order

@@ -100,8 +100,8 @@ PlanChoice choose_stops(const std::vector<Sighting>& candidates,
                         const NoiseModel& noise, const PlanOptions& options, std::size_t n);
 
 /// The physical mount terms (mount_model.hpp) whose basis stays within
-/// kMaxTermBasis on every planned sighting, one law per mechanism (TF before
-/// TX): what `tcal plan --terms physical` assumes.
+/// kMaxTermBasis on every planned sighting (TF and TX both, where TX's cot E
+/// stays bounded): what `tcal plan --terms physical` assumes.
 std::array<bool, kMountTermCount> physical_terms_supported(const std::vector<Sighting>& planned,
                                                            const NoiseModel& noise);
 
