@@ -1,10 +1,16 @@
 #include "tcal/utc_time.hpp"
 
+#include <erfa.h>
+
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <limits>
+#include <vector>
 
 namespace tcal {
 
@@ -48,33 +54,62 @@ int days_in_month(int y, int m) {
   return m == 2 && leap ? 29 : kDays[static_cast<std::size_t>(m - 1)];
 }
 
-// Leap seconds: the UTC date from which GPS − UTC takes the value (IERS
-// Bulletin C; USNO list of leap seconds).
-struct LeapStep {
-  int year, month, offset_s;
+// TAI − UTC in whole seconds from ERFA's eraDat, as steps: from the day
+// `day` (days since 1970) on, TAI − UTC is `tai_utc_s`. Read once for every
+// month start of 1972..kMaxYear (eraDat's table changes only at month
+// starts; before 1972 UTC had no leap seconds but a drifting offset, which
+// tcal does not model: 10 s, the value of 1972-01-01).
+struct TaiUtcStep {
+  std::int64_t day;
+  int tai_utc_s;
 };
-constexpr std::array<LeapStep, 18> kLeapSteps{{{1981, 7, 1},
-                                               {1982, 7, 2},
-                                               {1983, 7, 3},
-                                               {1985, 7, 4},
-                                               {1988, 1, 5},
-                                               {1990, 1, 6},
-                                               {1991, 1, 7},
-                                               {1992, 7, 8},
-                                               {1993, 7, 9},
-                                               {1994, 7, 10},
-                                               {1996, 1, 11},
-                                               {1997, 7, 12},
-                                               {1999, 1, 13},
-                                               {2006, 1, 14},
-                                               {2009, 1, 15},
-                                               {2012, 7, 16},
-                                               {2015, 7, 17},
-                                               {2017, 1, 18}}};
+
+const std::vector<TaiUtcStep>& tai_utc_steps() {
+  static const std::vector<TaiUtcStep> steps = [] {
+    std::vector<TaiUtcStep> v{{days_from_civil(1972, 1, 1), 10}};
+    for (int y = 1972; y <= kMaxYear; ++y)
+      for (int m = 1; m <= 12; ++m) {
+        double d = 0;
+        eraDat(y, m, 1, 0.0, &d);  // status 1 ("dubious year") still gives the last value
+        const int s = static_cast<int>(std::lround(d));
+        if (s != v.back().tai_utc_s) v.push_back({days_from_civil(y, m, 1), s});
+      }
+    return v;
+  }();
+  return steps;
+}
+
+int tai_utc_on_day(std::int64_t day) {
+  const auto& v = tai_utc_steps();
+  const auto it = std::upper_bound(v.begin(), v.end(), day,
+                                   [](std::int64_t d, const TaiUtcStep& s) { return d < s.day; });
+  return it == v.begin() ? v.front().tai_utc_s : std::prev(it)->tai_utc_s;
+}
+
+// A: TAI − UTC after the latest leap second (the scale's anchor, utc_time.hpp).
+int anchor_s() {
+  return tai_utc_steps().back().tai_utc_s;
+}
 
 }  // namespace
 
-std::optional<std::int64_t> parse_iso8601_utc(std::string_view s) {
+int utc_day_length_s(int year, int month, int day) {
+  const std::int64_t d = days_from_civil(year, month, day);
+  return 86400 + tai_utc_on_day(d + 1) - tai_utc_on_day(d);
+}
+
+std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day,
+                                              std::int64_t ns_of_day) {
+  if (year < kMinYear || year > kMaxYear || month < 1 || month > 12 || day < 1 ||
+      day > days_in_month(year, month) || ns_of_day < 0 ||
+      ns_of_day > utc_day_length_s(year, month, day) * kNsPerS)
+    return std::nullopt;
+  const std::int64_t d = days_from_civil(year, month, day);
+  return (d * 86400 + tai_utc_on_day(d) - anchor_s()) * kNsPerS + ns_of_day;
+}
+
+std::optional<std::int64_t> parse_iso8601_utc(std::string_view s, bool* out_of_range) {
+  if (out_of_range) *out_of_range = false;
   int y, mo, d, h, mi, sec;
   if (!digits(s, 0, 4, y) || s.size() < 19 || s[4] != '-' || !digits(s, 5, 2, mo) || s[7] != '-' ||
       !digits(s, 8, 2, d) || (s[10] != 'T' && s[10] != ' ') || !digits(s, 11, 2, h) ||
@@ -102,7 +137,14 @@ std::optional<std::int64_t> parse_iso8601_utc(std::string_view s) {
   if (!(rest.empty() || rest == "Z" || rest == "z" || rest == "+00:00" || rest == "+0000" ||
         rest == "-00:00"))
     return std::nullopt;
-  return (days_from_civil(y, mo, d) * 86400 + h * 3600 + mi * 60 + sec) * kNsPerS + frac_ns;
+  if (y < kMinYear || y > kMaxYear) {
+    if (out_of_range) *out_of_range = true;
+    return std::nullopt;
+  }
+  // Second 60 exists only at the end of a day with a leap second.
+  if (sec == 60 && (h != 23 || mi != 59 || utc_day_length_s(y, mo, d) != 86401))
+    return std::nullopt;
+  return utc_ns_from_civil(y, mo, d, (h * 3600 + mi * 60 + sec) * kNsPerS + frac_ns);
 }
 
 std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
@@ -118,6 +160,22 @@ std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
   }
   if (2 * rem_ns >= unit) ++units;
   const std::int64_t per_s = kNsPerS / unit;
+  // The continuous scale back to POSIX seconds (whole seconds apart, so the
+  // rounding above stays exact), the instants of a leap second shown as
+  // second 60 of the minute before the step.
+  const auto& steps = tai_utc_steps();
+  const std::int64_t a = anchor_s();
+  std::int64_t shift_s = steps.front().tai_utc_s - a;
+  bool leap = false;
+  for (std::size_t k = 1; k < steps.size(); ++k) {
+    const std::int64_t step_s = steps[k].day * 86400;  // POSIX second of the step
+    const std::int64_t before = steps[k - 1].tai_utc_s - a, after = steps[k].tai_utc_s - a;
+    if (units < (step_s + before) * per_s) break;
+    leap = after > before && units < (step_s + after) * per_s;
+    shift_s = leap ? before + 1 : after;  // in the leap second: shown as 23:59:60 of the day before
+    if (leap) break;
+  }
+  units -= shift_s * per_s;
   std::int64_t secs = units / per_s, frac = units % per_s;
   if (frac < 0) {
     frac += per_s;
@@ -133,7 +191,7 @@ std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
   char buf[64];
   int n = std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d", y, m, d,
                         static_cast<int>(rem / 3600), static_cast<int>(rem / 60 % 60),
-                        static_cast<int>(rem % 60));
+                        static_cast<int>(rem % 60) + (leap ? 1 : 0));
   if (decimals > 0)
     n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), ".%0*lld", decimals,
                        static_cast<long long>(frac));
@@ -142,13 +200,13 @@ std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
 }
 
 int gps_minus_utc_s(std::int64_t gps_unix_ns) {
+  // The step of day D takes effect at 00:00:00 UTC of D, which is GPS time
+  // that instant + the new offset.
   int offset = 0;
-  for (const auto& step : kLeapSteps) {
-    // The step takes effect at 00:00:00 UTC of its date, which is GPS time
-    // that instant + the new offset.
-    const std::int64_t at_gps_ns =
-        (days_from_civil(step.year, step.month, 1) * 86400 + step.offset_s) * kNsPerS;
-    if (gps_unix_ns >= at_gps_ns) offset = step.offset_s;
+  for (const auto& step : tai_utc_steps()) {
+    const int gps_utc = step.tai_utc_s - 19;
+    if (gps_utc <= 0) continue;
+    if (gps_unix_ns >= (step.day * 86400 + gps_utc) * kNsPerS) offset = gps_utc;
   }
   return offset;
 }
@@ -157,7 +215,32 @@ std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week) {
   const std::int64_t gps_epoch_ns = days_from_civil(1980, 1, 6) * 86400 * kNsPerS;
   const std::int64_t gps_ns = gps_epoch_ns + static_cast<std::int64_t>(week) * 604800 * kNsPerS +
                               std::llround(seconds_of_week * 1e9);
-  return gps_ns - static_cast<std::int64_t>(gps_minus_utc_s(gps_ns)) * kNsPerS;
+  // GPS = TAI − 19 s and the scale is TAI − A: a constant offset.
+  return gps_ns - static_cast<std::int64_t>(anchor_s() - 19) * kNsPerS;
+}
+
+TimeVerdict judge_time_stamp(const std::optional<std::int64_t>& latest, std::int64_t t,
+                             const std::int64_t* next, std::size_t n_next, std::int64_t limit_ns) {
+  auto near = [&](std::int64_t a, std::int64_t b) { return (a > b ? a - b : b - a) <= limit_ns; };
+  if (latest && near(t, *latest)) return TimeVerdict::keep;
+  if (!latest && n_next == 0) return TimeVerdict::keep;  // a log of one stamp
+  std::size_t confirming = 0;
+  for (std::size_t k = 0; k < n_next; ++k) confirming += near(next[k], t);
+  if (2 * confirming <= n_next) return TimeVerdict::outlier;
+  return !latest || t > *latest ? TimeVerdict::keep : TimeVerdict::backwards;
+}
+
+std::int64_t time_screen_limit(std::int64_t min_limit_ns, const std::int64_t* intervals,
+                               std::size_t n) {
+  if (n == 0) return min_limit_ns;
+  std::array<std::int64_t, 15> v{};
+  std::copy(intervals, intervals + n, v.begin());
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2),
+                   v.begin() + static_cast<std::ptrdiff_t>(n));
+  const std::int64_t m = v[n / 2];
+  if (m >= std::numeric_limits<std::int64_t>::max() / 100)
+    return std::numeric_limits<std::int64_t>::max();
+  return std::max(min_limit_ns, 100 * m);
 }
 
 std::string utc_now_iso8601() {

@@ -1,8 +1,10 @@
 // UTC time stamps: ISO 8601, civil dates, GPS → UTC (utc_time.hpp).
+#include <erfa.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "tcal/utc_time.hpp"
 
@@ -49,8 +51,10 @@ TEST(UtcTime, FormatRoundTripsAndCarries) {
   // Nanoseconds are exact: no rounding of a double near 1.8e9 s.
   EXPECT_EQ(*parse_iso8601_utc("2027-01-01T00:00:00.025Z") % kNsPerS, 25'000'000);
   EXPECT_EQ(*parse_iso8601_utc("2027-01-01T00:00:00.1234567896Z") % kNsPerS, 123'456'790);
-  EXPECT_EQ(format_iso8601_utc(*parse_iso8601_utc("1969-12-31T23:59:59.25Z"), 2),
-            "1969-12-31T23:59:59.25Z");
+  EXPECT_EQ(format_iso8601_utc(*parse_iso8601_utc("1970-01-01T00:00:00.25Z"), 2),
+            "1970-01-01T00:00:00.25Z");
+  EXPECT_EQ(format_iso8601_utc(*parse_iso8601_utc("2004-03-29T16:01:15.5Z"), 1),
+            "2004-03-29T16:01:15.5Z");
 }
 
 // GPS − UTC from the IERS table: 13 s in 2004, 17 s in 2016, 18 s since
@@ -58,11 +62,15 @@ TEST(UtcTime, FormatRoundTripsAndCarries) {
 TEST(UtcTime, GpsToUtcLeapSeconds) {
   // GPS week 1264, 144088 s (the NovAtel INSPVA example): 2004-03-29
   // 16:01:28 GPS, 13 leap seconds then.
-  EXPECT_EQ(gps_to_unix_utc_ns(1264, 144088.0), unix_of(year{2004} / 3 / 29, 16 * 3600 + 88 - 13));
+  EXPECT_EQ(gps_to_unix_utc_ns(1264, 144088.0), *parse_iso8601_utc("2004-03-29T16:01:15Z"));
   // Week 1930 starts at 2017-01-01T00:00:00 GPS, 17 s before the 18th leap
   // second took effect in GPS time: 2016-12-31T23:59:43 UTC.
-  EXPECT_EQ(gps_to_unix_utc_ns(1930, 0.0), unix_of(year{2016} / 12 / 31, 86400 - 17));
+  EXPECT_EQ(gps_to_unix_utc_ns(1930, 0.0), *parse_iso8601_utc("2016-12-31T23:59:43Z"));
   EXPECT_EQ(gps_to_unix_utc_ns(1930, 18.0), unix_of(year{2017} / 1 / 1, 0));
+  // The inserted second is GPS 1930/17…18 s: 23:59:60.x, its own instants.
+  EXPECT_EQ(gps_to_unix_utc_ns(1930, 17.25), *parse_iso8601_utc("2016-12-31T23:59:60.25Z"));
+  EXPECT_EQ(format_iso8601_utc(gps_to_unix_utc_ns(1930, 17.25), 3), "2016-12-31T23:59:60.250Z");
+  EXPECT_EQ(format_iso8601_utc(gps_to_unix_utc_ns(1930, 16.25), 3), "2016-12-31T23:59:59.250Z");
   // 2026-12-12T12:00:00 UTC is 18 s behind GPS.
   const std::int64_t t = unix_of(year{2026} / 12 / 12, 43200);
   const double gps_s = ns_to_s(t - unix_of(year{1980} / 1 / 6)) + 18;
@@ -70,6 +78,109 @@ TEST(UtcTime, GpsToUtcLeapSeconds) {
   EXPECT_EQ(gps_to_unix_utc_ns(week, gps_s - week * 604800.0), t);
   EXPECT_EQ(gps_minus_utc_s(unix_of(year{1980} / 1 / 6)), 0);
   EXPECT_EQ(gps_minus_utc_s(unix_of(year{1998} / 6 / 1)), 12);
+  EXPECT_EQ(gps_minus_utc_s(unix_of(year{2017} / 1 / 1, 18)), 18);
+  EXPECT_EQ(gps_minus_utc_s(unix_of(year{2017} / 1 / 1, 17.9)), 17);
+}
+
+// TAI of a UTC label by ERFA (eraDtf2d, eraUtctai: the leap second is
+// its own instants there), seconds relative to `ref`'s.
+double erfa_tai_s(int y, int mo, int d, int h, int mi, double sec, const double ref[2]) {
+  double u1, u2, a1, a2;
+  EXPECT_EQ(eraDtf2d("UTC", y, mo, d, h, mi, sec, &u1, &u2), 0);
+  EXPECT_EQ(eraUtctai(u1, u2, &a1, &a2), 0);
+  return ((a1 - ref[0]) + (a2 - ref[1])) * 86400.0;
+}
+
+// Around the leap seconds of 2016-12-31 and 2012-06-30, the differences
+// between parsed labels are ERFA's TAI differences (SI seconds elapsed):
+// 23:59:60.x is neither folded onto the next second nor smeared; and the
+// scale equals POSIX time from 2017-01-01 on.
+TEST(UtcTime, LeapSecondHasItsOwnInstants) {
+  struct Day {
+    int y, mo, d;
+  };
+  for (const Day day : {Day{2016, 12, 31}, Day{2012, 6, 30}}) {
+    double ref[2], a1, a2;
+    eraDtf2d("UTC", day.y, day.mo, day.d, 23, 59, 58.0, &ref[0], &ref[1]);
+    eraUtctai(ref[0], ref[1], &a1, &a2);
+    ref[0] = a1, ref[1] = a2;
+    char base[32];
+    std::snprintf(base, sizeof base, "%04d-%02d-%02dT23:59:", day.y, day.mo, day.d);
+    const std::int64_t t0 = *parse_iso8601_utc(std::string(base) + "58Z");
+    EXPECT_EQ(utc_day_length_s(day.y, day.mo, day.d), 86401);
+    for (double sec = 58.0; sec < 61.0; sec += 0.125) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%s%06.3fZ", base, sec);
+      const auto t = parse_iso8601_utc(text);
+      ASSERT_TRUE(t) << text;
+      EXPECT_NEAR(ns_to_s(*t - t0), erfa_tai_s(day.y, day.mo, day.d, 23, 59, sec, ref), 1e-6)
+          << text;
+      EXPECT_EQ(format_iso8601_utc(*t, 3) + "", std::string(text).substr(0, 23) + "Z") << text;
+    }
+    // The next day's first seconds continue from 23:59:60.
+    const std::int64_t next =
+        *parse_iso8601_utc(day.mo == 12 ? "2017-01-01T00:00:00.5Z" : "2012-07-01T00:00:00.5Z");
+    EXPECT_EQ(next - t0, 3'500'000'000LL);  // 58 → 59 → 60 → 00:00:00 → .5
+  }
+  // No second 60 elsewhere.
+  EXPECT_EQ(utc_day_length_s(2017, 12, 31), 86400);
+  for (const char* s : {"2017-12-31T23:59:60Z", "2016-12-31T23:58:60Z", "2016-12-30T23:59:60Z"})
+    EXPECT_FALSE(parse_iso8601_utc(s)) << s;
+  // POSIX from the latest leap second on; 1 s less in 2016 (TAI − UTC 36 s).
+  EXPECT_EQ(*parse_iso8601_utc("2017-01-01T00:00:00Z"), unix_of(year{2017} / 1 / 1));
+  EXPECT_EQ(*parse_iso8601_utc("2016-06-01T00:00:00Z"), unix_of(year{2016} / 6 / 1) - kNsPerS);
+  EXPECT_EQ(*utc_ns_from_civil(2016, 12, 31, 86400'500'000'000LL),
+            *parse_iso8601_utc("2016-12-31T23:59:60.5Z"));
+  EXPECT_FALSE(utc_ns_from_civil(2017, 12, 31, 86400'500'000'000LL));
+}
+
+// Years whose nanoseconds would overflow int64 (2262 on) are refused, not
+// wrapped (2300 used to come out as 1715).
+TEST(UtcTime, DatesOutsideTheRangeAreRefused) {
+  bool out = false;
+  EXPECT_FALSE(parse_iso8601_utc("2300-01-01T00:00:00Z", &out));
+  EXPECT_TRUE(out);
+  EXPECT_FALSE(parse_iso8601_utc("1969-12-31T23:59:59Z", &out));
+  EXPECT_TRUE(out);
+  EXPECT_FALSE(parse_iso8601_utc("2300-13-01T00:00:00Z", &out));
+  EXPECT_FALSE(out);  // not a date at all
+  const auto last = parse_iso8601_utc("2261-12-31T23:59:59.999999999Z", &out);
+  ASSERT_TRUE(last);
+  EXPECT_FALSE(out);
+  EXPECT_EQ(format_iso8601_utc(*last, 9), "2261-12-31T23:59:59.999999999Z");
+  EXPECT_FALSE(utc_ns_from_civil(2262, 1, 1, 0));
+}
+
+// The time screen's rule (docs/logs.md "Time order") on its own.
+TEST(UtcTime, JudgeTimeStamp) {
+  const std::int64_t L = kNsPerS;
+  const std::int64_t after[] = {10, 20, 30, 40, 50};
+  const std::optional<std::int64_t> at0 = 0;
+  // Near the latest: kept whatever follows.
+  EXPECT_EQ(judge_time_stamp(at0, L, after, 5, L), TimeVerdict::keep);
+  EXPECT_EQ(judge_time_stamp(at0, -L, after, 5, L), TimeVerdict::keep);
+  // 1 h ahead, the next ones near the old time: one bad stamp.
+  EXPECT_EQ(judge_time_stamp(at0, 3600 * L, after, 5, L), TimeVerdict::outlier);
+  EXPECT_EQ(judge_time_stamp(at0, -3600 * L, after, 5, L), TimeVerdict::outlier);
+  // A gap: the next ones continue from the new time.
+  const std::int64_t resumed[] = {3600 * L + 10, 3600 * L + 20, 30, 3600 * L + 40};
+  EXPECT_EQ(judge_time_stamp(at0, 3600 * L, resumed, 4, L), TimeVerdict::keep);
+  // Half the next ones is not a majority.
+  EXPECT_EQ(judge_time_stamp(at0, 3600 * L, resumed, 2, L), TimeVerdict::keep);
+  const std::int64_t half[] = {3600 * L + 10, 20};
+  EXPECT_EQ(judge_time_stamp(at0, 3600 * L, half, 2, L), TimeVerdict::outlier);
+  // Backwards, confirmed: the log runs back in time.
+  const std::int64_t back[] = {-2 * L - 10, -2 * L - 20, -2 * L - 30};
+  EXPECT_EQ(judge_time_stamp(at0, -2 * L, back, 3, L), TimeVerdict::backwards);
+  // At the start: judged by the ones after it alone; the last stamp needs one.
+  EXPECT_EQ(judge_time_stamp(std::nullopt, 3600 * L, after, 5, L), TimeVerdict::outlier);
+  EXPECT_EQ(judge_time_stamp(std::nullopt, 0, after, 5, L), TimeVerdict::keep);
+  EXPECT_EQ(judge_time_stamp(at0, 3600 * L, after, 0, L), TimeVerdict::outlier);
+  // The tolerance grows with the log's interval: 100 × the median.
+  const std::int64_t iv[] = {L, L, 3 * L, L / 100};
+  EXPECT_EQ(time_screen_limit(L, iv, 4), 100 * L);
+  const std::int64_t fast[] = {L / 100, L / 100, L / 50};
+  EXPECT_EQ(time_screen_limit(L, fast, 3), L);
 }
 
 }  // namespace

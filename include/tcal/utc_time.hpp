@@ -4,15 +4,37 @@
 /// GPS week/seconds → UTC with the leap-second table.
 ///
 /// Conventions: a time is an integer count (`std::int64_t`, suffix `_ns`)
-/// of nanoseconds since 1970-01-01T00:00:00 UTC, leap seconds not counted
-/// (POSIX time), so one UTC day is always 86400 s. Integers, because a
-/// double of seconds since 1970 resolves only 2.4e-7 s today, which would
-/// show as 2e-6° in an attitude interpolated at 10°/s; int64 ns reach the
-/// year 2262.
+/// of nanoseconds on one continuous scale that counts every SI second,
+/// leap seconds included: t = TAI − A, A = TAI − UTC after the latest leap
+/// second ERFA's eraDat knows (37 s since 2017-01-01), expressed as "ns
+/// since 1970-01-01T00:00:00". So:
+///  * from the latest leap second on (all of 2017-01-01 … today), t is
+///    exactly POSIX time (UTC ns since 1970, 86400 s a day): the ordinary
+///    days_from_civil(…) × 86400 s + second of day arithmetic holds;
+///  * a leap second has its own instants: 2016-12-31T23:59:60.5 is
+///    0.5 s after 23:59:60.0 and 0.5 s before 2017-01-01T00:00:00, so rows
+///    and INS samples in and after it keep their order and their spacing,
+///    and interpolation across it is right (no fold, no smear);
+///  * before the latest leap second, t = POSIX − (A − (TAI − UTC then)) s,
+///    e.g. 2016 times are 1 s below their POSIX value. Compose a time from a
+///    date and a second of day with utc_ns_from_civil() (never with
+///    days × 86400 by hand), and convert GPS time with gps_to_unix_utc_ns():
+///    on this scale GPS → t is a constant offset, GPS − (A − 19 s).
+/// These integers stay inside a run (files carry ISO 8601 text), so a new
+/// leap second in a future ERFA moves A without changing any file.
+/// Integers, because a double of seconds since 1970 resolves only 2.4e-7 s
+/// today, which would show as 2e-6° in an attitude interpolated at 10°/s.
+/// Range: int64 ns reach ±292 years around 1970; dates outside the years
+/// kMinYear..kMaxYear are refused (no overflow).
+#include <algorithm>
+#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 
 namespace tcal {
 
@@ -20,16 +42,32 @@ namespace tcal {
 /// (H. Hinnant's days_from_civil algorithm; exact for all int dates).
 std::int64_t days_from_civil(int year, int month, int day);
 
+inline constexpr int kMinYear = 1970, kMaxYear = 2261;
+
+/// The time (see the conventions above) of `ns_of_day` nanoseconds after
+/// 00:00:00 UTC of year-month-day. `ns_of_day` may reach 86401 s on a day
+/// that ends with a leap second (23:59:60.x is 86400 s + x); nullopt when
+/// the date is not one or lies outside kMinYear..kMaxYear, or `ns_of_day`
+/// is negative or beyond the day's length.
+std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day, std::int64_t ns_of_day);
+
+/// Seconds in the UTC day year-month-day: 86401 when it ends with a leap
+/// second (ERFA's eraDat), else 86400.
+int utc_day_length_s(int year, int month, int day);
+
 /// Parses ISO 8601 date-time `YYYY-MM-DDThh:mm:ss[.fff…][Z|+00:00]` (a space
 /// may replace `T`; no suffix means UTC). Only UTC offsets of zero are
-/// accepted: the logs are UTC by contract. Seconds up to 60.999… (a leap
-/// second is folded onto the next second's start). Returns nullopt when the
-/// text is not such a time.
+/// accepted: the logs are UTC by contract. Seconds `60` only in the last
+/// minute of a day that ends with a leap second (its own instants, see
+/// above). Returns nullopt when the text is not such a time; then
+/// `*out_of_range`, when given, tells whether it was a well-formed time of
+/// a year outside kMinYear..kMaxYear.
 /// Fractions beyond 9 digits are rounded to the nanosecond.
-std::optional<std::int64_t> parse_iso8601_utc(std::string_view text);
+std::optional<std::int64_t> parse_iso8601_utc(std::string_view text, bool* out_of_range = nullptr);
 
 /// Formats as `YYYY-MM-DDThh:mm:ss.ffffffZ` with `decimals` digits (0..9)
-/// after the point, rounded to that digit.
+/// after the point, rounded to that digit; the instants of a leap second
+/// as `23:59:60.…` (the inverse of parse_iso8601_utc()).
 std::string format_iso8601_utc(std::int64_t unix_ns, int decimals = 6);
 
 /// The present UTC to the whole second, `YYYY-MM-DDThh:mm:ssZ` (the time
@@ -43,14 +81,89 @@ inline constexpr double ns_to_s(std::int64_t ns) {
 }
 
 /// GPS − UTC in whole seconds at a GPS time (nanoseconds since 1970-01-01
-/// on the GPS scale, i.e. UTC + offset): 0 at the GPS epoch 1980-01-06, +1 per leap
-/// second of the IERS table, 18 s since 2017-01-01 (the last leap second up
-/// to the time of writing; IERS Bulletin C 70, July 2025, announced none).
+/// on the GPS scale, i.e. POSIX UTC + offset): 0 at the GPS epoch
+/// 1980-01-06, +1 per leap second (TAI − UTC − 19 s of ERFA's eraDat), 18 s
+/// since 2017-01-01.
 int gps_minus_utc_s(std::int64_t gps_unix_ns);
 
-/// GPS week (full, not modulo 1024) and seconds of the week → UTC
-/// nanoseconds since 1970 (seconds of week rounded to the nanosecond) (IS-GPS-200 §20.3.3.5.2.4:
-/// UTC = GPS time − ΔtLS). GPS time 0 is 1980-01-06T00:00:00 UTC.
+/// GPS week (full, not modulo 1024) and seconds of the week → the time of
+/// the conventions above (seconds of week rounded to the nanosecond): GPS
+/// time is continuous, so this is GPS − (A − 19 s), right during and after
+/// a leap second (IS-GPS-200 §20.3.3.5.2.4: UTC = GPS time − ΔtLS, with the
+/// inserted second its own instants). GPS time 0 is 1980-01-06T00:00:00 UTC.
 std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week);
+
+/// What TimeStampScreen decides of one time stamp.
+enum class TimeVerdict {
+  keep,       ///< near the stream's time, or a jump the next stamps confirm (a gap)
+  outlier,    ///< far from the stream's time and not confirmed: one bad stamp
+  backwards,  ///< far behind the stream's latest time and confirmed: the stream goes back
+};
+
+/// The rule of docs/logs.md "Time order", on the time stamps of a log in
+/// file order: a stamp is judged against its neighbours, not against the
+/// first one. With `latest` the latest stamp kept so far (none at the
+/// start), `next` the following `n_next` stamps (fewer at the end of the
+/// log) and `limit_ns` the tolerance: keep when |t − latest| ≤ limit;
+/// otherwise the stamps after it must confirm t (more than half of them
+/// within the limit of t), else it is an outlier; a confirmed t ahead of
+/// `latest` is a gap (keep), a confirmed t behind it means the log runs
+/// backwards (not in time order).
+TimeVerdict judge_time_stamp(const std::optional<std::int64_t>& latest, std::int64_t t,
+                             const std::int64_t* next, std::size_t n_next, std::int64_t limit_ns);
+
+/// judge_time_stamp() over a stream, in constant memory: items wait in a
+/// look-ahead of kLookahead stamps; the tolerance is max(`min_limit_ns`,
+/// 100 × the median of the last 15 positive intervals kept), so it scales
+/// with the log's own rate.
+template <class T>
+class TimeStampScreen {
+ public:
+  static constexpr std::size_t kLookahead = 8;
+  explicit TimeStampScreen(std::int64_t min_limit_ns) : min_limit_ns_(min_limit_ns) {}
+  /// Whether the oldest waiting item can be judged (a full look-ahead).
+  bool ready() const { return pending_.size() > kLookahead; }
+  bool empty() const { return pending_.empty(); }
+  void push(std::int64_t t, T item) { pending_.emplace_back(t, std::move(item)); }
+  /// Judges and removes the oldest waiting item into `t`, `item` (at the
+  /// end of the stream, call it until empty(): the look-ahead is shorter).
+  TimeVerdict pop(std::int64_t& t, T& item) {
+    std::array<std::int64_t, kLookahead> next{};
+    std::size_t n = 0;
+    for (std::size_t k = 1; k < pending_.size() && n < kLookahead; ++k)
+      next[n++] = pending_[k].first;
+    t = pending_.front().first;
+    item = std::move(pending_.front().second);
+    pending_.pop_front();
+    const TimeVerdict v = judge_time_stamp(latest_, t, next.data(), n, limit_ns());
+    if (v == TimeVerdict::keep) {
+      if (latest_ && t > *latest_) {
+        intervals_[n_intervals_++ % intervals_.size()] = t - *latest_;
+      }
+      if (!latest_ || t > *latest_) latest_ = t;
+    }
+    return v;
+  }
+  /// The latest time kept.
+  const std::optional<std::int64_t>& latest() const { return latest_; }
+  std::int64_t limit_ns() const;
+
+ private:
+  std::int64_t min_limit_ns_;
+  std::deque<std::pair<std::int64_t, T>> pending_;
+  std::optional<std::int64_t> latest_;
+  std::array<std::int64_t, 15> intervals_{};
+  std::size_t n_intervals_ = 0;
+};
+
+/// max(min_limit_ns, 100 × median of `intervals[0..n)`) (TimeStampScreen).
+std::int64_t time_screen_limit(std::int64_t min_limit_ns, const std::int64_t* intervals,
+                               std::size_t n);
+
+template <class T>
+std::int64_t TimeStampScreen<T>::limit_ns() const {
+  return time_screen_limit(min_limit_ns_, intervals_.data(),
+                           std::min(n_intervals_, intervals_.size()));
+}
 
 }  // namespace tcal
