@@ -51,18 +51,25 @@ bool is_novatel_line(const std::string& l) {
   return i > 2 && i < l.size() && l[i] == ',';
 }
 
+// By the plurality of the first lines, not by one line: a stray NovAtel
+// line must not make an NMEA log NovAtel (or the reverse); ties go to
+// NovAtel, then NMEA.
 InsLogFormat detect(std::istream& in) {
   std::string line;
-  int seen = 0;
-  bool nmea = false;
+  int seen = 0, novatel = 0, nmea = 0;
   while (seen < 200 && std::getline(in, line)) {
     strip(line);
     if (line.empty()) continue;
     ++seen;
-    if (is_novatel_line(line)) return InsLogFormat::novatel;
-    if (line[0] == '$') nmea = true;
+    if (is_novatel_line(line))
+      ++novatel;
+    else if (line[0] == '$')
+      ++nmea;
   }
-  return nmea ? InsLogFormat::nmea : InsLogFormat::csv;
+  const int other = seen - novatel - nmea;
+  if (novatel > 0 && novatel >= nmea && novatel >= other) return InsLogFormat::novatel;
+  if (nmea > 0 && nmea >= other) return InsLogFormat::nmea;
+  return InsLogFormat::csv;
 }
 
 template <class S>
@@ -195,7 +202,7 @@ bool InsLogReader::next(InsSample& out) {
   return true;
 }
 
-bool InsLogReader::next_here(InsSample& out) {
+bool InsLogReader::next_parsed(Pending& out) {
   while (ready_.empty()) {
     if (done_) return false;
     if (!read_more()) {
@@ -206,22 +213,59 @@ bool InsLogReader::next_here(InsSample& out) {
                          "unknown (SPEC 5.1)");
     }
   }
-  out = ready_.front();
+  out.sample = ready_.front();
   ready_.pop_front();
+  // NovAtel and CSV: one sample per line, of the line just read; NMEA
+  // samples wait for their date, so their line is not known here.
+  out.line = summary_.format == InsLogFormat::nmea ? 0 : physical_line_;
   return true;
+}
+
+bool InsLogReader::next_here(InsSample& out) {
+  // The time screen of docs/logs.md "Time order", over all samples in file
+  // order (attitude and position of NMEA interleave in time).
+  Pending p;
+  while (true) {
+    while (!screen_.ready() && next_parsed(p)) screen_.push(p.sample.t_utc_ns, std::move(p));
+    if (screen_.empty()) return false;
+    std::int64_t t = 0;
+    const std::optional<std::int64_t> latest = screen_.latest();
+    switch (screen_.pop(t, p)) {
+      case TimeVerdict::keep:
+        out = p.sample;
+        return true;
+      case TimeVerdict::outlier:
+        ++summary_.corrupt["time stamp far from its neighbours"];
+        continue;
+      case TimeVerdict::backwards:
+        throw InputError(
+            summary_.source, p.line, 0,
+            "the INS log is not in time order: " + format_iso8601_utc(t, 3) + " is " +
+                std::to_string(ns_to_s(*latest - t)) + " s before the latest time so far (" +
+                format_iso8601_utc(*latest, 3) +
+                ") and the samples after it continue from there (a reversed or spliced log?); "
+                "sort it by time");
+    }
+  }
 }
 
 bool InsLogReader::read_more() {
   if (csv_) return read_csv_row();
   std::string& line = line_;
   while (std::getline(in_, line)) {
+    ++physical_line_;
     strip(line);
     if (line.empty()) continue;
     ++summary_.lines;
-    if (summary_.format == InsLogFormat::nmea)
-      nmea_line(line);
-    else
+    if (summary_.format == InsLogFormat::nmea) {
+      // A NovAtel line in an NMEA log is foreign, not a corrupt sentence.
+      if (is_novatel_line(line))
+        ++summary_.ignored["NovAtel line in an NMEA log"];
+      else
+        nmea_line(line);
+    } else {
       novatel_line(line);
+    }
     return true;
   }
   return false;
@@ -260,6 +304,9 @@ void InsLogReader::nmea_line(const std::string& line) {
 }
 
 void InsLogReader::novatel_line(const std::string& line) {
+  // An NMEA sentence in a NovAtel log (receivers interleave them) is
+  // foreign, not a corrupt NovAtel line.
+  if (line[0] == '$') return void(++summary_.ignored["NMEA sentence in a NovAtel log"]);
   const novatel::ParseResult r = novatel::parse_line(line);
   if (r.status == novatel::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == novatel::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
@@ -281,8 +328,13 @@ bool InsLogReader::read_csv_row() {
     return true;
   }
   ++summary_.lines;
-  const auto t = parse_iso8601_utc(row.fields[*time_]);
-  if (!t) return ++summary_.corrupt["CSV: bad time_utc"], true;
+  physical_line_ = row.line;
+  bool out_of_range = false;
+  const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
+  if (!t)
+    return ++summary_.corrupt[out_of_range ? "CSV: time_utc outside the years 1970..2261"
+                                           : "CSV: bad time_utc"],
+           true;
   try {
     const Attitude a{r.number(row, *h_), r.number(row, *p_), r.number(row, *ro_)};
     if (std::abs(a.pitch_deg) > 90 || std::abs(a.roll_deg) > 180)
@@ -455,7 +507,18 @@ void InsStreamInterpolator::fill_to(std::int64_t t) {
       break;
     }
     take(s, /*keep=*/true);
+    // Trim while filling too: a query far ahead of the window must not
+    // make it hold the whole log up to there (constant memory).
+    trim();
   }
+}
+
+void InsStreamInterpolator::trim() {
+  // Samples older than the retention serve no query that can_query()
+  // allows (one is kept before the boundary, for the brackets).
+  const std::int64_t keep = last_query_ - retention_ns_;
+  while (att_.size() > 2 && att_[1].t_utc_ns < keep) att_.pop_front();
+  while (pos_.size() > 2 && pos_[1].t_utc_ns < keep) pos_.pop_front();
 }
 
 void InsStreamInterpolator::take(const InsSample& s, bool keep) {
@@ -487,21 +550,26 @@ InsQuery InsStreamInterpolator::at(std::int64_t t) {
   fill_to(t);
   const InsQuery q = query(att_, pos_, reader_.has_positions(),
                            {max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_}, t);
-  // Samples older than the retention serve no query that can_query()
-  // allows (one is kept before the boundary, for the brackets).
-  const std::int64_t keep = last_query_ - retention_ns_;
-  while (att_.size() > 2 && att_[1].t_utc_ns < keep) att_.pop_front();
-  while (pos_.size() > 2 && pos_[1].t_utc_ns < keep) pos_.pop_front();
+  trim();
   return q;
 }
 
 const InsLog& InsStreamInterpolator::finish() {
   // The rest of the log, counted as fill_to() would have kept it.
   InsSample s;
-  while (!eof_ && reader_.next(s)) take(s, /*keep=*/false);
+  auto merge = [&] {
+    summary_ = reader_.summary();
+    for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
+  };
+  try {
+    while (!eof_ && reader_.next(s)) take(s, /*keep=*/false);
+  } catch (...) {
+    eof_ = true;
+    merge();  // the counts up to the error, for the summary printed with it
+    throw;
+  }
   eof_ = true;
-  summary_ = reader_.summary();
-  for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
+  merge();
   if (n_att_ == 0) throw no_attitude(summary_);
   return summary_;
 }

@@ -126,6 +126,164 @@ TEST(InsLog, ReadsNovatel) {
   EXPECT_DOUBLE_EQ(log.position[0].position.h_m, 220.0);
 }
 
+// A 100 Hz $PASHR log from 2027-01-01T00:00:00 (one ZDA first), heading
+// 10°/s × t; sample `bad` (when ≥ 0) stamped `shift_s` off.
+std::string pashr_log(int n, int bad = -1, double shift_s = 0) {
+  std::string text = nmea("GPZDA,000000.00,01,01,2027,00,00");
+  for (int k = 0; k < n; ++k) {
+    char body[160];
+    std::snprintf(body, sizeof body, "PASHR,%s,%.2f,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1",
+                  hhmmss(0.01 * k + (k == bad ? shift_s : 0.0)).c_str(), std::fmod(0.1 * k, 360.0));
+    text += nmea(body);
+  }
+  return text;
+}
+
+// A 100 Hz INSPVAA log, week 2200, heading 10°/s × (sow − sow0); sample
+// `bad` in week 2201.
+std::string inspva_log(int n, double sow0, int bad = -1) {
+  std::string text;
+  for (int k = 0; k < n; ++k)
+    text += novatel_line(k == bad ? 2201 : 2200, sow0 + 0.01 * k, 0.5, -0.25,
+                         std::fmod(0.1 * k, 360.0));
+  return text;
+}
+
+// Issue 25: one line stamped far from its neighbours (a valid $PASHR 1 h
+// ahead, an INSPVAA of the next GPS week) is rejected and counted; every
+// other sample is used. (It used to be taken, and the 1300 samples after it
+// skipped as out of order, or sorted to the end of the log.)
+TEST(InsLog, OneLineFarFromItsNeighboursCostsOnlyItself) {
+  const std::int64_t t0 = midnight(2027, 1, 1);
+  for (const bool novatel : {false, true}) {
+    const std::string text = novatel ? inspva_log(2001, 1000.0, 700) : pashr_log(2001, 700, 3600.0);
+    const std::int64_t start = novatel ? gps_to_unix_utc_ns(2200, 1000.0) : t0;
+    std::istringstream in(text);
+    InsLogReader reader(in, "a");
+    InsStreamInterpolator interp(reader);
+    std::size_t ok = 0;
+    for (int j = 0; j < 1000; ++j) {
+      const double t = 0.005 + 0.02 * j;
+      const InsQuery q = interp.at(start + ns(t));
+      if (q.status != InsLookup::ok) continue;
+      ++ok;
+      EXPECT_NEAR(azimuth_difference_deg(q.state.attitude.heading_deg, 10.0 * t), 0.0, 6e-3) << t;
+    }
+    EXPECT_EQ(ok, 1000u) << novatel;
+    const InsLog& s = interp.finish();
+    EXPECT_EQ(interp.attitude_samples(), 2000u);
+    EXPECT_EQ(interp.last_attitude_ns(), start + ns(20.0));
+    EXPECT_EQ(s.corrupt.at("time stamp far from its neighbours"), 1u);
+    EXPECT_EQ(s.corrupt_total(), 1u);
+    EXPECT_EQ(s.ignored.count("attitude: repeated or out-of-order time stamp"), 0u);
+    // The whole-log reader: the same rule, not a sort that keeps it.
+    std::istringstream whole(text);
+    const InsLog log = read_ins_log(whole, "a");
+    EXPECT_EQ(log.attitude.size(), 2000u);
+    EXPECT_EQ(log.attitude.back().t_utc_ns, start + ns(20.0));
+  }
+  // The first line or the last one far off: the same.
+  for (const int bad : {0, 2000}) {
+    std::istringstream in(pashr_log(2001, bad, 3600.0));
+    const InsLog log = read_ins_log(in, "a");
+    EXPECT_EQ(log.attitude.size(), 2000u) << bad;
+    EXPECT_EQ(log.corrupt.at("time stamp far from its neighbours"), 1u);
+  }
+}
+
+// A genuine gap is not an outlier: the samples after it continue from it.
+TEST(InsLog, GapIsNotAnOutlier) {
+  std::string text;
+  for (int k = 0; k < 300; ++k)
+    text += novatel_line(2200, 1000.0 + 0.01 * k + (k >= 150 ? 60.0 : 0.0), 0, 0, 1);
+  std::istringstream in(text);
+  const InsLog log = read_ins_log(in, "a");
+  EXPECT_EQ(log.attitude.size(), 300u);
+  EXPECT_EQ(log.corrupt_total(), 0u);
+}
+
+// A log that runs backwards is refused with its line and time, instead of
+// every turntable row "outside the INS log".
+TEST(InsLog, ReversedLogIsRefused) {
+  std::string text;
+  for (int k = 399; k >= 0; --k) text += novatel_line(2200, 1000.0 + 0.013 * k, 0, 0, 1);
+  std::istringstream in(text);
+  try {
+    (void)read_ins_log(in, "rev.log");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not in time order"), std::string::npos) << e.what();
+    // The first sample more than 1 s behind the first one: line 78 (1.001 s).
+    EXPECT_EQ(e.line(), 78u) << e.what();
+  }
+}
+
+// The format goes by the plurality of the first lines, and lines of the
+// other format are foreign (not used), not corrupt.
+TEST(InsLog, FormatByPluralityAndForeignLines) {
+  std::string nm = pashr_log(50);
+  nm.insert(nm.find("$PASHR"), novatel_line(2200, 1000.0, 0, 0, 1));
+  std::istringstream a(nm);
+  const InsLog la = read_ins_log(a, "a");
+  EXPECT_EQ(la.format, InsLogFormat::nmea);
+  EXPECT_EQ(la.attitude.size(), 50u);
+  EXPECT_EQ(la.ignored.at("NovAtel line in an NMEA log"), 1u);
+  EXPECT_EQ(la.corrupt_total(), 0u);
+  std::string nv = inspva_log(50, 1000.0);
+  nv = nmea("GPZDA,000000.00,01,01,2027,00,00") + nv +
+       nmea("GPGGA,000000.00,4352.8000,N,12521.0000,E,4,12,0.8,200.0,M,-12.5,M,,");
+  std::istringstream b(nv);
+  const InsLog lb = read_ins_log(b, "b");
+  EXPECT_EQ(lb.format, InsLogFormat::novatel);
+  EXPECT_EQ(lb.attitude.size(), 50u);
+  EXPECT_EQ(lb.ignored.at("NMEA sentence in a NovAtel log"), 2u);
+  EXPECT_EQ(lb.corrupt_total(), 0u);
+}
+
+// A first query far into the log does not make the window hold the log up
+// to there (it held all 6000 epochs × 2 samples).
+TEST(InsLog, StreamWindowStaysBoundedForAFarQuery) {
+  std::istringstream in(inspva_log(6000, 1000.0));
+  InsLogReader reader(in, "a");
+  InsStreamInterpolator interp(reader);  // retention 2 s + 1 s position gap
+  const InsQuery q = interp.at(gps_to_unix_utc_ns(2200, 1055.005));
+  EXPECT_EQ(q.status, InsLookup::ok);
+  EXPECT_NEAR(q.state.attitude.heading_deg, 10.0 * 55.005 - 360.0, 1e-6);
+  EXPECT_LT(interp.window_samples(), 2u * 320u);
+}
+
+// Through the leap second of 2016-12-31 at 10°/s of yaw: NovAtel's GPS
+// times and the turntable's UTC labels, 23:59:60.x included, meet on one
+// continuous scale, so every row gets the attitude of its instant (rows in
+// the leap second used to get the attitude of 1 s later, 10° off). The
+// labels come from GPS − UTC = 17 s before and 18 s after the inserted
+// second 23:59:60: second = 43 + seconds of week up to 18 s.
+TEST(InsLog, LeapSecondThroughNovatel) {
+  std::string text;
+  for (int k = 0; k <= 1500; ++k) text += novatel_line(1930, 10.0 + 0.01 * k, 0, 0, 0.1 * k);
+  std::istringstream in(text);
+  InsLogReader reader(in, "a");
+  InsStreamInterpolator interp(reader);
+  int checked = 0, in_leap = 0;
+  for (double sow = 12.005; sow < 24.0; sow += 0.05) {
+    char label[64];
+    if (sow < 18.0)
+      std::snprintf(label, sizeof label, "2016-12-31T23:59:%06.3fZ", 43.0 + sow);
+    else
+      std::snprintf(label, sizeof label, "2017-01-01T00:00:%06.3fZ", sow - 18.0);
+    in_leap += sow >= 17.0 && sow < 18.0;
+    const auto t = parse_iso8601_utc(label);
+    ASSERT_TRUE(t) << label;
+    const InsQuery q = interp.at(*t);
+    ASSERT_EQ(q.status, InsLookup::ok) << label;
+    EXPECT_NEAR(q.state.attitude.heading_deg, 10.0 * (sow - 10.0), 1e-6) << label;
+    EXPECT_NEAR(q.state.rate_deg_s[0], 10.0, 1e-6) << label;
+    ++checked;
+  }
+  EXPECT_EQ(in_leap, 20);
+  EXPECT_EQ(checked, 240);
+}
+
 TEST(InsLog, ReadsCsvAndCountsBadRows) {
   std::istringstream in(
       "time_utc,ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,"

@@ -29,6 +29,7 @@
 #include "tcal/geodesy.hpp"
 #include "tcal/nmea.hpp"
 #include "tcal/rotation.hpp"
+#include "tcal/utc_time.hpp"
 
 namespace tcal {
 
@@ -61,15 +62,17 @@ struct InsLog {
   std::size_t corrupt_total() const;
 };
 
-/// Reads an INS log, detecting its format from the content: NovAtel when a
-/// line starts with `#` or `%` followed by an upper-case log name and `,`,
-/// else NMEA when lines start with `$`, else the CSV form (`time_utc`,
+/// Reads an INS log, detecting its format from the content, by the
+/// plurality of its first 200 non-blank lines: NovAtel (lines starting with
+/// `#` or `%`, an upper-case log name and `,`), NMEA (lines starting with
+/// `$`), else the CSV form (`time_utc`,
 /// `ins_heading_deg`, `ins_pitch_deg`, `ins_roll_deg`, optionally
 /// `vehicle_lat_deg`, `vehicle_lon_deg`, `vehicle_h_m`). Corrupt lines are
-/// skipped and counted. Throws tcal::InputError naming the source when no
-/// line gives an attitude, when an NMEA log has no `$GPZDA` (no date), or
-/// when the CSV header lacks a column. `in` must be seekable (the first
-/// lines are read twice).
+/// skipped and counted, and so are the lines of the other text format
+/// (`ignored`), and stamps far from their neighbours (InsLogReader::next);
+/// the rest is sorted (repeated times counted and dropped). Throws tcal::InputError naming the
+/// source when no line gives an attitude, when an NMEA log has no `$GPZDA` (no date), or when the
+/// CSV header lacks a column. `in` must be seekable (the first lines are read twice).
 InsLog read_ins_log(std::istream& in, const std::string& source);
 InsLog read_ins_log(const std::string& path);
 
@@ -98,8 +101,13 @@ class InsLogReader {
   ~InsLogReader();
   InsLogReader(const InsLogReader&) = delete;
   InsLogReader& operator=(const InsLogReader&) = delete;
-  /// The next sample in file order; false at the end. Throws at the end of
-  /// an NMEA log without `$GPZDA` (and what the background thread threw).
+  /// The next sample in file order; false at the end. A sample whose time
+  /// stamp is far from its neighbours' (judge_time_stamp(), tolerance
+  /// max(1 s, 100 × the median interval)) is left out and counted (corrupt:
+  /// "time stamp far from its neighbours"). Throws tcal::InputError at the
+  /// end of an NMEA log without `$GPZDA`, and when the log runs backwards
+  /// (confirmed by the samples after: not in time order), naming the time
+  /// (and the line, NovAtel and CSV); and what the background thread threw.
   bool next(InsSample& s);
   /// Source, format and the counts so far (its vectors stay empty; with
   /// `background`, complete once next() returned false).
@@ -109,7 +117,12 @@ class InsLogReader {
   bool has_positions() const { return has_positions_; }
 
  private:
+  struct Pending {
+    InsSample sample;
+    std::size_t line = 0;  ///< its line, 0 when not known (NMEA)
+  };
   bool read_more();
+  bool next_parsed(Pending& p);
   bool next_here(InsSample& s);
   void produce();
   void nmea_line(const std::string& line);
@@ -121,6 +134,10 @@ class InsLogReader {
   bool has_positions_ = false, done_ = false;
   std::string line_;
   std::deque<InsSample> ready_, waiting_;
+  std::size_t physical_line_ = 0;
+  /// Samples whose time is far from their neighbours' (docs/logs.md "Time
+  /// order"): tolerance max(1 s, 100 intervals).
+  TimeStampScreen<Pending> screen_{kNsPerS};
   nmea::UtcDater dater_;
   std::vector<std::int64_t> dated_;
   std::optional<CsvReader> csv_;
@@ -195,16 +212,22 @@ class InsStreamInterpolator {
   bool can_query(std::int64_t t_utc_ns) const;
   /// Reads the rest of the log (so that its counts are complete) and
   /// returns the summary, with the number of attitude and position samples
-  /// in `attitude_samples`, `position_samples`.
+  /// in `attitude_samples`, `position_samples`. When reading throws, the
+  /// counts up to there are in summary() (for a summary beside the error).
   const InsLog& finish();
+  const InsLog& summary() const { return summary_; }
   std::size_t attitude_samples() const { return n_att_; }
   std::size_t position_samples() const { return n_pos_; }
   /// Times of the first and the last attitude sample (after finish()).
   std::int64_t first_attitude_ns() const { return first_att_; }
   std::int64_t last_attitude_ns() const { return last_att_; }
+  /// Samples held in the window now (attitude and position): bounded by
+  /// the retention whatever the queries, the measure of constant memory.
+  std::size_t window_samples() const { return att_.size() + pos_.size(); }
 
  private:
   void fill_to(std::int64_t t);
+  void trim();
   /// Counts `s`, skipping a sample not later than the last one of its kind,
   /// and with `keep` adds it to the window.
   void take(const InsSample& s, bool keep);
