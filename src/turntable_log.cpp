@@ -91,6 +91,43 @@ void TurntableLogReader::count(const std::string& kind, const std::string& where
 }
 
 bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
+  // The time screen of docs/logs.md "Time order" over the good rows.
+  Pending p;
+  while (true) {
+    while (!screen_.ready() && next_parsed(p.row, p.sample))
+      screen_.push(p.sample.t_utc_ns, std::move(p));
+    if (screen_.empty()) return false;
+    std::int64_t t = 0;
+    const TimeVerdict v = screen_.pop(t, p);
+    const std::string where =
+        std::to_string(p.row.line) + ":" + std::to_string(p.row.columns[*time_]);
+    if (v == TimeVerdict::outlier) {
+      count("time stamp far from its neighbours", where);
+      continue;
+    }
+    if (v == TimeVerdict::backwards)
+      throw InputError(
+          csv_.source(), p.row.line, p.row.columns[*time_],
+          "the turntable log is not in time order: time_utc " + format_iso8601_utc(t, 3) + " is " +
+              std::to_string(ns_to_s(latest_ - t)) + " s before line " +
+              std::to_string(latest_line_) + "'s " + format_iso8601_utc(latest_, 3) +
+              " and the rows after it continue from there (rows go back in time from line " +
+              std::to_string(first_back_line_ ? first_back_line_ : p.row.line) +
+              " on); sort it by time_utc (rows up to " +
+              std::to_string(static_cast<int>(kOrderToleranceS)) + " s out of order are taken)");
+    if (latest_line_ != 0 && t < prev_ && first_back_line_ == 0) first_back_line_ = p.row.line;
+    if (latest_line_ == 0 || t > latest_) {
+      latest_ = t;
+      latest_line_ = p.row.line;
+    }
+    prev_ = t;
+    row = std::move(p.row);
+    s = std::move(p.sample);
+    return true;
+  }
+}
+
+bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
   while (true) {
     try {
       if (!csv_.next(row)) return false;
@@ -102,9 +139,11 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
     }
     ++rows_;
     const std::string where = std::to_string(row.line);
-    const auto t = parse_iso8601_utc(row.fields[*time_]);
+    bool out_of_range = false;
+    const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
     if (!t) {
-      count("bad time_utc", where + ":" + std::to_string(row.columns[*time_]));
+      count(out_of_range ? "time_utc outside the years 1970..2261" : "bad time_utc",
+            where + ":" + std::to_string(row.columns[*time_]));
       continue;
     }
     s.t_utc_ns = *t;

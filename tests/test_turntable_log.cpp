@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <random>
 #include <sstream>
+#include <vector>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
@@ -85,6 +87,100 @@ TEST(TurntableLog, ReadsRowsAndCountsCorrupt) {
   EXPECT_EQ(r.corrupt().at("bad locked flag"), 1u);
   EXPECT_EQ(r.corrupt().at("malformed row"), 1u);
   EXPECT_EQ(r.first_problem(), "4:31: bad encoder reading");
+}
+
+// Rows at 100 Hz from 2027-01-01T00:00:00.005, in the order `order`
+// gives (index → row k), row `late` (when ≥ 0) a day late.
+std::string tt_log(const std::vector<int>& order, int late = -1) {
+  std::string text = "time_utc,encoder_az_deg,encoder_el_deg\n";
+  for (const int k : order) {
+    const std::int64_t t = *parse_iso8601_utc("2027-01-01T00:00:00.005Z") + k * 10'000'000LL +
+                           (k == late ? 86400 * kNsPerS : 0);
+    text += format_iso8601_utc(t, 3) + "," + std::to_string(k % 360) + ",5\n";
+  }
+  return text;
+}
+
+std::vector<int> in_order(int n) {
+  std::vector<int> v(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) v[static_cast<std::size_t>(k)] = k;
+  return v;
+}
+
+// Issue 25: a row a day late is that row's loss alone (it used to cost the
+// 800 rows after it); rows shuffled within the tolerance all pass.
+TEST(TurntableLog, RowFarFromItsNeighboursCostsOnlyItself) {
+  for (const int late : {0, 100, 899}) {
+    std::istringstream in(tt_log(in_order(900), late));
+    TurntableLogReader r(in, "tt.csv");
+    CsvRow row;
+    TurntableSample s;
+    std::size_t n = 0;
+    std::int64_t prev = 0;
+    while (r.next(row, s)) {
+      EXPECT_TRUE(n == 0 || s.t_utc_ns > prev);
+      prev = s.t_utc_ns;
+      ++n;
+    }
+    EXPECT_EQ(n, 899u) << late;
+    EXPECT_EQ(r.corrupt().at("time stamp far from its neighbours"), 1u);
+    EXPECT_EQ(r.first_problem(),
+              std::to_string(late + 2) + ":1: time stamp far from its neighbours");
+  }
+  std::vector<int> shuffled = in_order(900);
+  std::mt19937_64 rng(test::kSeed);
+  for (std::size_t k = 0; k + 100 <= shuffled.size(); k += 100)  // within 1 s blocks
+    std::shuffle(shuffled.begin() + static_cast<std::ptrdiff_t>(k),
+                 shuffled.begin() + static_cast<std::ptrdiff_t>(k + 100), rng);
+  std::istringstream in(tt_log(shuffled));
+  TurntableLogReader r(in, "tt.csv");
+  CsvRow row;
+  TurntableSample s;
+  std::size_t n = 0;
+  while (r.next(row, s)) ++n;
+  EXPECT_EQ(n, 900u);
+  EXPECT_EQ(r.corrupt_total(), 0u);
+}
+
+// A log in descending order is refused at the first row beyond the
+// tolerance, naming where the rows began to go back (it used to lose 799
+// of 900 rows silently).
+TEST(TurntableLog, ReversedLogIsRefused) {
+  std::vector<int> rev = in_order(900);
+  std::reverse(rev.begin(), rev.end());
+  std::istringstream in(tt_log(rev));
+  TurntableLogReader r(in, "tt.csv");
+  CsvRow row;
+  TurntableSample s;
+  std::size_t n = 0;
+  try {
+    while (r.next(row, s)) ++n;
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    // Rows 10 ms apart: line 203 is 2.01 s before line 2.
+    EXPECT_EQ(e.line(), 203u) << what;
+    EXPECT_NE(what.find("not in time order"), std::string::npos) << what;
+    EXPECT_NE(what.find("from line 3 on"), std::string::npos) << what;
+  }
+  EXPECT_EQ(n, 201u);
+}
+
+// Second 60 of a leap second is its own instants, in order; years whose
+// nanoseconds overflow are refused by name.
+TEST(TurntableLog, LeapSecondRowsAndOutOfRangeYears) {
+  std::istringstream in(
+      "time_utc,encoder_az_deg,encoder_el_deg\n"
+      "2016-12-31T23:59:59.5Z,1,5\n2016-12-31T23:59:60.0Z,2,5\n2016-12-31T23:59:60.5Z,3,5\n"
+      "2017-01-01T00:00:00.0Z,4,5\n2300-01-01T00:00:00.5Z,5,5\n2017-01-01T00:00:00.5Z,6,5\n");
+  TurntableLogReader r(in, "tt.csv");
+  CsvRow row;
+  TurntableSample s;
+  std::vector<std::int64_t> t;
+  while (r.next(row, s)) t.push_back(s.t_utc_ns);
+  ASSERT_EQ(t.size(), 5u);
+  for (std::size_t k = 1; k < t.size(); ++k) EXPECT_EQ(t[k] - t[k - 1], 500'000'000LL) << k;
+  EXPECT_EQ(r.corrupt().at("time_utc outside the years 1970..2261"), 1u);
 }
 
 TEST(TurntableLog, HeaderErrorsAndTargets) {

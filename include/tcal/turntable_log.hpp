@@ -31,6 +31,7 @@
 #include "tcal/csv.hpp"
 #include "tcal/direction.hpp"
 #include "tcal/geodesy.hpp"
+#include "tcal/utc_time.hpp"
 
 namespace tcal {
 
@@ -59,10 +60,22 @@ struct TurntableSample {
 };
 
 /// Streams a turntable log row by row. A row that cannot be read
-/// (truncated, wrong field count, bad time, bad number, not UTF-8) is
-/// skipped and counted per kind; header errors throw.
+/// (truncated, wrong field count, bad time, a year outside
+/// kMinYear..kMaxYear, bad number, not UTF-8) is skipped and counted per
+/// kind; header errors throw. Time order (docs/logs.md "Time order"): a row
+/// whose time_utc is far from its neighbours' (judge_time_stamp(),
+/// tolerance max(kOrderToleranceS, 100 × the median interval)) is skipped
+/// and counted as corrupt ("time stamp far from its neighbours"); rows out
+/// of order by less are passed on as they come; a log that runs backwards
+/// beyond the tolerance (reversed, or spliced out of order: confirmed by
+/// the rows after) throws tcal::InputError naming the line, and the first
+/// line that went back. Memory stays constant (a look-ahead of
+/// TimeStampScreen::kLookahead rows).
 class TurntableLogReader {
  public:
+  /// How far rows may go back in time and still be taken: the look-back of
+  /// `tcal sightings`' INS window (InsStreamInterpolator::kRetentionS).
+  static constexpr double kOrderToleranceS = 2.0;
   TurntableLogReader(std::istream& in, std::string source);
   const std::vector<std::string>& header() const { return csv_.header(); }
   const CsvReader& csv() const { return csv_; }
@@ -78,7 +91,15 @@ class TurntableLogReader {
   const std::string& first_problem() const { return first_problem_; }
 
  private:
+  struct Pending {
+    CsvRow row;
+    TurntableSample sample;
+  };
+  bool next_parsed(CsvRow& row, TurntableSample& sample);
   void count(const std::string& kind, const std::string& where);
+  TimeStampScreen<Pending> screen_{static_cast<std::int64_t>(kOrderToleranceS * 1e9)};
+  std::int64_t latest_ = 0, prev_ = 0;
+  std::size_t latest_line_ = 0, first_back_line_ = 0;
   CsvReader csv_;
   std::optional<std::size_t> time_, az_, el_, tx_, ty_, locked_, target_;
   std::size_t rows_ = 0;
