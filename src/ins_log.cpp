@@ -507,6 +507,7 @@ void InsStreamInterpolator::fill_to(std::int64_t t) {
       break;
     }
     take(s, /*keep=*/true);
+    peak_ = std::max(peak_, att_.size() + pos_.size());
     // Trim while filling too: a query far ahead of the window must not
     // make it hold the whole log up to there (constant memory).
     trim();

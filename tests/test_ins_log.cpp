@@ -249,7 +249,7 @@ TEST(InsLog, StreamWindowStaysBoundedForAFarQuery) {
   const InsQuery q = interp.at(gps_to_unix_utc_ns(2200, 1055.005));
   EXPECT_EQ(q.status, InsLookup::ok);
   EXPECT_NEAR(q.state.attitude.heading_deg, 10.0 * 55.005 - 360.0, 1e-6);
-  EXPECT_LT(interp.window_samples(), 2u * 320u);
+  EXPECT_LT(interp.peak_window_samples(), 2u * 320u);
 }
 
 // Through the leap second of 2016-12-31 at 10°/s of yaw: NovAtel's GPS

@@ -221,9 +221,9 @@ class InsStreamInterpolator {
   /// Times of the first and the last attitude sample (after finish()).
   std::int64_t first_attitude_ns() const { return first_att_; }
   std::int64_t last_attitude_ns() const { return last_att_; }
-  /// Samples held in the window now (attitude and position): bounded by
-  /// the retention whatever the queries, the measure of constant memory.
-  std::size_t window_samples() const { return att_.size() + pos_.size(); }
+  /// The most samples (attitude and position) the window has held at once:
+  /// bounded by the retention whatever the queries (constant memory).
+  std::size_t peak_window_samples() const { return peak_; }
 
  private:
   void fill_to(std::int64_t t);
@@ -237,7 +237,7 @@ class InsStreamInterpolator {
   std::deque<PositionSample> pos_;
   bool eof_ = false;
   std::int64_t last_query_ = std::numeric_limits<std::int64_t>::min();
-  std::size_t n_att_ = 0, n_pos_ = 0;
+  std::size_t n_att_ = 0, n_pos_ = 0, peak_ = 0;
   std::int64_t first_att_ = 0, last_att_ = 0;
   std::int64_t last_pos_ = std::numeric_limits<std::int64_t>::min();
   std::map<std::string, std::size_t> skipped_;
