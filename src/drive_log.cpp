@@ -137,10 +137,7 @@ DriveLogCounts write_drive_logs(const DriveLogConfig& c, const Eigen::Matrix3d& 
     const GeodeticPosition p = vehicle_at(c, t);
     char body[512];
     if (c.format == InsLogFormat::novatel) {
-      const std::int64_t gps_ns = stamp + 18 * kNsPerS;
-      const std::int64_t gps_ns_fixed =
-          stamp + static_cast<std::int64_t>(gps_minus_utc_s(gps_ns)) * kNsPerS;
-      const std::int64_t since_epoch = gps_ns_fixed - days_from_civil(1980, 1, 6) * 86400 * kNsPerS;
+      const std::int64_t since_epoch = gps_ns_since_gps_epoch(stamp);
       const long long week = since_epoch / (604800 * kNsPerS);
       const double sow = static_cast<double>(since_epoch - week * 604800 * kNsPerS) * 1e-9;
       std::snprintf(body, sizeof body,

@@ -211,12 +211,21 @@ int gps_minus_utc_s(std::int64_t gps_unix_ns) {
   return offset;
 }
 
+namespace {
+// GPS = TAI − 19 s and the scale is TAI − A: a constant offset; the GPS
+// epoch 1980-01-06T00:00:00 (UTC = GPS then) is at this time on the scale.
+std::int64_t gps_epoch_on_scale_ns() {
+  return (days_from_civil(1980, 1, 6) * 86400 - (anchor_s() - 19)) * kNsPerS;
+}
+}  // namespace
+
 std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week) {
-  const std::int64_t gps_epoch_ns = days_from_civil(1980, 1, 6) * 86400 * kNsPerS;
-  const std::int64_t gps_ns = gps_epoch_ns + static_cast<std::int64_t>(week) * 604800 * kNsPerS +
-                              std::llround(seconds_of_week * 1e9);
-  // GPS = TAI − 19 s and the scale is TAI − A: a constant offset.
-  return gps_ns - static_cast<std::int64_t>(anchor_s() - 19) * kNsPerS;
+  return gps_epoch_on_scale_ns() + static_cast<std::int64_t>(week) * 604800 * kNsPerS +
+         std::llround(seconds_of_week * 1e9);
+}
+
+std::int64_t gps_ns_since_gps_epoch(std::int64_t t_ns) {
+  return t_ns - gps_epoch_on_scale_ns();
 }
 
 TimeVerdict judge_time_stamp(const std::optional<std::int64_t>& latest, std::int64_t t,

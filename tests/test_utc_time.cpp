@@ -76,6 +76,9 @@ TEST(UtcTime, GpsToUtcLeapSeconds) {
   const double gps_s = ns_to_s(t - unix_of(year{1980} / 1 / 6)) + 18;
   const int week = static_cast<int>(gps_s / 604800);
   EXPECT_EQ(gps_to_unix_utc_ns(week, gps_s - week * 604800.0), t);
+  EXPECT_EQ(gps_ns_since_gps_epoch(t), std::llround(gps_s * 1e9));
+  EXPECT_EQ(gps_ns_since_gps_epoch(*parse_iso8601_utc("2016-12-31T23:59:60.25Z")),
+            1930 * 604800 * kNsPerS + 17'250'000'000LL);
   EXPECT_EQ(gps_minus_utc_s(unix_of(year{1980} / 1 / 6)), 0);
   EXPECT_EQ(gps_minus_utc_s(unix_of(year{1998} / 6 / 1)), 12);
   EXPECT_EQ(gps_minus_utc_s(unix_of(year{2017} / 1 / 1, 18)), 18);

@@ -93,6 +93,10 @@ int gps_minus_utc_s(std::int64_t gps_unix_ns);
 /// inserted second its own instants). GPS time 0 is 1980-01-06T00:00:00 UTC.
 std::int64_t gps_to_unix_utc_ns(int week, double seconds_of_week);
 
+/// The inverse of gps_to_unix_utc_ns(): GPS time of `t_ns` as nanoseconds
+/// since 1980-01-06T00:00:00 GPS (weeks × 604800 s + seconds of week).
+std::int64_t gps_ns_since_gps_epoch(std::int64_t t_ns);
+
 /// What TimeStampScreen decides of one time stamp.
 enum class TimeVerdict {
   keep,       ///< near the stream's time, or a jump the next stamps confirm (a gap)
