@@ -1,5 +1,7 @@
 #include "tcal/ins_log.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -240,11 +242,11 @@ bool InsLogReader::next_here(InsSample& out) {
       case TimeVerdict::backwards:
         throw InputError(
             summary_.source, p.line, 0,
-            "the INS log is not in time order: " + format_iso8601_utc(t, 3) + " is " +
-                std::to_string(ns_to_s(*latest - t)) + " s before the latest time so far (" +
-                format_iso8601_utc(*latest, 3) +
-                ") and the samples after it continue from there (a reversed or spliced log?); "
-                "sort it by time");
+            fmt::format("the INS log is not in time order: {} is {:.3f} s before the latest "
+                        "time so far ({}) and the samples after it continue from there (a "
+                        "reversed or spliced log?); sort it by time",
+                        format_iso8601_utc(t, 3), ns_to_s(*latest - t),
+                        format_iso8601_utc(*latest, 3)));
     }
   }
 }

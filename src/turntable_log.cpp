@@ -1,5 +1,7 @@
 #include "tcal/turntable_log.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <fstream>
 
@@ -108,13 +110,13 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
     if (v == TimeVerdict::backwards)
       throw InputError(
           csv_.source(), p.row.line, p.row.columns[*time_],
-          "the turntable log is not in time order: time_utc " + format_iso8601_utc(t, 3) + " is " +
-              std::to_string(ns_to_s(latest_ - t)) + " s before line " +
-              std::to_string(latest_line_) + "'s " + format_iso8601_utc(latest_, 3) +
-              " and the rows after it continue from there (rows go back in time from line " +
-              std::to_string(first_back_line_ ? first_back_line_ : p.row.line) +
-              " on); sort it by time_utc (rows up to " +
-              std::to_string(static_cast<int>(kOrderToleranceS)) + " s out of order are taken)");
+          fmt::format("the turntable log is not in time order: time_utc {} is {:.3f} s before "
+                      "line {}'s {} and the rows after it continue from there (rows go back in "
+                      "time from line {} on); sort it by time_utc (rows up to {:g} s out of "
+                      "order are taken)",
+                      format_iso8601_utc(t, 3), ns_to_s(latest_ - t), latest_line_,
+                      format_iso8601_utc(latest_, 3),
+                      first_back_line_ ? first_back_line_ : p.row.line, kOrderToleranceS));
     if (latest_line_ != 0 && t < prev_ && first_back_line_ == 0) first_back_line_ = p.row.line;
     if (latest_line_ == 0 || t > latest_) {
       latest_ = t;
