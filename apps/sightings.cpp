@@ -84,6 +84,8 @@ int run(const SightingsOptions& o) {
       header.push_back(name);
     }
   }
+  static_assert(TurntableLogReader::kOrderToleranceS == InsStreamInterpolator::kRetentionS,
+                "rows the turntable reader passes on as in order must be queryable");
   InsStreamInterpolator interp(ins_reader, o.max_gap_s, o.max_position_gap_s, o.rate_window_s);
   Output out(o.output);
   CsvWriter writer(out.stream());
@@ -92,75 +94,128 @@ int run(const SightingsOptions& o) {
   std::size_t locked = 0, written = 0, outside = 0, att_gap = 0, pos_gap = 0, unordered = 0;
   std::int64_t t_first = 0, t_last = 0, s_first = 0, s_last = 0;
   bool any_row = false;
-  CsvRow row;
-  TurntableSample s;
-  std::vector<std::string> fields;
-  while (tt.next(row, s)) {
-    if (!any_row) t_first = t_last = s.t_utc_ns;
-    any_row = true;
-    t_first = std::min(t_first, s.t_utc_ns);
-    t_last = std::max(t_last, s.t_utc_ns);
-    if (!s.locked) continue;
-    ++locked;
-    if (!interp.can_query(s.t_utc_ns)) {  // the INS stream has moved on
-      ++unordered;
-      continue;
-    }
-    const InsQuery q = interp.at(s.t_utc_ns);
-    if (q.status == InsLookup::outside) {
-      ++outside;
-      continue;
-    }
-    if (q.status == InsLookup::attitude_gap) {
-      ++att_gap;
-      continue;
-    }
-    if (q.status == InsLookup::position_gap) {
-      ++pos_gap;
-      continue;
-    }
-    const AzElDeg los = s.tracker_x_deg
-                            ? correct_for_tracker(s.encoder, *s.tracker_x_deg, *s.tracker_y_deg)
-                            : s.encoder;
-    fields = std::move(row.fields);
-    fields.resize(header.size());
-    auto put = [&](std::size_t k, std::string v) { fields[slot[k]] = std::move(v); };
-    put(0, format_fixed(los.az_deg));
-    put(1, format_fixed(los.el_deg));
-    put(2, format_fixed(s.encoder.az_deg));
-    put(3, format_fixed(s.encoder.el_deg));
-    put(4, format_fixed(q.state.attitude.heading_deg));
-    put(5, format_fixed(q.state.attitude.pitch_deg));
-    put(6, format_fixed(q.state.attitude.roll_deg));
-    for (int k = 0; k < 3; ++k)
-      put(7 + static_cast<std::size_t>(k), format_fixed(q.state.rate_deg_s[k]));
-    if (ins_positions) {
-      put(kPos, format_fixed(q.state.position->lat_deg, 10));
-      put(kPos + 1, format_fixed(q.state.position->lon_deg, 10));
-      put(kPos + 2, format_fixed(q.state.position->h_m, 4));
-    }
-    if (targets) {
-      const std::size_t col = *tt.target_column();
-      const auto it = targets->find(s.target);
-      if (it == targets->end())
-        csv.fail(row, col,
-                 "target '" + s.target + "' is not in " + *o.targets + " (column 'target')");
-      if (it->second.azel) {
-        put(kTgt, format_fixed(it->second.azel->az_deg));
-        put(kTgt + 1, format_fixed(it->second.azel->el_deg));
+  // The summary, printed on success and before an error alike (the counts
+  // so far explain the error).
+  auto summary = [&](const InsLog& ins) {
+    auto& err = std::cerr;
+    const std::size_t good = tt.rows_read() - tt.corrupt_total();
+    const double att_span = ns_to_s(interp.last_attitude_ns() - interp.first_attitude_ns());
+    err << fmt::format("INS log {} ({}): {} lines, {} attitude samples", o.ins,
+                       to_string(ins.format), ins.lines, interp.attitude_samples());
+    if (att_span > 0)
+      err << fmt::format(" ({:.1f} Hz)",
+                         static_cast<double>(interp.attitude_samples() - 1) / att_span);
+    err << fmt::format(", {} position fixes", interp.position_samples());
+    if (interp.attitude_samples() > 0)
+      err << fmt::format(", {} to {}", format_iso8601_utc(interp.first_attitude_ns(), 3),
+                         format_iso8601_utc(interp.last_attitude_ns(), 3));
+    err << "\n";
+    err << fmt::format("  corrupt lines: {}\n", kinds(ins.corrupt));
+    err << fmt::format("  not used: {}\n", kinds(ins.ignored));
+    err << fmt::format("turntable log {}: {} rows read, {} locked, {} written", o.turntable,
+                       tt.rows_read(), locked, written);
+    err << fmt::format(
+        "; dropped by gaps: {} (attitude gap > {} s: {}, position gap > {} s: {}, "
+        "outside the INS log: {}{})\n",
+        att_gap + pos_gap + outside + unordered, o.max_gap_s, att_gap, o.max_position_gap_s,
+        pos_gap, outside,
+        unordered ? fmt::format(", more than {:g} s back in time: {}",
+                                InsStreamInterpolator::kRetentionS, unordered)
+                  : "");
+    err << fmt::format("  corrupt rows: {}{}\n", kinds(tt.corrupt()),
+                       tt.first_problem().empty() ? "" : " (first at " + tt.first_problem() + ")");
+    if (!any_row) return;
+    err << fmt::format("  time span {} to {} ({:.3f} s", format_iso8601_utc(t_first, 3),
+                       format_iso8601_utc(t_last, 3), ns_to_s(t_last - t_first));
+    if (t_last > t_first && good > 1)
+      err << fmt::format(", {:.1f} Hz", static_cast<double>(good - 1) / ns_to_s(t_last - t_first));
+    err << ")";
+    if (written > 1 && s_last > s_first)
+      err << fmt::format("; sightings {:.1f} per s",
+                         static_cast<double>(written - 1) / ns_to_s(s_last - s_first));
+    err << "\n";
+  };
+  const InsLog* ins = nullptr;
+  try {
+    CsvRow row;
+    TurntableSample s;
+    std::vector<std::string> fields;
+    while (tt.next(row, s)) {
+      if (!any_row) t_first = t_last = s.t_utc_ns;
+      any_row = true;
+      t_first = std::min(t_first, s.t_utc_ns);
+      t_last = std::max(t_last, s.t_utc_ns);
+      if (!s.locked) continue;
+      ++locked;
+      if (!interp.can_query(s.t_utc_ns)) {  // the INS stream has moved on
+        ++unordered;
+        continue;
       }
-      if (it->second.position) {
-        put(kTgtPos, format_fixed(it->second.position->lat_deg, 10));
-        put(kTgtPos + 1, format_fixed(it->second.position->lon_deg, 10));
-        put(kTgtPos + 2, format_fixed(it->second.position->h_m, 4));
+      const InsQuery q = interp.at(s.t_utc_ns);
+      if (q.status == InsLookup::outside) {
+        ++outside;
+        continue;
       }
+      if (q.status == InsLookup::attitude_gap) {
+        ++att_gap;
+        continue;
+      }
+      if (q.status == InsLookup::position_gap) {
+        ++pos_gap;
+        continue;
+      }
+      const AzElDeg los = s.tracker_x_deg
+                              ? correct_for_tracker(s.encoder, *s.tracker_x_deg, *s.tracker_y_deg)
+                              : s.encoder;
+      fields = std::move(row.fields);
+      fields.resize(header.size());
+      auto put = [&](std::size_t k, std::string v) { fields[slot[k]] = std::move(v); };
+      put(0, format_fixed(los.az_deg));
+      put(1, format_fixed(los.el_deg));
+      put(2, format_fixed(s.encoder.az_deg));
+      put(3, format_fixed(s.encoder.el_deg));
+      put(4, format_fixed(q.state.attitude.heading_deg));
+      put(5, format_fixed(q.state.attitude.pitch_deg));
+      put(6, format_fixed(q.state.attitude.roll_deg));
+      for (int k = 0; k < 3; ++k)
+        put(7 + static_cast<std::size_t>(k), format_fixed(q.state.rate_deg_s[k]));
+      if (ins_positions) {
+        put(kPos, format_fixed(q.state.position->lat_deg, 10));
+        put(kPos + 1, format_fixed(q.state.position->lon_deg, 10));
+        put(kPos + 2, format_fixed(q.state.position->h_m, 4));
+      }
+      if (targets) {
+        const std::size_t col = *tt.target_column();
+        const auto it = targets->find(s.target);
+        if (it == targets->end())
+          csv.fail(row, col,
+                   "target '" + s.target + "' is not in " + *o.targets + " (column 'target')");
+        if (it->second.azel) {
+          put(kTgt, format_fixed(it->second.azel->az_deg));
+          put(kTgt + 1, format_fixed(it->second.azel->el_deg));
+        }
+        if (it->second.position) {
+          put(kTgtPos, format_fixed(it->second.position->lat_deg, 10));
+          put(kTgtPos + 1, format_fixed(it->second.position->lon_deg, 10));
+          put(kTgtPos + 2, format_fixed(it->second.position->h_m, 4));
+        }
+      }
+      writer.write_row(fields);
+      if (written == 0) s_first = s.t_utc_ns;
+      s_last = s.t_utc_ns;
+      ++written;
     }
-    writer.write_row(fields);
-    if (written == 0) s_first = s.t_utc_ns;
-    s_last = s.t_utc_ns;
-    ++written;
+    ins = &interp.finish();
+  } catch (...) {
+    try {
+      ins = &interp.finish();  // the rest of the INS log, for complete counts
+    } catch (...) {
+      ins = &interp.summary();  // the counts up to the INS log's error
+    }
+    summary(*ins);
+    throw;
   }
-  const InsLog& ins = interp.finish();
+  summary(*ins);
   const std::size_t good = tt.rows_read() - tt.corrupt_total();
   if (good == 0)
     throw InputError(o.turntable, 0, 0,
@@ -177,40 +232,8 @@ int run(const SightingsOptions& o) {
                     unordered ? fmt::format(", {} more than {:g} s back in time", unordered,
                                             InsStreamInterpolator::kRetentionS)
                               : ""));
-  auto& err = std::cerr;
-  const double att_span = ns_to_s(interp.last_attitude_ns() - interp.first_attitude_ns());
-  err << fmt::format("INS log {} ({}): {} lines, {} attitude samples", o.ins, to_string(ins.format),
-                     ins.lines, interp.attitude_samples());
-  if (att_span > 0)
-    err << fmt::format(" ({:.1f} Hz)", static_cast<double>(interp.attitude_samples() - 1) / att_span);
-  err << fmt::format(", {} position fixes, {} to {}\n", interp.position_samples(),
-                     format_iso8601_utc(interp.first_attitude_ns(), 3),
-                     format_iso8601_utc(interp.last_attitude_ns(), 3));
-  err << fmt::format("  corrupt lines: {}\n", kinds(ins.corrupt));
-  err << fmt::format("  not used: {}\n", kinds(ins.ignored));
-  err << fmt::format("turntable log {}: {} rows read, {} locked, {} written", o.turntable,
-                     tt.rows_read(), locked, written);
-  err << fmt::format(
-      "; dropped by gaps: {} (attitude gap > {} s: {}, position gap > {} s: {}, "
-      "outside the INS log: {}{})\n",
-      att_gap + pos_gap + outside + unordered, o.max_gap_s, att_gap, o.max_position_gap_s, pos_gap,
-      outside,
-      unordered ? fmt::format(", more than {:g} s back in time: {}",
-                              InsStreamInterpolator::kRetentionS, unordered)
-                : "");
-  err << fmt::format("  corrupt rows: {}{}\n", kinds(tt.corrupt()),
-                     tt.first_problem().empty() ? "" : " (first at " + tt.first_problem() + ")");
-  err << fmt::format("  time span {} to {} ({:.3f} s", format_iso8601_utc(t_first, 3),
-                     format_iso8601_utc(t_last, 3), ns_to_s(t_last - t_first));
-  if (t_last > t_first && good > 1)
-    err << fmt::format(", {:.1f} Hz", static_cast<double>(good - 1) / ns_to_s(t_last - t_first));
-  err << ")";
-  if (written > 1 && s_last > s_first)
-    err << fmt::format("; sightings {:.1f} per s",
-                       static_cast<double>(written - 1) / ns_to_s(s_last - s_first));
-  err << "\n";
   out.commit();
-  if (o.output) err << "wrote " << *o.output << "\n";
+  if (o.output) std::cerr << "wrote " << *o.output << "\n";
   return 0;
 }
 

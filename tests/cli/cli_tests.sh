@@ -1172,5 +1172,125 @@ case_simulate_follows_a_plan() {
   [ ! -e sim2/sightings.csv ] || fail "a campaign was written"
 }
 
+# Issue 25: drive logs of 20 s at 100 Hz (attitude 10 deg/s of yaw) and 900
+# locked turntable rows, each with one bad line: exactly that line is lost.
+drive_logs_issue25() {
+  /usr/bin/python3 - "$@" <<'PY'
+import sys
+def nmea(body):
+    x = 0
+    for c in body.encode(): x ^= c
+    return "$%s*%02X\r\n" % (body, x)
+T = []
+for i in range(256):
+    c = i
+    for _ in range(8): c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
+    T.append(c)
+def novatel(body):
+    c = 0
+    for b in body.encode(): c = (c >> 8) ^ T[(c ^ b) & 0xFF]
+    return "#%s*%08x\r\n" % (body, c)
+def hms(t):
+    h, m = int(t // 3600), int(t // 60) % 60
+    return "%02d%02d%05.2f" % (h, m, t - 3600 * h - 60 * m)
+def iso(t, day="2027-01-01"):
+    return "%sT%02d:%02d:%06.3fZ" % (day, int(t // 3600), int(t // 60) % 60, t % 60)
+with open("ins.nmea", "w") as f:
+    f.write(nmea("GPZDA,000000.00,01,01,2027,00,00"))
+    for k in range(2001):
+        t = 0.01 * k + (3600 if k == 700 else 0)  # one valid $PASHR 1 h ahead
+        f.write(nmea("PASHR,%s,%.2f,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1" % (hms(t), 0.1 * k)))
+def inspva(week, sow, az):
+    return novatel("INSPVAA,COM1,0,31.0,FINESTEERING,%d,%.3f,02040000,5615,1541;%d,%.9f,43.88,"
+                   "125.35,220.0,0,0,0,0.5,-0.25,%.9f,INS_SOLUTION_GOOD" % (week, sow, week, sow, az))
+with open("ins.log", "w") as f:  # 2027-01-01T00:00:00 UTC is GPS week 2451, 432018 s
+    for k in range(2001):
+        f.write(inspva(2452 if k == 700 else 2451, 432018 + 0.01 * k, 0.1 * k))
+rows = [(0.5 + 0.02 * j) for j in range(900)]
+head = "time_utc,encoder_az_deg,encoder_el_deg,locked,target_az_deg,target_el_deg\n"
+def tt(name, order, late=-1, year2300=-1):
+    with open(name, "w") as f:
+        f.write(head)
+        for j in order:
+            text = iso(rows[j], "2027-01-02" if j == late else "2027-01-01")  # a day late
+            if j == year2300: text = "2300" + text[4:]
+            f.write("%s,%.3f,5,1,0,0\n" % (text, j * 0.1))
+tt("tt.csv", range(900))
+tt("late.csv", range(900), late=300)
+tt("rev.csv", reversed(range(900)))
+tt("y2300.csv", range(900), year2300=450)
+with open("rev.nmea", "w") as f:
+    f.write(nmea("GPZDA,000000.00,01,01,2027,00,00"))
+    for k in reversed(range(2001)):
+        f.write(nmea("PASHR,%s,%.2f,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1" % (hms(0.01 * k), 0.1 * k)))
+# The leap second of 2016-12-31 (GPS week 1930: 23:59:60.x is 17.x s): yaw
+# 10 deg/s from 10 s of the week, rows every 50 ms from 23:59:56.005 to
+# 00:00:02 (labels: second 43 + seconds of week before 18 s).
+with open("leap.log", "w") as f:
+    for k in range(1501):
+        f.write(inspva(1930, 10 + 0.01 * k, 0.1 * k))
+with open("leap.csv", "w") as f:
+    f.write(head)
+    for j in range(120):
+        sow = 13.005 + 0.05 * j
+        label = ("2016-12-31T23:59:%06.3fZ" % (43 + sow)) if sow < 18 else ("2017-01-01T00:00:%06.3fZ" % (sow - 18))
+        f.write("%s,%.3f,5,1,0,0\n" % (label, 10 * (sow - 10)))  # encoder az = expected heading
+PY
+}
+
+case_sightings_one_bad_line_costs_only_itself() {
+  drive_logs_issue25
+  expect_exit 0 "$TCAL" sightings --ins ins.nmea --turntable tt.csv -o s.csv
+  expect_err "2000 attitude samples"
+  expect_err "corrupt lines: 1 time stamp far from its neighbours"
+  expect_err "900 locked, 900 written"
+  [ "$(grep -c . s.csv)" -eq 901 ] || fail "900 sightings expected"
+  # Heading 10 deg/s x (0.5 s + 20 ms x row) = 5 + 2 x the row's encoder azimuth.
+  local worst
+  worst=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    { d = $h["ins_heading_deg"] - 5 - 2 * $h["raw_encoder_az_deg"]; if (d < 0) d = -d; if (d > m) m = d }
+    END { printf "%.9f", m }' s.csv)
+  near "$worst" 0 0.006
+  expect_exit 0 "$TCAL" sightings --ins ins.log --turntable tt.csv -o n.csv
+  expect_err "(NovAtel OEM ASCII)"
+  expect_err "corrupt lines: 1 time stamp far from its neighbours"
+  expect_err "900 locked, 900 written"
+  expect_exit 0 "$TCAL" sightings --ins ins.nmea --turntable late.csv -o l.csv
+  expect_err "900 rows read, 899 locked, 899 written"
+  expect_err "corrupt rows: 1 time stamp far from its neighbours (first at 302:1"
+  expect_exit 0 "$TCAL" sightings --ins ins.nmea --turntable y2300.csv -o y.csv
+  expect_err "899 written"
+  expect_err "1 time_utc outside the years 1970..2261"
+  expect_err "time span 2027-01-01T00:00:00.500Z to 2027-01-01T00:00:18.480Z"
+}
+
+case_sightings_refuses_logs_out_of_time_order() {
+  drive_logs_issue25
+  expect_exit 2 "$TCAL" sightings --ins ins.nmea --turntable rev.csv -o r.csv
+  expect_err "rev.csv:103:1: the turntable log is not in time order"
+  expect_err "from line 3 on"
+  expect_err "corrupt lines: 1 time stamp far from its neighbours"  # the summary, before the error
+  expect_err "turntable log rev.csv: "
+  [ ! -e r.csv ] || fail "output left behind"
+  expect_exit 2 "$TCAL" sightings --ins rev.nmea --turntable tt.csv -o r.csv
+  expect_err "rev.nmea: the INS log is not in time order"
+  expect_err "INS log rev.nmea (NMEA 0183)"
+  [ ! -e r.csv ] || fail "output left behind"
+}
+
+case_sightings_through_a_leap_second() {
+  # Rows in 23:59:60.x and after get the attitude of their instant (the
+  # encoder azimuth column holds the expected heading).
+  drive_logs_issue25
+  expect_exit 0 "$TCAL" sightings --ins leap.log --turntable leap.csv -o s.csv
+  expect_err "120 written"
+  local worst
+  worst=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    { d = $h["ins_heading_deg"] - $h["raw_encoder_az_deg"]; if (d < 0) d = -d; if (d > m) m = d }
+    END { printf "%.9f", m }' s.csv)
+  near "$worst" 0 1e-5
+  grep -q "^2016-12-31T23:59:60.505Z," s.csv || fail "the leap second's rows"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
