@@ -191,6 +191,26 @@ TEST(InsLog, OneLineFarFromItsNeighboursCostsOnlyItself) {
   }
 }
 
+// A run of lines sharing one wrong time (docs/logs.md): up to 5 are each
+// dropped; 6 continue from each other, are taken for a gap, and the return
+// behind them is refused.
+TEST(InsLog, RunOfWrongTimes) {
+  for (const int run : {5, 6}) {
+    std::string text;
+    for (int k = 0; k < 400; ++k)
+      text += novatel_line(2200, 1000.0 + 0.01 * k + (k >= 200 && k < 200 + run ? 3600.0 : 0.0),
+                           0, 0, 1);
+    std::istringstream in(text);
+    if (run == 5) {
+      const InsLog log = read_ins_log(in, "a");
+      EXPECT_EQ(log.attitude.size(), 395u);
+      EXPECT_EQ(log.corrupt.at("time stamp far from its neighbours"), 5u);
+    } else {
+      EXPECT_THROW((void)read_ins_log(in, "a"), InputError);
+    }
+  }
+}
+
 // A genuine gap is not an outlier: the samples after it continue from it.
 TEST(InsLog, GapIsNotAnOutlier) {
   std::string text;

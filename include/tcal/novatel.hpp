@@ -28,8 +28,8 @@
 ///    `T_n_i = T(−azimuth, pitch, roll)` (eq. 7). So the conversion to SPEC
 ///    is H = azimuth, P = pitch, R = roll with no sign change; tests check
 ///    it on matrices, not only on the names.
-///  * Times: GPS week and seconds (GPS time scale) → UTC with the leap
-///    seconds of utc_time.hpp.
+///  * Times: GPS week and seconds (GPS time scale) → the continuous UTC
+///    scale of utc_time.hpp (a record in a leap second is dated 23:59:60.x).
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -49,7 +49,7 @@ struct Inspva {
   double v_north_m_s = 0.0, v_east_m_s = 0.0, v_up_m_s = 0.0;
   double roll_deg = 0.0, pitch_deg = 0.0, azimuth_deg = 0.0;
   std::string status;  ///< e.g. INS_SOLUTION_GOOD
-  /// UTC nanoseconds since 1970 of the solution (gps_to_unix_utc_ns).
+  /// UTC of the solution, ns on the scale of utc_time.hpp (gps_to_unix_utc_ns).
   std::int64_t utc_ns() const;
   /// True for the statuses whose attitude is valid: INS_SOLUTION_GOOD,
   /// INS_ALIGNMENT_COMPLETE, INS_HIGH_VARIANCE, INS_SOLUTION_FREE.

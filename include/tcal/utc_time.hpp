@@ -1,7 +1,7 @@
 #pragma once
 /// @file utc_time.hpp
 /// UTC time stamps of the logs (SPEC 5.1): ISO 8601 text, civil dates, and
-/// GPS week/seconds → UTC with the leap-second table.
+/// GPS week/seconds → UTC with ERFA's leap seconds (eraDat).
 ///
 /// Conventions: a time is an integer count (`std::int64_t`, suffix `_ns`)
 /// of nanoseconds on one continuous scale that counts every SI second,
@@ -20,6 +20,9 @@
 ///    date and a second of day with utc_ns_from_civil() (never with
 ///    days × 86400 by hand), and convert GPS time with gps_to_unix_utc_ns():
 ///    on this scale GPS → t is a constant offset, GPS − (A − 19 s).
+///    An NMEA time of day 235960.xx (the leap second) is second of day
+///    86400 + 0.xx of its date: utc_ns_from_civil(y, m, d, 86400.xx s)
+///    gives its own instant (and refuses it on a day without one).
 /// These integers stay inside a run (files carry ISO 8601 text), so a new
 /// leap second in a future ERFA moves A without changing any file.
 /// Integers, because a double of seconds since 1970 resolves only 2.4e-7 s
