@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <string>
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
@@ -135,7 +136,11 @@ int run(const SightingsOptions& o) {
                          static_cast<double>(written - 1) / ns_to_s(s_last - s_first));
     err << "\n";
   };
+  // An error names its file and line on the first line of standard error,
+  // as for every verb; the summary of what was read follows it, since the
+  // counts so far explain the error (so run() prints the error itself).
   const InsLog* ins = nullptr;
+  std::optional<std::string> error;
   try {
     CsvRow row;
     TurntableSample s;
@@ -206,32 +211,39 @@ int run(const SightingsOptions& o) {
       ++written;
     }
     ins = &interp.finish();
-  } catch (...) {
+  } catch (const InputError& e) {
+    error = e.what();
     try {
       ins = &interp.finish();  // the rest of the INS log, for complete counts
-    } catch (...) {
+    } catch (const InputError&) {
       ins = &interp.summary();  // the counts up to the INS log's error
     }
+  }
+  const std::size_t good = tt.rows_read() - tt.corrupt_total();
+  if (!error && good == 0)
+    error =
+        InputError(o.turntable, 0, 0,
+                   "no usable row in the turntable log (" + std::to_string(tt.rows_read()) +
+                       " rows, all corrupt" +
+                       (tt.first_problem().empty() ? "" : "; first: " + tt.first_problem()) + ")")
+            .what();
+  if (!error && written == 0)
+    error = InputError(
+                o.turntable, 0, 0,
+                fmt::format("no sighting written: of {} locked rows, {} fall outside the "
+                            "INS log, {} in attitude gaps > {} s, {} in position gaps > {} "
+                            "s{}",
+                            locked, outside, att_gap, o.max_gap_s, pos_gap, o.max_position_gap_s,
+                            unordered ? fmt::format(", {} more than {:g} s back in time", unordered,
+                                                    InsStreamInterpolator::kRetentionS)
+                                      : ""))
+                .what();
+  if (error) {
+    std::cerr << "tcal: error: " << *error << "\n";
     summary(*ins);
-    throw;
+    return 2;  // nothing committed: no output file
   }
   summary(*ins);
-  const std::size_t good = tt.rows_read() - tt.corrupt_total();
-  if (good == 0)
-    throw InputError(o.turntable, 0, 0,
-                     "no usable row in the turntable log (" + std::to_string(tt.rows_read()) +
-                         " rows, all corrupt" +
-                         (tt.first_problem().empty() ? "" : "; first: " + tt.first_problem()) +
-                         ")");
-  if (written == 0)
-    throw InputError(
-        o.turntable, 0, 0,
-        fmt::format("no sighting written: of {} locked rows, {} fall outside the INS "
-                    "log, {} in attitude gaps > {} s, {} in position gaps > {} s{}",
-                    locked, outside, att_gap, o.max_gap_s, pos_gap, o.max_position_gap_s,
-                    unordered ? fmt::format(", {} more than {:g} s back in time", unordered,
-                                            InsStreamInterpolator::kRetentionS)
-                              : ""));
   out.commit();
   if (o.output) std::cerr << "wrote " << *o.output << "\n";
   return 0;

@@ -1269,7 +1269,8 @@ case_sightings_refuses_logs_out_of_time_order() {
   expect_exit 2 "$TCAL" sightings --ins ins.nmea --turntable rev.csv -o r.csv
   expect_err "rev.csv:103:1: the turntable log is not in time order"
   expect_err "from line 3 on"
-  expect_err "corrupt lines: 1 time stamp far from its neighbours"  # the summary, before the error
+  head -1 err | grep -q "^tcal: error: rev.csv:103:1:" || fail "the error comes first"
+  expect_err "corrupt lines: 1 time stamp far from its neighbours"  # the summary, after the error
   expect_err "turntable log rev.csv: "
   [ ! -e r.csv ] || fail "output left behind"
   expect_exit 2 "$TCAL" sightings --ins rev.nmea --turntable tt.csv -o r.csv
