@@ -1,5 +1,7 @@
 #include "tcal/ins_log.hpp"
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -51,18 +53,32 @@ bool is_novatel_line(const std::string& l) {
   return i > 2 && i < l.size() && l[i] == ',';
 }
 
+// By the plurality of the first lines, not by one line: a stray NovAtel
+// line must not make an NMEA log NovAtel (or the reverse); ties go to
+// NovAtel, then NMEA.
 InsLogFormat detect(std::istream& in) {
   std::string line;
-  int seen = 0;
-  bool nmea = false;
-  while (seen < 200 && std::getline(in, line)) {
+  int seen = 0, novatel = 0, nmea = 0;
+  for (int lines = 0; seen < 200 && lines < 100000 && std::getline(in, line); ++lines) {
     strip(line);
     if (line.empty()) continue;
     ++seen;
-    if (is_novatel_line(line)) return InsLogFormat::novatel;
-    if (line[0] == '$') nmea = true;
+    if (is_novatel_line(line)) {
+      ++novatel;
+    } else if (line[0] == '#') {
+      --seen;  // a logger's comment: evidence of neither
+    } else {
+      // A sentence start, also after a byte-order mark or line noise.
+      const std::size_t at = line.find_first_of("$!");
+      if (at != std::string::npos && at + 1 < line.size() && line[at + 1] >= 'A' &&
+          line[at + 1] <= 'Z')
+        ++nmea;
+    }
   }
-  return nmea ? InsLogFormat::nmea : InsLogFormat::csv;
+  const int other = seen - novatel - nmea;
+  if (novatel > 0 && novatel >= nmea && novatel >= other) return InsLogFormat::novatel;
+  if (nmea > 0 && nmea >= other) return InsLogFormat::nmea;
+  return InsLogFormat::csv;
 }
 
 template <class S>
@@ -120,6 +136,7 @@ NmeaPrescan prescan_nmea(std::istream& in) {
   bool zda_done = false, rmc_done = false;
   std::string line;
   while (!(p.has_positions && zda_done) && std::getline(in, line)) {
+    if (!line.empty() && line[0] == '#') continue;  // a comment, as the main pass
     std::string_view rest(line), junk;
     for (std::string_view l = nmea::next_sentence(rest, junk); !l.empty();
          l = nmea::next_sentence(rest, junk)) {
@@ -197,11 +214,13 @@ InsLogReader::InsLogReader(std::istream& in, const std::string& source, bool bac
     : in_(in), options_(options) {
   summary_.source = source;
   summary_.format = detect(in);
+  if (in.bad()) throw InputError(source, 0, 0, "read error: the INS log could not be read");
   in.clear();
   in.seekg(0);
   if (!in) throw InputError(source, 0, 0, "cannot rewind the INS log");
   if (summary_.format == InsLogFormat::nmea) {
     const NmeaPrescan scan = prescan_nmea(in);
+    if (in.bad()) throw InputError(source, 0, 0, "read error: the INS log could not be read");
     has_positions_ = scan.has_positions;
     date_from_zda_ = scan.zda;
     if (scan.anchor) dater_.emplace(*scan.anchor);
@@ -252,29 +271,71 @@ bool InsLogReader::next(InsSample& out) {
   return true;
 }
 
-bool InsLogReader::next_here(InsSample& out) {
+bool InsLogReader::next_parsed(Pending& out) {
   while (ready_.empty()) {
     if (done_) return false;
     if (!read_more()) done_ = true;
   }
-  out = ready_.front();
+  out.sample = ready_.front();
   ready_.pop_front();
+  // NovAtel and CSV: one sample per line, of the line just read; NMEA
+  // samples wait for their date, so their line is not known here.
+  out.line = summary_.format == InsLogFormat::nmea ? 0 : physical_line_;
   return true;
+}
+
+bool InsLogReader::next_here(InsSample& out) {
+  // The time screen of docs/logs.md "Time order", over all samples in file
+  // order (attitude and position of NMEA interleave in time).
+  Pending p;
+  while (true) {
+    while (!screen_.ready() && next_parsed(p)) screen_.push(p.sample.t_utc_ns, std::move(p));
+    if (screen_.empty()) return false;
+    std::int64_t t = 0;
+    const std::optional<std::int64_t> latest = screen_.latest();
+    switch (screen_.pop(t, p)) {
+      case TimeVerdict::keep:
+        out = p.sample;
+        return true;
+      case TimeVerdict::outlier:
+        ++summary_.corrupt["time stamp far from its neighbours"];
+        continue;
+      case TimeVerdict::backwards:
+        throw InputError(
+            summary_.source, p.line, 0,
+            fmt::format("the INS log is not in time order: {} is {:.3f} s before the latest "
+                        "time so far ({}) and the samples after it continue from there (a "
+                        "reversed or spliced log?); sort it by time",
+                        format_iso8601_utc(t, 3), ns_to_s(*latest - t),
+                        format_iso8601_utc(*latest, 3)));
+    }
+  }
 }
 
 bool InsLogReader::read_more() {
   if (csv_) return read_csv_row();
   std::string& line = line_;
   while (std::getline(in_, line)) {
+    ++physical_line_;
     strip(line);
     if (line.empty()) continue;
     ++summary_.lines;
-    if (summary_.format == InsLogFormat::nmea)
-      nmea_line(line);
-    else
+    if (summary_.format == InsLogFormat::nmea) {
+      // A NovAtel line in an NMEA log is foreign, not a corrupt sentence.
+      if (is_novatel_line(line))
+        ++summary_.ignored["NovAtel line in an NMEA log"];
+      else
+        nmea_line(line);
+    } else {
       novatel_line(line);
+    }
     return true;
   }
+  // The end of the stream, or an error (a device error, a line too long for
+  // memory): an error must not pass for the end of the log.
+  if (in_.bad())
+    throw InputError(summary_.source, physical_line_ + 1, 0,
+                     "read error: the INS log could not be read past this line");
   return false;
 }
 
@@ -330,10 +391,6 @@ void InsLogReader::nmea_parsed(const nmea::ParseResult& r) {
     // $..HDT: heading only, no time; the attitude comes from $PASHR.
     return void(++summary_.ignored["HDT: heading taken from $PASHR"]);
   }
-  // POSIX time has no 23:59:60: a line in a leap second cannot be dated
-  // apart from the second after it, so it is skipped (and counted).
-  if (stamp.time_of_day_s >= 86400)
-    return void(++summary_.ignored[r.type + ": in a leap second (23:59:60), skipped"]);
   if (!dater_)
     throw InputError(summary_.source, 0, 0,
                      "the date of the NMEA times is unknown: no $..ZDA, nor $..RMC with status A, "
@@ -343,21 +400,29 @@ void InsLogReader::nmea_parsed(const nmea::ParseResult& r) {
   const bool source = date_kind && (std::string_view(date_kind) == "ZDA") == date_from_zda_;
   if (date_kind && !source) {
     const std::int64_t t = dater_->date_time_of_day(stamp.time_of_day_s);
-    if (t != nmea::utc_ns(*stamp.date))
-      ++summary_.ignored[fmt_date_mismatch(date_kind, (nmea::utc_ns(*stamp.date) - t) /
+    if (t != nmea::civil_ns(*stamp.date))
+      ++summary_.ignored[fmt_date_mismatch(date_kind, (nmea::civil_ns(*stamp.date) - t) /
                                                          (86400 * kNsPerS))];
     stamp.date.reset();
   }
   nmea::UtcDater::DateVerdict verdict{};
-  s.t_utc_ns = dater_->push(stamp, &verdict);
+  const std::optional<std::int64_t> t = dater_->push(stamp, &verdict);
   if (verdict == nmea::UtcDater::DateVerdict::rejected)
     ++summary_.ignored[fmt_date_rejected(date_kind, dater_->last_rejected_days())];
   else if (verdict == nmea::UtcDater::DateVerdict::changed)
     ++summary_.ignored[std::string(date_kind) + ": the log's date changed (three date lines in a row agree)"];
+  if (!t)
+    return void(++summary_.corrupt[r.type + (stamp.time_of_day_s >= 86400
+                                                 ? ": second 60 on a day without a leap second"
+                                                 : ": date outside the years 1970..2261")]);
+  s.t_utc_ns = *t;
   if (s.attitude || s.position) ready_.push_back(s);
 }
 
 void InsLogReader::novatel_line(const std::string& line) {
+  // An NMEA sentence in a NovAtel log (receivers interleave them) is
+  // foreign, not a corrupt NovAtel line.
+  if (line[0] == '$') return void(++summary_.ignored["NMEA sentence in a NovAtel log"]);
   const novatel::ParseResult r = novatel::parse_line(line);
   if (r.status == novatel::Status::corrupt) return void(++summary_.corrupt[r.type + ": " + r.problem]);
   if (r.status == novatel::Status::unsupported) return void(++summary_.ignored[r.type + ": not used"]);
@@ -379,8 +444,13 @@ bool InsLogReader::read_csv_row() {
     return true;
   }
   ++summary_.lines;
-  const auto t = parse_iso8601_utc(row.fields[*time_]);
-  if (!t) return ++summary_.corrupt["CSV: bad time_utc"], true;
+  physical_line_ = row.line;
+  bool out_of_range = false;
+  const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
+  if (!t)
+    return ++summary_.corrupt[out_of_range ? "CSV: time_utc outside the years 1970..2261"
+                                           : "CSV: bad time_utc"],
+           true;
   try {
     const Attitude a{r.number(row, *h_), r.number(row, *p_), r.number(row, *ro_)};
     if (std::abs(a.pitch_deg) > 90 || std::abs(a.roll_deg) > 180)
@@ -435,10 +505,10 @@ InputError no_attitude(const InsLog& log) {
   if (no_data > 0) why += ", " + std::to_string(no_data) + " $PASHR with null fields";
   if (status > 0)
     why += "; " + std::to_string(status) +
-           " $PASHR lines were skipped for their INS status field (read as NovAtel's: 1 = "
-           "aligned, 0 = not yet). Makers define that field differently: if yours is aligned, "
-           "give --pashr-status any (or the values that mean aligned, e.g. --pashr-status "
-           "trimble or 0,1; docs/logs.md)";
+           " $PASHR lines were skipped for their INS status field (a value --pashr-status "
+           "does not accept; by default NovAtel's 1 = aligned). Makers define that field "
+           "differently: if yours is aligned, give --pashr-status any (or the values that mean "
+           "aligned, e.g. --pashr-status trimble or 0,1; docs/logs.md)";
   return InputError(log.source, 0, 0,
                     std::string("no usable attitude line in the INS log (") + to_string(log.format) +
                         ", " + std::to_string(log.lines) + " lines, " +
@@ -568,7 +638,19 @@ void InsStreamInterpolator::fill_to(std::int64_t t) {
       break;
     }
     take(s, /*keep=*/true);
+    peak_ = std::max(peak_, att_.size() + pos_.size());
+    // Trim while filling too: a query far ahead of the window must not
+    // make it hold the whole log up to there (constant memory).
+    trim();
   }
+}
+
+void InsStreamInterpolator::trim() {
+  // Samples older than the retention serve no query that can_query()
+  // allows (one is kept before the boundary, for the brackets).
+  const std::int64_t keep = last_query_ - retention_ns_;
+  while (att_.size() > 2 && att_[1].t_utc_ns < keep) att_.pop_front();
+  while (pos_.size() > 2 && pos_[1].t_utc_ns < keep) pos_.pop_front();
 }
 
 void InsStreamInterpolator::take(const InsSample& s, bool keep) {
@@ -600,21 +682,26 @@ InsQuery InsStreamInterpolator::at(std::int64_t t) {
   fill_to(t);
   const InsQuery q = query(att_, pos_, reader_.has_positions(),
                            {max_gap_ns_, max_position_gap_ns_, rate_half_window_ns_}, t);
-  // Samples older than the retention serve no query that can_query()
-  // allows (one is kept before the boundary, for the brackets).
-  const std::int64_t keep = last_query_ - retention_ns_;
-  while (att_.size() > 2 && att_[1].t_utc_ns < keep) att_.pop_front();
-  while (pos_.size() > 2 && pos_[1].t_utc_ns < keep) pos_.pop_front();
+  trim();
   return q;
 }
 
 const InsLog& InsStreamInterpolator::finish() {
   // The rest of the log, counted as fill_to() would have kept it.
   InsSample s;
-  while (!eof_ && reader_.next(s)) take(s, /*keep=*/false);
+  auto merge = [&] {
+    summary_ = reader_.summary();
+    for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
+  };
+  try {
+    while (!eof_ && reader_.next(s)) take(s, /*keep=*/false);
+  } catch (...) {
+    eof_ = true;
+    merge();  // the counts up to the error, for the summary printed with it
+    throw;
+  }
   eof_ = true;
-  summary_ = reader_.summary();
-  for (const auto& [k, v] : skipped_) summary_.ignored[k] += v;
+  merge();
   if (n_att_ == 0) throw no_attitude(summary_);
   return summary_;
 }

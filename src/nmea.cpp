@@ -48,16 +48,26 @@ std::optional<int> integer(std::string_view s) {
   return static_cast<int>(p.value);
 }
 
-// hhmmss[.sss] → seconds of the day.
+// Digits with an optional point and more digits: NMEA's fixed-point
+// fields (times, latitude and longitude minutes) have no sign or exponent.
+bool fixed_point(std::string_view s) {
+  const std::size_t dot = s.find('.');
+  const auto digits = [](std::string_view d) {
+    return std::all_of(d.begin(), d.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  return !s.empty() && s.front() != '.' && digits(s.substr(0, dot)) &&
+         (dot == std::string_view::npos || digits(s.substr(dot + 1)));
+}
+
+// hhmmss[.sss] → seconds of the day; second 60 only at 23:59 (a leap
+// second: whether the day has one is the dater's to decide).
 std::optional<double> time_of_day(std::string_view s) {
-  if (s.size() < 6) return std::nullopt;
-  for (int k = 0; k < 6; ++k)
-    if (s[static_cast<std::size_t>(k)] < '0' || s[static_cast<std::size_t>(k)] > '9')
-      return std::nullopt;
+  if (s.size() < 6 || !fixed_point(s) || s.find('.') < 6) return std::nullopt;
   const int h = (s[0] - '0') * 10 + (s[1] - '0');
   const int m = (s[2] - '0') * 10 + (s[3] - '0');
   const auto sec = number(s.substr(4));
   if (!sec || h > 23 || m > 59 || *sec < 0 || *sec >= 61) return std::nullopt;
+  if (*sec >= 60 && !(h == 23 && m == 59)) return std::nullopt;
   return h * 3600.0 + m * 60.0 + *sec;
 }
 
@@ -65,6 +75,7 @@ std::optional<double> time_of_day(std::string_view s) {
 std::optional<double> angle_dm(std::string_view v, std::string_view hemi, int deg_digits, char pos,
                                char neg, double limit) {
   if (v.size() < static_cast<std::size_t>(deg_digits) + 2 || hemi.size() != 1) return std::nullopt;
+  if (!fixed_point(v)) return std::nullopt;
   const auto d = integer(v.substr(0, static_cast<std::size_t>(deg_digits)));
   const auto m = number(v.substr(static_cast<std::size_t>(deg_digits)));
   if (!d || !m || *d < 0 || *m < 0 || *m >= 60) return std::nullopt;
@@ -141,7 +152,13 @@ ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   p.pitch_sigma_deg = opt(8);
   p.heading_sigma_deg = opt(9);
   if (f.size() > 10) p.gps_quality = integer(f[10]);
-  if (f.size() > 11) p.ins_status = integer(f[11]);
+  // The INS status decides whether the attitude is taken: a value there
+  // that is not a small integer is corrupt, not "no field".
+  if (f.size() > 11 && !f[11].empty()) {
+    p.ins_status = integer(f[11]);
+    if (!p.ins_status || *p.ins_status < 0 || *p.ins_status > 99)
+      return corrupt("PASHR", "bad INS status");
+  }
   return ok("PASHR", p);
 }
 
@@ -246,8 +263,9 @@ std::string_view next_sentence(std::string_view& rest, std::string_view& junk) {
       end = k;
       break;
     }
-    if ((c == '$' || c == '!') && k >= start + 4 && rest[k - 3] == '*' && hex_value(rest[k - 2]) >= 0 &&
-        hex_value(rest[k - 1]) >= 0) {
+    // '$' and '!' are reserved (NMEA 0183 §5.1.3): one inside a line starts
+    // the next sentence, after a complete or a truncated one.
+    if (c == '$' || c == '!') {
       end = k;
       break;
     }
@@ -334,13 +352,29 @@ std::int64_t nearest(std::int64_t ref, double tod_s) {
 }
 }  // namespace
 
-std::int64_t utc_ns(const Zda& d) {
+std::int64_t civil_ns(const Zda& d) {
   return days_from_civil(d.year, d.month, d.day) * kDayNs + tod_ns(d.time_of_day_s);
 }
 
 bool dates_agree(const Zda& a, const Zda& b) {
-  return abs_ns(utc_ns(a) - utc_ns(b)) <= kHalfDayNs;
+  return abs_ns(civil_ns(a) - civil_ns(b)) <= kHalfDayNs;
 }
+
+namespace {
+// The date of a day count (H. Hinnant's civil_from_days, the inverse of
+// days_from_civil).
+void civil_from_days(std::int64_t z, int& y, int& m, int& d) {
+  z += 719468;
+  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
+  const std::int64_t doe = z - era * 146097;
+  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+  const std::int64_t mp = (5 * doy + 2) / 153;
+  d = static_cast<int>(doy - (153 * mp + 2) / 5 + 1);
+  m = static_cast<int>(mp < 10 ? mp + 3 : mp - 9);
+  y = static_cast<int>(yoe + era * 400 + (m <= 2));
+}
+}  // namespace
 
 bool DateAnchorFinder::push(const Zda& d) {
   if (anchor_index_ >= 0) return true;
@@ -350,7 +384,7 @@ bool DateAnchorFinder::push(const Zda& d) {
     anchor_index_ = static_cast<int>(n - 2);
     return true;
   }
-  if (n > static_cast<std::size_t>(kMaxCandidates)) {
+  if (n >= static_cast<std::size_t>(kMaxCandidates)) {
     anchor_index_ = 0;  // no two agree: the first, as without the check
     return true;
   }
@@ -362,23 +396,31 @@ std::optional<Zda> DateAnchorFinder::anchor() const {
   return seen_[anchor_index_ >= 0 ? static_cast<std::size_t>(anchor_index_) : 0];
 }
 
-UtcDater::UtcDater(const Zda& anchor) : ref_ns_(utc_ns(anchor)) {}
+UtcDater::UtcDater(const Zda& anchor) : ref_ns_(civil_ns(anchor)) {}
 
 std::int64_t UtcDater::date_time_of_day(double tod) const {
   return nearest(ref_ns_, tod);
 }
 
-std::int64_t UtcDater::push(const TimeOfDayStamp& s, DateVerdict* verdict) {
+std::optional<std::int64_t> UtcDater::push(const TimeOfDayStamp& s, DateVerdict* verdict) {
   DateVerdict v = DateVerdict::none;
   std::int64_t t = nearest(ref_ns_, s.time_of_day_s);
+  // A line far from the reference is a jump; the line after it confirms
+  // the jump (the log resumed after a gap) or not (one wild time of day).
+  bool follow = abs_ns(t - ref_ns_) <= kHourNs;
+  if (!follow && jump_) {
+    const std::int64_t tj = nearest(*jump_, s.time_of_day_s);
+    if (abs_ns(tj - *jump_) <= kHourNs) t = tj, follow = true;
+  }
   if (s.date) {
-    const std::int64_t td = utc_ns(*s.date);
+    const std::int64_t td = civil_ns(*s.date);
     if (td == t) {
       v = DateVerdict::agrees;
       pending_.reset();
       pending_count_ = 0;
     } else if (pending_ && dates_agree(*pending_, *s.date) &&
-               pending_count_ + 1 >= kConfirmations) {
+               pending_count_ + 1 >= kConfirmations &&
+               civil_ns(*s.date) - pending_since_ >= kConfirmationSpanNs) {
       // kConfirmations date lines in a row say the same other date: the
       // log's date really changed (a receiver that is a second late with
       // its date after midnight says it once or twice, not three times).
@@ -389,26 +431,39 @@ std::int64_t UtcDater::push(const TimeOfDayStamp& s, DateVerdict* verdict) {
     } else {
       v = DateVerdict::rejected;
       rejected_days_ = (td - t) / kDayNs;
-      pending_count_ = pending_ && dates_agree(*pending_, *s.date) ? pending_count_ + 1 : 1;
+      const bool same = pending_ && dates_agree(*pending_, *s.date);
+      pending_count_ = same ? pending_count_ + 1 : 1;
+      if (!same) pending_since_ = civil_ns(*s.date);
       pending_ = *s.date;
     }
   }
-  // The next line is dated nearest to this one: a time of day that falls
-  // by more than 12 h has passed midnight. One line with a wild time moves
-  // the reference, but the next line, within 12 h of both, is dated right.
-  ref_ns_ = t;
+  // The next line is dated nearest to this one (a time of day that falls
+  // by more than 12 h has passed midnight) when this one follows the
+  // reference or confirms a jump; an unconfirmed jump is remembered only.
+  if (follow || v == DateVerdict::agrees || v == DateVerdict::changed) {
+    ref_ns_ = t;
+    jump_.reset();
+  } else {
+    jump_ = t;
+  }
   if (verdict) *verdict = v;
-  return t;
+  // The day and time of day so found, on tcal's time scale (utc_time.hpp:
+  // 23:59:60.x of a day that ends with a leap second is its own instant).
+  const std::int64_t tod = tod_ns(s.time_of_day_s);
+  int y = 0, m = 0, d = 0;
+  civil_from_days((t - tod) / kDayNs, y, m, d);
+  return utc_ns_from_civil(y, m, d, tod);
 }
 
-std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps) {
+std::optional<std::vector<std::optional<std::int64_t>>> assign_utc(
+    const std::vector<TimeOfDayStamp>& stamps) {
   DateAnchorFinder finder;
   for (const auto& s : stamps)
     if (s.date && finder.push(*s.date)) break;
   const auto anchor = finder.anchor();
   if (!anchor) return std::nullopt;
   UtcDater dater(*anchor);
-  std::vector<std::int64_t> out;
+  std::vector<std::optional<std::int64_t>> out;
   out.reserve(stamps.size());
   for (const auto& s : stamps) out.push_back(dater.push(s));
   return out;

@@ -102,24 +102,38 @@ std::int64_t ns(double s) {
 TEST(Nmea, DateRules) {
   // Lines at 23:59:59.5 and 00:00:00.5 before the first ZDA (00:00:01 on
   // 2026-01-01): the first is later in the day than the ZDA, so it is on
-  // 2025-12-31; then the time of day falls by 24 h − 1 s at the next
-  // midnight; and a later ZDA resets the date.
-  std::vector<TimeOfDayStamp> s{
-      {86399.5, {}}, {0.5, {}},    {1.0, Zda{1.0, 2026, 1, 1}},       {43200.0, {}}, {86399.9, {}},
-      {0.1, {}},     {3600.0, {}}, {3601.0, Zda{3601.0, 2026, 1, 2}}, {3602.0, {}}};
+  // 2025-12-31; then a line every 30 min through the day, the time of day
+  // falls by 24 h − 1 s at the next midnight, and a later ZDA confirms the
+  // date. (Lines hours apart are a jump the next line must confirm: a log
+  // writes a line a second or more often.)
+  std::vector<TimeOfDayStamp> s{{86399.5, {}}, {0.5, {}}, {1.0, Zda{1.0, 2026, 1, 1}}};
+  for (int k = 1; k < 48; ++k) s.push_back({1800.0 * k, {}});
+  const std::size_t late = s.size();
+  s.push_back({86399.9, {}});
+  s.push_back({0.1, {}});
+  s.push_back({3600.0, {}});
+  s.push_back({3601.0, Zda{3601.0, 2026, 1, 2}});
+  s.push_back({3602.0, {}});
   const auto t = assign_utc(s);
   ASSERT_TRUE(t);
-  EXPECT_EQ((*t)[0], midnight(2025, 12, 31) + ns(86399.5));
-  EXPECT_EQ((*t)[1], midnight(2026, 1, 1) + ns(0.5));
-  EXPECT_EQ((*t)[2], midnight(2026, 1, 1) + ns(1.0));
-  EXPECT_EQ((*t)[4], midnight(2026, 1, 1) + ns(86399.9));
-  EXPECT_EQ((*t)[5], midnight(2026, 1, 2) + ns(0.1));
-  EXPECT_EQ((*t)[6], midnight(2026, 1, 2) + ns(3600.0));
-  EXPECT_EQ((*t)[8], midnight(2026, 1, 2) + ns(3602.0));
+  EXPECT_EQ((*t)[0].value(), midnight(2025, 12, 31) + ns(86399.5));
+  EXPECT_EQ((*t)[1].value(), midnight(2026, 1, 1) + ns(0.5));
+  EXPECT_EQ((*t)[2].value(), midnight(2026, 1, 1) + ns(1.0));
+  EXPECT_EQ((*t)[late - 1].value(), midnight(2026, 1, 1) + ns(1800.0 * 47));
+  EXPECT_EQ((*t)[late].value(), midnight(2026, 1, 1) + ns(86399.9));
+  EXPECT_EQ((*t)[late + 1].value(), midnight(2026, 1, 2) + ns(0.1));
+  EXPECT_EQ((*t)[late + 2].value(), midnight(2026, 1, 2) + ns(3600.0));
+  EXPECT_EQ((*t)[late + 4].value(), midnight(2026, 1, 2) + ns(3602.0));
   // A small step back (out-of-order line, < 12 h) is not a midnight.
   const auto u = assign_utc({{10.0, Zda{10.0, 2026, 3, 1}}, {9.0, {}}});
-  EXPECT_EQ((*u)[1], midnight(2026, 3, 1) + ns(9.0));
+  EXPECT_EQ((*u)[1].value(), midnight(2026, 3, 1) + ns(9.0));
   EXPECT_FALSE(assign_utc({{1.0, {}}, {2.0, {}}}));
+  // A gap of 5 h, then the log goes on: the jump is confirmed by the line
+  // after it, and the date follows it across the next midnight.
+  UtcDater g(Zda{70000.0, 2026, 3, 1});
+  EXPECT_EQ(g.push({88000.0 - 86400.0 + 0.0, {}}).value(), midnight(2026, 3, 2) + ns(1600.0));
+  EXPECT_EQ(g.push({1601.0, {}}).value(), midnight(2026, 3, 2) + ns(1601.0));
+  EXPECT_EQ(g.push({43200.0 + 1601.0, {}}).value(), midnight(2026, 3, 2) + ns(44801.0));
 }
 
 TEST(Nmea, EveryTalker) {
@@ -231,12 +245,12 @@ TEST(Nmea, DateWithinTwelveHours) {
   const auto t = assign_utc({{17 * 3600 + 6 * 60 + 55.0, {}},
                              {17 * 3600 + 6 * 60.0, Zda{17 * 3600 + 6 * 60.0, 2026, 5, 4}}});
   ASSERT_TRUE(t);
-  EXPECT_EQ((*t)[0], midnight(2026, 5, 4) + ns(17 * 3600 + 6 * 60 + 55.0));
+  EXPECT_EQ((*t)[0].value(), midnight(2026, 5, 4) + ns(17 * 3600 + 6 * 60 + 55.0));
   // A line written just after midnight, then one from just before it (a
   // line out of order): the second is on the day before.
   const auto u = assign_utc({{1.0, Zda{1.0, 2026, 5, 4}}, {86399.0, {}}, {2.0, {}}});
-  EXPECT_EQ((*u)[1], midnight(2026, 5, 3) + ns(86399.0));
-  EXPECT_EQ((*u)[2], midnight(2026, 5, 4) + ns(2.0));
+  EXPECT_EQ((*u)[1].value(), midnight(2026, 5, 3) + ns(86399.0));
+  EXPECT_EQ((*u)[2].value(), midnight(2026, 5, 4) + ns(2.0));
 }
 
 TEST(Nmea, ADateThatDisagreesIsRejected) {
@@ -251,7 +265,7 @@ TEST(Nmea, ADateThatDisagreesIsRejected) {
   const auto t = assign_utc(s);
   ASSERT_TRUE(t);
   for (std::size_t k = 0; k < s.size(); ++k)
-    EXPECT_EQ((*t)[k], midnight(2026, 6, 1) + ns(s[k].time_of_day_s)) << k;
+    EXPECT_EQ((*t)[k].value(), midnight(2026, 6, 1) + ns(s[k].time_of_day_s)) << k;
   UtcDater d(Zda{3600.0, 2026, 6, 1});
   UtcDater::DateVerdict v{};
   d.push({3601.0, Zda{3601.0, 2026, 6, 1}}, &v);
@@ -260,18 +274,23 @@ TEST(Nmea, ADateThatDisagreesIsRejected) {
   EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
   EXPECT_EQ(d.last_rejected_days(), 1);
   // A second one is still rejected (a receiver late with its date after
-  // midnight says it once or twice); the third in a row changes the date.
-  EXPECT_EQ(d.push({3603.0, Zda{3603.0, 2026, 6, 2}}, &v), midnight(2026, 6, 1) + ns(3603.0));
+  // midnight says it for a second or two); three or more in a row over a
+  // minute change the date.
+  EXPECT_EQ(d.push({3603.0, Zda{3603.0, 2026, 6, 2}}, &v).value(), midnight(2026, 6, 1) + ns(3603.0));
   EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
-  EXPECT_EQ(d.push({3604.0, Zda{3604.0, 2026, 6, 2}}, &v), midnight(2026, 6, 2) + ns(3604.0));
+  // The third within a minute of the first is still rejected (a receiver
+  // late with its date at 10 Hz says it ten times in one second).
+  EXPECT_EQ(d.push({3604.0, Zda{3604.0, 2026, 6, 2}}, &v).value(), midnight(2026, 6, 1) + ns(3604.0));
+  EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
+  for (double tod = 3605.0; tod <= 3662.0; tod += 1.0) d.push({tod, Zda{tod, 2026, 6, 2}}, &v);
   EXPECT_EQ(v, UtcDater::DateVerdict::changed);
-  EXPECT_EQ(d.push({3605.0, {}}), midnight(2026, 6, 2) + ns(3605.0));
+  EXPECT_EQ(d.push({3662.5, {}}).value(), midnight(2026, 6, 2) + ns(3662.5));
   // Two wrong dates, then the right one: nothing changes.
   UtcDater e(Zda{3600.0, 2026, 6, 1});
   e.push({3601.0, Zda{3601.0, 2026, 5, 31}}, &v);
   e.push({3602.0, Zda{3602.0, 2026, 5, 31}}, &v);
   EXPECT_EQ(v, UtcDater::DateVerdict::rejected);
-  EXPECT_EQ(e.push({3603.0, Zda{3603.0, 2026, 6, 1}}, &v), midnight(2026, 6, 1) + ns(3603.0));
+  EXPECT_EQ(e.push({3603.0, Zda{3603.0, 2026, 6, 1}}, &v).value(), midnight(2026, 6, 1) + ns(3603.0));
   EXPECT_EQ(v, UtcDater::DateVerdict::agrees);
 }
 

@@ -67,6 +67,14 @@ std::int64_t at(int y, int m, int d, double tod) {
   return days_from_civil(y, m, d) * 86400 * kNsPerS + std::llround(tod * 1e9);
 }
 
+// The counts of a log, for failure messages.
+std::string counts(const InsLog& log) {
+  std::string t;
+  for (const auto& [k, v] : log.corrupt) t += "corrupt " + k + ": " + std::to_string(v) + "; ";
+  for (const auto& [k, v] : log.ignored) t += "not used " + k + ": " + std::to_string(v) + "; ";
+  return t;
+}
+
 InsLog read(const std::string& text, const InsLogOptions& o = {}) {
   std::istringstream in(text);
   return read_ins_log(in, "drive.nmea", o);
@@ -85,7 +93,7 @@ TEST(NmeaLog, DatedFromRmcWhenThereIsNoZda) {
     }
   }
   const InsLog log = read(text);
-  ASSERT_EQ(log.attitude.size(), 30u);
+  ASSERT_EQ(log.attitude.size(), 30u) << counts(log);
   EXPECT_EQ(log.attitude.front().t_utc_ns, at(2026, 12, 31, 86395.0));
   EXPECT_EQ(log.attitude.back().t_utc_ns, at(2027, 1, 1, 9.5));
   EXPECT_EQ(log.position.size(), 15u);
@@ -236,17 +244,29 @@ TEST(NmeaLog, NoLineLimitOnTheFirstPass) {
   EXPECT_EQ(s.t_utc_ns, at(2026, 5, 5, 36000.0));
 }
 
-TEST(NmeaLog, LeapSecondLinesAreSkipped) {
-  // 2016-12-31 ended with 23:59:60 (IERS Bulletin C 52): POSIX time cannot
-  // tell it from the second after, so its lines are skipped and counted.
+TEST(NmeaLog, LeapSecondLinesHaveTheirOwnInstants) {
+  // 2016-12-31 ended with 23:59:60 (IERS Bulletin C 52): on tcal's time
+  // scale (utc_time.hpp) its lines have their own instants, between the
+  // seconds around it; a second 60 on another day does not exist.
   std::string text = zda(86399.0, 31, 12, 2016);
   text += pashr(86399.5, 1.0) + pashr(86400.0, 2.0) + pashr(86400.5, 3.0);
   text += pashr(0.0, 4.0) + pashr(0.5, 5.0);
   const InsLog log = read(text);
-  ASSERT_EQ(log.attitude.size(), 3u);
-  EXPECT_EQ(log.attitude[1].t_utc_ns, at(2017, 1, 1, 0.0));
-  EXPECT_DOUBLE_EQ(log.attitude[1].attitude.heading_deg, 4.0);
-  EXPECT_EQ(log.ignored.at("PASHR: in a leap second (23:59:60), skipped"), 2u);
+  ASSERT_EQ(log.attitude.size(), 5u);
+  const auto at_ns = [](int y, int m, int d, double s) {
+    return *utc_ns_from_civil(y, m, d, std::llround(s * 1e9));
+  };
+  EXPECT_EQ(log.attitude[0].t_utc_ns, at_ns(2016, 12, 31, 86399.5));
+  EXPECT_EQ(log.attitude[1].t_utc_ns, at_ns(2016, 12, 31, 86400.0));
+  EXPECT_EQ(log.attitude[3].t_utc_ns, at_ns(2017, 1, 1, 0.0));
+  for (std::size_t k = 1; k < 5; ++k)
+    EXPECT_EQ(log.attitude[k].t_utc_ns - log.attitude[k - 1].t_utc_ns, 500000000) << k;
+  EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 4.0);
+  std::string other = zda(86399.0, 30, 12, 2016) + pashr(86399.5, 1.0) + pashr(86400.0, 2.0) +
+                      pashr(0.0, 3.0);
+  const InsLog o = read(other);
+  EXPECT_EQ(o.attitude.size(), 2u) << counts(o);
+  EXPECT_EQ(o.corrupt.count("PASHR: second 60 on a day without a leap second"), 1u) << counts(o);
 }
 
 }  // namespace

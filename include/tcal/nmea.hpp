@@ -142,8 +142,10 @@ struct TimeOfDayStamp {
   std::optional<Zda> date;
 };
 
-/// Instant (UTC ns since 1970, utc_time.hpp) of a date and time of day.
-std::int64_t utc_ns(const Zda& d);
+/// Days × 86400 s + the time of day, in ns: the civil count dates are
+/// compared by (leap seconds not counted; tcal's time scale is
+/// utc_ns_from_civil()'s, utc_time.hpp).
+std::int64_t civil_ns(const Zda& d);
 
 /// Whether two date sentences agree: their instants are within 12 h of each
 /// other (both times of day are trusted; a wrong date is a whole number of
@@ -173,24 +175,32 @@ class DateAnchorFinder {
 /// UTC of each line of an NMEA log from its time of day (SPEC 5.1), given
 /// the log's first trustworthy date (the anchor, found ahead by a first
 /// pass, so no line waits): each line is dated to the instant nearest
-/// (within 12 h either way) to the line before it, the first to the anchor.
+/// (within 12 h either way) to the line before it, the first to the anchor;
+/// a line more than 1 h from the one before is a jump, followed only when
+/// the next line confirms it (so one wild time of day moves nothing).
 /// So lines before the first date take its date, the day before only when
 /// their time of day is more than 12 h later than its own; a time of day
 /// that falls by more than 12 h has passed midnight; a line 55 s before a
 /// date line is on its day. A date sentence that agrees with the date so
 /// found confirms it; one that does not (a wrong year, a week rollover) is
-/// rejected and counted, unless the next kConfirmations − 1 date sentences
-/// agree with it (the log's date really changed: the date is taken from
-/// there).
+/// rejected and counted, unless kConfirmations date sentences in a row over
+/// at least kConfirmationSpanNs agree with it (the log's date really
+/// changed: the date is taken from there).
 class UtcDater {
  public:
   /// Date lines in a row that must agree on another date for the log's
   /// date to change.
   static constexpr int kConfirmations = 3;
+  /// ... over at least this span of the log (a receiver late with its date
+  /// after midnight is so for a second or two, at any rate of date lines).
+  static constexpr std::int64_t kConfirmationSpanNs = 60'000'000'000;
   explicit UtcDater(const Zda& anchor);
   enum class DateVerdict { none, agrees, rejected, changed };
-  /// The UTC of the line `s`; `verdict` says what became of its date.
-  std::int64_t push(const TimeOfDayStamp& s, DateVerdict* verdict = nullptr);
+  /// The time of the line `s` on tcal's time scale (utc_time.hpp: a
+  /// 23:59:60.x has its own instant); nullopt when it does not exist (second
+  /// 60 of a day without a leap second, a year outside kMinYear..kMaxYear).
+  /// `verdict` says what became of its date.
+  std::optional<std::int64_t> push(const TimeOfDayStamp& s, DateVerdict* verdict = nullptr);
   /// Days between a rejected date and the running date (its sign: later).
   std::int64_t last_rejected_days() const { return rejected_days_; }
   /// The instant a time of day has, nearest to the reference (no state changes).
@@ -198,14 +208,17 @@ class UtcDater {
 
  private:
   std::int64_t ref_ns_ = 0;
+  std::optional<std::int64_t> jump_;  // a line more than 1 h from the reference, unconfirmed
   std::optional<Zda> pending_;  // a rejected date waiting for confirmation
   int pending_count_ = 0;       // date lines in a row that agree with it
+  std::int64_t pending_since_ = 0;  // civil_ns() of the first of them
   std::int64_t rejected_days_ = 0;
 };
 
 /// assign_utc() of a whole log held in memory: the anchor from its date
 /// lines, then UtcDater over every line. nullopt when no line has a date.
-std::optional<std::vector<std::int64_t>> assign_utc(const std::vector<TimeOfDayStamp>& stamps);
+std::optional<std::vector<std::optional<std::int64_t>>> assign_utc(
+    const std::vector<TimeOfDayStamp>& stamps);
 
 /// Which `$PASHR` INS status values mean an aligned INS (`--pashr-status`).
 struct PashrStatusFilter {
