@@ -1,7 +1,10 @@
 #include "cli_common.hpp"
 
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -20,6 +23,14 @@ namespace tcal::cli {
 std::unique_ptr<std::istream> open_input(const std::string& path) {
   return std::make_unique<std::ifstream>(open_input_file(path));
 }
+
+namespace {
+std::string streamed_note(const std::string& error, std::size_t written) {
+  return fmt::format(
+      "{} (standard output streams: the header and {} row{} before this one were written)", error,
+      written, written == 1 ? "" : "s");
+}
+}  // namespace
 
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
                 const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,
@@ -48,25 +59,42 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
   Output out(output);
   CsvWriter writer(out.stream());
   writer.write_row(header);
+  // To a file nothing appears unless every row succeeds (OutputFile); to
+  // standard output the rows stream as they are computed, so an error names
+  // how many rows its reader has already been given.
+  const bool streamed = !output || writes_to_standard_output(*output);
+  std::size_t written = 0;
   CsvRow row;
   std::vector<std::string> values(added.size()), fields;
-  while (reader.next(row)) {
-    std::fill(values.begin(), values.end(), std::string());
-    // A model that fails on one row (an unreachable direction) or an error
-    // raised without a place is located at that row: a stream of a million
-    // rows must say which one.
-    try {
-      compute(row, values);
-    } catch (const ModelError& e) {
-      throw ModelError(fmt::format("{}:{}: {}", reader.source(), row.line, e.what()));
-    } catch (const InputError& e) {
-      if (e.line() != 0) throw;
-      throw InputError(reader.source(), row.line, 0, e.what());
+  try {
+    while (reader.next(row)) {
+      std::fill(values.begin(), values.end(), std::string());
+      // A model that fails on one row (an unreachable direction) or an error
+      // raised without a place is located at that row: a stream of a million
+      // rows must say which one.
+      try {
+        compute(row, values);
+      } catch (const ModelError& e) {
+        throw ModelError(fmt::format("{}:{}: {}", reader.source(), row.line, e.what()));
+      } catch (const InputError& e) {
+        if (e.line() != 0) throw;
+        throw InputError(reader.source(), row.line, 0, e.what());
+      }
+      fields = std::move(row.fields);
+      fields.resize(header.size());
+      for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);
+      writer.write_row(fields);
+      ++written;
+      // A reader gone (a closed pipe) or a full disk: stop now with the write
+      // error (commit throws it), not after computing rows nobody will read.
+      if (!out.stream()) out.commit();
     }
-    fields = std::move(row.fields);
-    fields.resize(header.size());
-    for (std::size_t k = 0; k < added.size(); ++k) fields[slot[k]] = std::move(values[k]);
-    writer.write_row(fields);
+  } catch (const InputError& e) {
+    if (!streamed || written == 0) throw;
+    throw InputError(streamed_note(e.what(), written));
+  } catch (const ModelError& e) {
+    if (!streamed || written == 0) throw;
+    throw ModelError(streamed_note(e.what(), written));
   }
   if (reader.rows_read() == 0)
     throw InputError(reader.source(), 0, 0, "no data rows after the header");
@@ -175,8 +203,89 @@ void warn_dubious_time(std::size_t rows) {
   if (rows) std::cerr << "tcal: " << dubious_time_warning(rows) << "\n";
 }
 
+namespace {
+
+/// What names one file: its device and inode when it exists, else its path
+/// with the symbolic links and "."/".." resolved.
+struct FileIdentity {
+  bool exists = false;
+  dev_t dev = 0;
+  ino_t ino = 0;
+  std::string path;
+  bool operator==(const FileIdentity& o) const {
+    return exists == o.exists && (exists ? dev == o.dev && ino == o.ino : path == o.path);
+  }
+};
+
+FileIdentity identity_of(const std::string& path) {
+  namespace fs = std::filesystem;
+  FileIdentity id;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    id.exists = true;
+    id.dev = st.st_dev;
+    id.ino = st.st_ino;
+    return id;
+  }
+  // A new file, maybe behind a dangling link (OutputFile creates the link's
+  // target): follow the links by hand, then resolve the folders.
+  std::error_code ec;
+  fs::path p = fs::absolute(path, ec);
+  for (int hops = 0; hops < 40 && fs::is_symlink(p, ec); ++hops) {
+    const fs::path link = fs::read_symlink(p, ec);
+    if (ec) break;
+    p = link.is_absolute() ? link : p.parent_path() / link;
+  }
+  const fs::path canonical = fs::weakly_canonical(p, ec);
+  id.path = (ec ? p.lexically_normal() : canonical).string();
+  return id;
+}
+
+bool is_dev_null(const std::string& path) {
+  struct stat st {};
+  struct stat null {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode) &&
+         ::stat("/dev/null", &null) == 0 && st.st_rdev == null.st_rdev;
+}
+
+}  // namespace
+
+bool writes_to_standard_output(const std::string& path) {
+  if (path == "-") return true;
+  struct stat out {};
+  struct stat st {};
+  // The descriptor aliases (/dev/stdout, /dev/fd/1) and a path to the file
+  // or pipe standard output is open on; /dev/null is nobody's reader.
+  return ::fstat(STDOUT_FILENO, &out) == 0 && ::stat(path.c_str(), &st) == 0 &&
+         st.st_dev == out.st_dev && st.st_ino == out.st_ino && !is_dev_null(path);
+}
+
+void check_distinct_outputs(const std::vector<NamedOutput>& outputs) {
+  for (std::size_t i = 0; i < outputs.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      const NamedOutput &a = outputs[j], &b = outputs[i];
+      const bool out_a = writes_to_standard_output(a.path),
+                 out_b = writes_to_standard_output(b.path);
+      if (out_a && out_b)
+        throw InputError(fmt::format(
+            "{} '{}' and {} '{}' both write to standard output: give one of them a file",
+            a.flag, a.path, b.flag, b.path));
+      if (out_a || out_b || is_dev_null(a.path)) continue;
+      if (identity_of(a.path) == identity_of(b.path))
+        throw InputError(fmt::format(
+            "{} '{}' and {} '{}' are the same file: the second would replace the first", a.flag,
+            a.path, b.flag, b.path));
+    }
+}
+
+std::ostream& human_stream(const std::vector<NamedOutput>& outputs) {
+  for (const auto& o : outputs)
+    if (writes_to_standard_output(o.path)) return std::cerr;
+  return std::cout;
+}
+
 std::ostream& report_stream(const std::optional<std::string>& output) {
-  return output && *output != "-" ? std::cout : std::cerr;
+  return human_stream({{"-o", output.value_or("-")}});
 }
 
 void emit_calibration(const Calibration& cal, const std::optional<std::string>& output,
@@ -191,7 +300,10 @@ void add_calibrated_filter_options(CLI::App& cmd, CalibratedFilterOptions& o,
   cmd.add_option("--calibration,-c", o.calibration, "calibration JSON (coarse or fine)")
       ->required();
   cmd.add_option(input_name, o.input, input_help + " ('-' for standard input)")->required();
-  cmd.add_option("-o,--output", o.output, "output CSV (default: standard output)");
+  cmd.add_option("-o,--output", o.output,
+                 "output CSV (default: standard output, where the rows stream as they are "
+                 "computed: a bad row stops the output after the rows before it, and the error "
+                 "says how many; a file appears whole or not at all)");
   add_refraction_option(cmd, o.refraction_k);
   add_lever_arm_option(cmd, o.lever_arm, "the calibration's lever_arm_i_m");
   add_wavelength_option(cmd, o.wavelength_um);

@@ -43,6 +43,28 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
                 const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,
                 const std::function<void(const CsvRow&, std::vector<std::string>&)>& compute);
 
+/// One output of a verb: the flag that names it ("-o", "--residuals") and
+/// the path it writes ("-" for standard output; a verb whose output defaults
+/// to standard output passes "-" when the flag is absent).
+struct NamedOutput {
+  std::string flag, path;
+};
+/// Refuses (InputError naming both flags) two outputs of one command that
+/// would land in the same file, where the later would silently replace the
+/// earlier or interleave with it: "-" twice, or two paths that resolve to
+/// one file (the same device and inode when it exists, else the same path
+/// once symbolic links and "."/".." are resolved). /dev/null may be named
+/// twice: discarding twice loses nothing.
+void check_distinct_outputs(const std::vector<NamedOutput>& outputs);
+/// True when `path` writes to standard output: "-", or a path naming the
+/// file standard output is open on (/dev/stdout, /dev/fd/1, ...).
+bool writes_to_standard_output(const std::string& path);
+/// Where a verb prints its human-readable text (tables, summaries, "wrote
+/// X"): standard error when one of its data `outputs` goes to standard
+/// output, else standard output, so that a data stream is never mixed with
+/// prose.
+std::ostream& human_stream(const std::vector<NamedOutput>& outputs);
+
 /// Where a calibrating verb (coarse, fine) prints its report: standard
 /// output when the calibration goes to a file, else standard error, since
 /// standard output then carries the JSON.

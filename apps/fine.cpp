@@ -168,6 +168,9 @@ FineOptions fine_options_from(const Opts* o) {
 
 /// Reads, calibrates, reports and writes.
 int run_fine(const Opts* o) {
+  std::vector<NamedOutput> outputs{{"-o", o->output.value_or("-")}};
+  if (o->residuals) outputs.push_back({"--residuals", *o->residuals});
+  check_distinct_outputs(outputs);
   const FineOptions fo = fine_options_from(o);
   HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
   SightingRequirements req{true, true, o->refraction_k};
@@ -190,7 +193,7 @@ int run_fine(const Opts* o) {
   warn_dubious_time(dubious);
   const FineResult r = fine_calibrate(std::move(prepared));
   Calibration cal = fine_calibration_file(r, fo, n, {"fine", o->input, in.sha256_hex(), ""});
-  std::ostream& rep = report_stream(o->output);
+  std::ostream& rep = human_stream(outputs);
   print_report(rep, r, n);
   if (o->residuals) {
     OutputFile res(*o->residuals);

@@ -1,6 +1,7 @@
 // tcal — calibrate and point the tracking turntable of a vehicle-borne
 // electro-optical tracking system. Each verb lives in apps/<verb>.cpp.
 #include <CLI/CLI.hpp>
+#include <csignal>
 #include <iostream>
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -20,6 +21,10 @@ int main(int argc, char** argv) {
   // was 45 MB of peak. A fixed threshold keeps every block mapped alone.
   mallopt(M_MMAP_THRESHOLD, 256 * 1024);
 #endif
+  // A reader that closes the pipe early (`tcal display ... | head`) must
+  // not kill tcal silently (SIGPIPE, exit 141): the write fails with EPIPE
+  // instead, and the write-failure path reports it (exit 1).
+  std::signal(SIGPIPE, SIG_IGN);
   CLI::App app{"tcal: calibrate and point the tracking turntable of a vehicle-borne EO system"};
   app.set_version_flag("--version", std::string("tcal ") + tcal::kVersion);
   app.require_subcommand(1);

@@ -50,6 +50,11 @@ void register_verify(CLI::App& app, Action& action) {
       for (const auto& x : s) dubious += x.time_dubious;
       warn_dubious_time(dubious);
       const double half = o->fov / 2, thr = o->threshold.value_or(half);
+      // The table is for people: with the CSV on standard output it goes to
+      // standard error, so that the CSV reaches its reader alone.
+      std::vector<NamedOutput> outputs;
+      if (o->csv) outputs.push_back({"--csv", *o->csv});
+      std::ostream& table = human_stream(outputs);
       std::optional<Output> csv_out;
       std::optional<CsvWriter> csv;
       if (o->csv) {
@@ -59,11 +64,11 @@ void register_verify(CLI::App& app, Action& action) {
                         "display_el_deg", "target_az_deg", "target_el_deg", "error_az_deg",
                         "error_el_deg", "error_deg", "in_fov", "pass"});
       }
-      std::cout << fmt::format("verification of {} ({} calibration) on {}\n", o->calibration,
-                               to_string(cal.kind), o->input);
-      std::cout << fmt::format("{:>8} {:>9} {:>7} {:>7} | {:>10} {:>8} | {:>10} {:>8} | {:>8} {:>8} {:>8}\n",
-                               "row", "H", "P", "R", "disp A", "disp E", "true A", "true E", "dA",
-                               "dE", "total");
+      table << fmt::format("verification of {} ({} calibration) on {}\n", o->calibration,
+                           to_string(cal.kind), o->input);
+      table << fmt::format("{:>8} {:>9} {:>7} {:>7} | {:>10} {:>8} | {:>10} {:>8} | {:>8} {:>8} {:>8}\n",
+                           "row", "H", "P", "R", "disp A", "disp E", "true A", "true E", "dA",
+                           "dE", "total");
       double sum2 = 0, worst = 0, sum2_az = 0, sum2_el = 0;
       std::size_t inside = 0, passed = 0;
       for (const auto& x : s) {
@@ -79,7 +84,7 @@ void register_verify(CLI::App& app, Action& action) {
         sum2_az += e.az_deg * e.az_deg;
         sum2_el += e.el_deg * e.el_deg;
         worst = std::max(worst, e.total_deg);
-        std::cout << fmt::format(
+        table << fmt::format(
             "{:>8} {:>9.3f} {:>7.3f} {:>7.3f} | {:>10.4f} {:>8.4f} | {:>10.4f} {:>8.4f} | {:>+8.4f} "
             "{:>+8.4f} {:>8.4f} {}\n",
             x.id, x.attitude.heading_deg, x.attitude.pitch_deg, x.attitude.roll_deg, shown.az_deg,
@@ -95,7 +100,7 @@ void register_verify(CLI::App& app, Action& action) {
       }
       const double n = static_cast<double>(s.size());
       const bool pass = passed == s.size();
-      std::cout << fmt::format(
+      table << fmt::format(
           "summary: {} rows, RMS error {:.4f}° (az {:.4f}°, el {:.4f}°), max {:.4f}°, "
           "{:.1f}% inside half the {:.2f}° field of view\n"
           "result: {} (every total error ≤ {:.4f}°: {} of {})\n",

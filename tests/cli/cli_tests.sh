@@ -1172,5 +1172,88 @@ case_simulate_follows_a_plan() {
   [ ! -e sim2/sightings.csv ] || fail "a campaign was written"
 }
 
+# --- issue 25: outputs -------------------------------------------------------
+
+case_fine_refuses_two_outputs_to_one_file() {
+  local s="$EXAMPLES/sightings.csv"
+  expect_exit 2 "$TCAL" fine "$s" -o x.json --residuals x.json
+  expect_err "-o 'x.json' and --residuals 'x.json' are the same file"
+  [ ! -e x.json ] || fail "an output was written"
+  # The same file by another name: a dangling link (its target is what
+  # would be written), a path through "..", an existing file behind a link.
+  ln -s new.json link.json
+  expect_exit 2 "$TCAL" fine "$s" -o new.json --residuals link.json
+  expect_err "-o 'new.json' and --residuals 'link.json' are the same file"
+  mkdir d
+  expect_exit 2 "$TCAL" fine "$s" -o d/../y.json --residuals y.json
+  expect_err "are the same file"
+  echo old > old.csv && ln -s old.csv old_link.csv
+  expect_exit 2 "$TCAL" fine "$s" -o old_link.csv --residuals "$PWD/old.csv"
+  [ "$(cat old.csv)" = old ] || fail "the existing file changed"
+  # Standard output for at most one output, -o's default included.
+  expect_exit 2 "$TCAL" fine "$s" -o - --residuals -
+  expect_err "-o '-' and --residuals '-' both write to standard output"
+  expect_exit 2 "$TCAL" fine "$s" --residuals -
+  expect_err "both write to standard output"
+  expect_exit 2 "$TCAL" fine "$s" --residuals /dev/stdout
+  expect_err "both write to standard output"
+  # Distinct files, and /dev/null twice, are fine.
+  expect_exit 0 "$TCAL" fine "$s" -o /dev/null --residuals /dev/null
+  expect_exit 0 "$TCAL" fine "$s" -o cal.json --residuals res.csv
+  [ -s cal.json ] && [ -s res.csv ] || fail "outputs missing"
+  # The residuals alone on standard output: the report goes to stderr.
+  expect_exit 0 "$TCAL" fine "$s" -o cal2.json --residuals -
+  cmp out res.csv || fail "standard output is not the residuals CSV alone"
+  grep -q "fine calibration" err || fail "the report belongs on standard error"
+}
+
+case_verify_csv_on_stdout_comes_alone() {
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" --csv -
+  head -1 out | grep -q '^id,ins_heading_deg,' || fail "stdout starts with the CSV header"
+  [ "$(grep -c . out)" -eq "$(grep -c . "$EXAMPLES/verify.csv")" ] || fail "CSV rows only"
+  awk -F, 'NF != 13 { exit 1 }' out || fail "a line of stdout is not a CSV row"
+  grep -q "^summary: 20 rows" err || fail "the table belongs on standard error"
+  # With the CSV in a file the table stays on standard output.
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" --csv t.csv
+  grep -q "^summary: 20 rows" out || fail "the table on standard output"
+}
+
+# A big sightings file: enough output to outlast the pipe's buffer.
+big_sightings() {
+  head -1 "$EXAMPLES/verify.csv" > "$1"
+  for _ in $(seq 300); do tail -n +2 "$EXAMPLES/verify.csv"; done >> "$1"
+}
+
+case_display_and_verify_into_a_closed_pipe_exit_1() {
+  big_sightings big.csv
+  # SIGPIPE at its default (the harness may have it ignored, which would
+  # hide the death this case is about).
+  set +e
+  env --default-signal=PIPE "$TCAL" display -c "$EXAMPLES/truth.json" big.csv 2>err | head -1 >/dev/null
+  local rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" -eq 1 ] || fail "display into a closed pipe: exit $rc, expected 1"
+  expect_err "tcal: failure: write to standard output failed"
+  set +e
+  env --default-signal=PIPE "$TCAL" verify -c "$EXAMPLES/truth.json" big.csv 2>err | head -1 >/dev/null
+  rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" -eq 1 ] || fail "verify into a closed pipe: exit $rc, expected 1"
+  expect_err "tcal: failure: write to standard output failed"
+}
+
+case_display_error_says_what_was_streamed() {
+  head -3 "$EXAMPLES/verify.csv" > bad.csv
+  tail -n 1 "$EXAMPLES/verify.csv" | awk -F, -v OFS=, '{ $6 = 95; print }' >> bad.csv
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" bad.csv
+  [ "$(grep -c . out)" -eq 3 ] || fail "the header and two rows streamed"
+  expect_err "bad.csv:4:"
+  expect_err "(standard output streams: the header and 2 rows before this one were written)"
+  # To a file nothing is written, and nothing needs saying.
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" bad.csv -o d.csv
+  [ ! -e d.csv ] || fail "output left behind"
+  if grep -q "streams" err; then fail "a file output does not stream"; fi
+}
+
 "case_$case_name"
 echo "ok: $case_name"
