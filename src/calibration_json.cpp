@@ -37,6 +37,16 @@ class Checker {
     if (!std::isfinite(v)) fail(key, "not finite");
     return v;
   }
+  /// A number in [-limit, limit] degrees.
+  double degrees_within(const json& j, const std::string& key, double limit) const {
+    const double v = number(j, key);
+    // A huge value in %g: format_fixed would print hundreds of digits.
+    if (std::abs(v) > limit)
+      fail(key, fmt::format("{} is outside [-{:g}, {:g}] degrees",
+                            std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v),
+                            limit, limit));
+    return v;
+  }
 
  private:
   const std::string& text_;
@@ -83,8 +93,10 @@ void read_rotation(const json& j, const Checker& c, const std::string& source, C
     const json& co = j["coarse"];
     for (const char* key : {"delta_pitch_deg", "delta_roll_deg"})
       if (!co.contains(key)) c.fail("coarse", std::string("missing key '") + key + "'");
-    cal.delta_pitch_deg = c.number(co["delta_pitch_deg"], "delta_pitch_deg");
-    cal.delta_roll_deg = c.number(co["delta_roll_deg"], "delta_roll_deg");
+    // The turntable's tilt against the INS: beyond 90° it is no mounting
+    // (and would be used by display and guide as it stands).
+    cal.delta_pitch_deg = c.degrees_within(co["delta_pitch_deg"], "delta_pitch_deg", 90.0);
+    cal.delta_roll_deg = c.degrees_within(co["delta_roll_deg"], "delta_roll_deg", 90.0);
   }
 }
 
@@ -96,12 +108,9 @@ void read_mount(const json& j, const Checker& c, Calibration& cal) {
       bool known = false;
       for (int t = 0; t < kMountTermCount; ++t) {
         if (key == std::string(mount_term_name(static_cast<MountTerm>(t))) + "_deg") {
-          const double v = c.number(value, key);
           // Axis errors are arcminutes; 10° is no turntable tcal can model
           // with small rigorous terms (and CA near 90° has no inverse).
-          if (std::abs(v) > kMaxMountTermDeg)
-            c.fail(key, fmt::format("{} is outside [-{:g}, {:g}] degrees", format_fixed(v, 6),
-                                    kMaxMountTermDeg, kMaxMountTermDeg));
+          const double v = c.degrees_within(value, key, kMaxMountTermDeg);
           cal.mount.term_rad[t] = deg_to_rad(v);
           known = true;
         }

@@ -237,6 +237,33 @@ bool flag01(const CsvReader& r, const CsvRow& row, std::size_t col) {
   r.fail(row, col, "column '" + r.header()[col] + "': expected 0 or 1, got '" + f + "'");
 }
 
+/// The number in column `col`, refused (at the cell) outside [lo, hi]: a
+/// value beyond any that tcal writes there (1e308 in a residual) would
+/// reach the page as inf or nan coordinates and sums.
+double number_in(const CsvReader& r, const CsvRow& row, std::size_t col, double lo, double hi) {
+  const double v = r.number(row, col);
+  if (v < lo || v > hi)
+    r.fail(row, col,
+           "column '" + r.header()[col] +
+               "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
+               " is outside [" + fmt::format("{:g}", lo) + ", " + fmt::format("{:g}", hi) + "]");
+  return v;
+}
+
+std::optional<double> optional_number_in(const CsvReader& r, const CsvRow& row, std::size_t col,
+                                         double lo, double hi) {
+  if (!r.optional_number(row, col)) return std::nullopt;
+  return number_in(r, row, col, lo, hi);
+}
+
+// The ranges of what tcal writes (and the sightings reader accepts):
+// encoder and display azimuths in [-360, 720], elevations in [-90, 90];
+// angle differences in [-180, 180], great-circle angles in [0, 180].
+constexpr double kAzLo = -360, kAzHi = 720, kElLo = -90, kElHi = 90, kDiff = 180;
+// A normalised residual is a residual over its σ: 10^12 is far beyond any
+// fit's, and still prints in a table cell.
+constexpr double kMaxNormalized = 1e12;
+
 }  // namespace
 
 std::vector<ResidualRow> read_residuals(std::istream& in, const std::string& source) {
@@ -257,15 +284,15 @@ std::vector<ResidualRow> read_residuals(std::istream& in, const std::string& sou
     if (l < 1 || l != std::floor(l) || l > 1e15)
       r.fail(row, line, "column 'line': expected a line number (1, 2, ...)");
     x.line = static_cast<std::size_t>(l);
-    x.az_deg = r.number(row, az);
-    x.el_deg = r.number(row, el);
-    x.total_deg = r.number(row, tot);
-    if (x.total_deg < 0)
+    x.az_deg = number_in(r, row, az, -kDiff, kDiff);
+    x.el_deg = number_in(r, row, el, -kDiff, kDiff);
+    if (r.number(row, tot) < 0)
       r.fail(row, tot, "column 'residual_deg': a total residual cannot be negative");
-    x.normalized = r.number(row, nrm);
+    x.total_deg = number_in(r, row, tot, 0, kDiff);
+    x.normalized = number_in(r, row, nrm, -kMaxNormalized, kMaxNormalized);
     x.outlier = flag01(r, row, out);
-    if (enc_az) x.encoder_az_deg = r.optional_number(row, *enc_az);
-    if (enc_el) x.encoder_el_deg = r.optional_number(row, *enc_el);
+    if (enc_az) x.encoder_az_deg = optional_number_in(r, row, *enc_az, kAzLo, kAzHi);
+    if (enc_el) x.encoder_el_deg = optional_number_in(r, row, *enc_el, kElLo, kElHi);
     rows.push_back(std::move(x));
   }
   if (rows.empty()) r.fail_header(CsvReader::kNoColumn, "no data rows after the header");
@@ -286,7 +313,7 @@ void join_encoder_readings(std::vector<ResidualRow>& rows, std::istream& sightin
   std::map<std::size_t, Reading> by_line;
   CsvRow row;
   while (r.next(row))
-    by_line[row.line] = {r.number(row, az), r.number(row, el),
+    by_line[row.line] = {number_in(r, row, az, kAzLo, kAzHi), number_in(r, row, el, kElLo, kElHi),
                          id ? row.fields[*id] : std::string()};
   for (auto& x : rows) {
     const auto it = by_line.find(x.line);
@@ -322,8 +349,15 @@ std::vector<VerifyRow> read_verify_table(std::istream& in, const std::string& so
     double* dst[] = {&v.heading_deg,    &v.pitch_deg,     &v.roll_deg,      &v.display_az_deg,
                      &v.display_el_deg, &v.target_az_deg, &v.target_el_deg, &v.error_az_deg,
                      &v.error_el_deg,   &v.error_deg};
-    for (int k = 0; k < 10; ++k) *dst[k] = r.number(row, cols[k]);
-    if (v.error_deg < 0) r.fail(row, cols[9], "column 'error_deg': a total error cannot be negative");
+    // heading like an azimuth, pitch, roll, display and target az/el, the
+    // errors: the ranges of the sightings reader and of what verify writes.
+    constexpr double lo[10] = {kAzLo, kElLo, -180, kAzLo, kElLo, kAzLo, kElLo, -kDiff, -kDiff, 0};
+    constexpr double hi[10] = {kAzHi, kElHi, 180, kAzHi, kElHi, kAzHi, kElHi, kDiff, kDiff, kDiff};
+    for (int k = 0; k < 10; ++k) {
+      if (k == 9 && r.number(row, cols[k]) < 0)
+        r.fail(row, cols[k], "column 'error_deg': a total error cannot be negative");
+      *dst[k] = number_in(r, row, cols[k], lo[k], hi[k]);
+    }
     v.in_fov = flag01(r, row, fov);
     v.pass = flag01(r, row, pass);
     rows.push_back(std::move(v));
@@ -335,6 +369,8 @@ std::vector<VerifyRow> read_verify_table(std::istream& in, const std::string& so
 // ------------------------------------------------------------- the document
 
 namespace {
+
+constexpr double kMaxCalibrationNumber = 1e9;
 
 /// Reads the blocks of the calibration file the report shows, failing at
 /// the offending key's position.
@@ -356,7 +392,13 @@ struct Blocks {
   std::optional<double> number(const json& parent, const std::string& key) const {
     if (!parent.contains(key) || parent[key].is_null()) return std::nullopt;
     if (!parent[key].is_number()) fail(key, "expected a number, got " + parent[key].dump());
-    return parent[key].get<double>();
+    const double v = parent[key].get<double>();
+    // Every number shown is an angle, a σ, metres or seconds: beyond 10^9
+    // it is no calibration's, and would print as hundreds of digits or inf.
+    if (!(std::abs(v) <= kMaxCalibrationNumber))
+      fail(key, fmt::format("{:g} is outside [-{:g}, {:g}]", v, kMaxCalibrationNumber,
+                            kMaxCalibrationNumber));
+    return v;
   }
   std::optional<std::string> string(const json& parent, const std::string& key) const {
     if (!parent.contains(key)) return std::nullopt;

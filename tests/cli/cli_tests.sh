@@ -1255,5 +1255,41 @@ case_display_error_says_what_was_streamed() {
   if grep -q "streams" err; then fail "a file output does not stream"; fi
 }
 
+no_nan_or_inf() {
+  if grep -Eiow -- '-?(nan|inf)' "$1" | head -3 | grep -q .; then fail "nan or inf in $1"; fi
+}
+
+case_report_refuses_numbers_beyond_any_tcal_writes() {
+  report_example
+  no_nan_or_inf report.html
+  # 1e308 where the sightings place the residuals: refused at its cell.
+  awk -F, -v OFS=, 'NR == 3 { $5 = "1e308" } { print }' "$EXAMPLES/sightings.csv" > s.csv
+  expect_exit 2 "$TCAL" report fine.json --residuals res.csv --sightings s.csv -o r2.html
+  expect_err "s.csv:3:32: column 'encoder_az_deg': 1e+308 is outside [-360, 720]"
+  [ ! -e r2.html ] || fail "a report was written"
+  # The extremes of the ranges make a page of finite numbers.
+  awk -F, -v OFS=, 'NR == 2 { $3 = 180; $4 = -180; $5 = 180; $6 = 1e12 } { print }' res.csv > res2.csv
+  awk -F, -v OFS=, 'NR == 2 { $9 = -180; $10 = 180; $11 = 180 } { print }' table.csv > table2.csv
+  expect_exit 0 "$TCAL" report fine.json --residuals res2.csv --sightings "$EXAMPLES/sightings.csv" \
+    --verify table2.csv -o edge.html
+  no_nan_or_inf edge.html
+}
+
+case_guide_commands_below_the_nadir_are_refused() {
+  # An elevation index of +0.02° puts a target at -89.99° in t at an encoder
+  # elevation of -90.01°, which display (and the encoder) cannot take: guide
+  # refuses the row, and what it does write display reads back.
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"IE_deg":0.02}}' > ie.json
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,-89.97\n2,0,0,0,10,-89.99\n' > t.csv
+  expect_exit 2 "$TCAL" guide -c ie.json t.csv -o cmd.csv
+  expect_err "t.csv:3: the command elevation -90.010000° is outside [-90, 90]"
+  [ ! -e cmd.csv ] || fail "output left behind"
+  head -2 t.csv > t1.csv
+  expect_exit 0 "$TCAL" guide -c ie.json t1.csv -o cmd.csv
+  sed '1s/command_az_deg,command_el_deg/encoder_az_deg,encoder_el_deg/' cmd.csv > enc.csv
+  expect_exit 0 "$TCAL" display -c ie.json enc.csv -o disp.csv
+  near "$(col disp.csv error_deg 1)" 0 1e-8
+}
+
 "case_$case_name"
 echo "ok: $case_name"
