@@ -3,12 +3,15 @@
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "tcal/angle.hpp"
@@ -318,6 +321,23 @@ std::vector<CampaignStop> road_site_stops(const CampaignConfig& cfg, unsigned se
   return out;
 }
 
+namespace {
+
+/// The number of a plan cell within [lo, hi], else an error at the cell: a
+/// hand-edited plan is held to the ranges of the sightings reader, since the
+/// campaign simulated from it is read by fine.
+double plan_number(const CsvReader& r, const CsvRow& row, std::size_t col, double lo, double hi) {
+  const double v = r.number(row, col);
+  if (v < lo || v > hi)
+    r.fail(row, col,
+           "column '" + r.header()[col] +
+               "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
+               " is outside [" + fmt::format("{:g}", lo) + ", " + fmt::format("{:g}", hi) + "]");
+  return v;
+}
+
+}  // namespace
+
 PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
                               const CampaignConfig& cfg) {
   CsvReader r(in, source);
@@ -338,6 +358,7 @@ PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
   const std::vector<GeodeticPosition> targets = campaign_target_positions(cfg);
   const GeographicLib::Geocentric& earth = GeographicLib::Geocentric::WGS84();
   std::vector<std::pair<double, CampaignStop>> cal;
+  std::set<double> orders;
   PlanStops out;
   CsvRow row;
   while (r.next(row)) {
@@ -345,10 +366,14 @@ PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
     if (role != "calibration" && role != "verification")
       r.fail(row, col[0], "role must be 'calibration' or 'verification', got '" + role + "'");
     CampaignStop s;
-    s.attitude = {r.number(row, col[1]), r.number(row, col[2]), r.number(row, col[3])};
-    s.vehicle = {r.number(row, col[4]), r.number(row, col[5]), r.number(row, col[6])};
-    validate_position(s.vehicle, source + ": the vehicle");
-    const GeodeticPosition t{r.number(row, col[7]), r.number(row, col[8]), r.number(row, col[9])};
+    // The ranges of the sightings reader: heading like an azimuth.
+    s.attitude = {plan_number(r, row, col[1], -360, 720), plan_number(r, row, col[2], -90, 90),
+                  plan_number(r, row, col[3], -180, 180)};
+    s.vehicle = {plan_number(r, row, col[4], -90, 90), plan_number(r, row, col[5], -540, 540),
+                 plan_number(r, row, col[6], kMinHeightM, kMaxHeightM)};
+    const GeodeticPosition t{plan_number(r, row, col[7], -90, 90),
+                             plan_number(r, row, col[8], -540, 540),
+                             plan_number(r, row, col[9], kMinHeightM, kMaxHeightM)};
     double x = 0, y = 0, z = 0, best = std::numeric_limits<double>::infinity();
     earth.Forward(t.lat_deg, t.lon_deg, t.h_m, x, y, z);
     for (std::size_t k = 0; k < targets.size(); ++k) {
@@ -365,6 +390,15 @@ PlanStops plan_stops_from_csv(std::istream& in, const std::string& source,
     } else if (!order_col) {
       cal.emplace_back(static_cast<double>(cal.size()), s);
     } else if (const auto ord = r.optional_number(row, *order_col)) {
+      // tcal plan numbers the chosen stops 1, 2, ...: a fraction, a
+      // number below 1 or a repeated order has no place in that sequence.
+      if (!(*ord >= 1 && *ord <= 1e9 && *ord == std::floor(*ord)))
+        r.fail(row, *order_col,
+               "column 'order': expected a stop number (1, 2, ...), got '" +
+                   row.fields[*order_col] + "'");
+      if (!orders.insert(*ord).second)
+        r.fail(row, *order_col,
+               "column 'order': stop " + row.fields[*order_col] + " is already taken");
       cal.emplace_back(*ord, s);
     }
   }

@@ -1291,5 +1291,23 @@ case_guide_commands_below_the_nadir_are_refused() {
   near "$(col disp.csv error_deg 1)" 0 1e-8
 }
 
+case_simulate_refuses_a_bad_plan() {
+  # A hand-edited plan is held to the sightings reader's ranges (fine reads
+  # the campaign), and its order column to the stop numbers 1, 2, ...
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 -o plan.csv
+  bad_plan() {  # bad_plan AWK MESSAGE
+    awk -F, -v OFS=, "$1" plan.csv > p.csv
+    expect_exit 2 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan p.csv -o sim
+    expect_err "$2"
+    [ "$(wc -c < err)" -lt 200 ] || fail "an overlong message: $(cut -c1-80 err)"
+    [ ! -e sim ] || fail "a campaign was written"
+  }
+  bad_plan 'NR == 2 { $5 = 95 } { print }' "p.csv:2:28: column 'ins_pitch_deg': 95.000000 is outside [-90, 90]"
+  bad_plan 'NR == 2 { $4 = "1e300" } { print }' "p.csv:2:17: column 'ins_heading_deg': 1e+300 is outside [-360, 720]"
+  bad_plan 'NR == 2 { $12 = "1e300" } { print }' "p.csv:2:109: column 'target_h_m': 1e+300 is outside [-12000, 1e+07]"
+  bad_plan '$3 == 2 { $3 = -2.5 } { print }' "column 'order': expected a stop number (1, 2, ...), got '-2.5'"
+  bad_plan '$3 == 2 { $3 = 1 } { print }' "column 'order': stop 1 is already taken"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
