@@ -1,6 +1,10 @@
 // tcal — calibrate and point the tracking turntable of a vehicle-borne
 // electro-optical tracking system. Each verb lives in apps/<verb>.cpp.
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
 #include <csignal>
 #include <iostream>
 #ifdef __GLIBC__
@@ -11,6 +15,48 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/error.hpp"
 #include "tcal/version.hpp"
+
+namespace tcal::cli {
+namespace {
+
+/// Edit distance (insertions, deletions, substitutions) of two short words.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// What is wrong with the verb of the command line ("" when nothing is):
+/// none given, or one tcal does not have. CLI11 says "A subcommand is
+/// required" for both, naming no verb.
+std::string verb_error(CLI::App& app, int argc, char** argv) {
+  std::vector<std::string> verbs;
+  for (const CLI::App* v : app.get_subcommands({})) verbs.push_back(v->get_name());
+  const std::string list = fmt::format("{}", fmt::join(verbs, ", "));
+  if (argc < 2) return "a verb is required (" + list + ")";
+  const std::string word = argv[1];
+  if (word.empty() || word[0] == '-' || std::find(verbs.begin(), verbs.end(), word) != verbs.end())
+    return "";
+  std::string msg = "unknown verb '" + word + "' (the verbs: " + list + ")";
+  std::size_t best = 3;  // suggest only a near miss
+  std::string guess;
+  for (const auto& v : verbs)
+    if (const std::size_t d = edit_distance(word, v); d < best) best = d, guess = v;
+  if (!guess.empty()) msg += "; did you mean '" + guess + "'?";
+  return msg;
+}
+
+}  // namespace
+}  // namespace tcal::cli
 
 int main(int argc, char** argv) {
 #ifdef __GLIBC__
@@ -35,6 +81,18 @@ int main(int argc, char** argv) {
         tcal::cli::register_simulate, tcal::cli::register_study, tcal::cli::register_sightings,
         tcal::cli::register_report, tcal::cli::register_plan})
     reg(app, action);
+  // An empty value is no file name and no number: refused at its flag
+  // ("--calibration: ..."), where a file error would name neither.
+  for (CLI::App* verb : app.get_subcommands({}))
+    for (CLI::Option* opt : verb->get_options())
+      if (opt->get_type_size_max() > 0)
+        opt->check(CLI::Validator(
+            [](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); },
+            ""));
+  if (const std::string verb_error = tcal::cli::verb_error(app, argc, argv); !verb_error.empty()) {
+    std::cerr << "tcal: error: " << verb_error << "\nRun with --help for more information.\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

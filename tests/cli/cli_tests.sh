@@ -356,7 +356,8 @@ case_output_dash_is_standard_output() {
   expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o -
   grep -q '^id,.*display_az_deg' out || fail "display -o -"
   expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - --csv - < "$EXAMPLES/verify.csv"
-  grep -q "result: PASS" out && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
+  # The CSV on standard output comes alone: the table goes to standard error.
+  grep -q "result: PASS" err && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
   expect_exit 0 "$TCAL" study -n 2 -j 1 -o -
   grep -q '^campaign,seed,method' out || fail "study -o -"
   [ ! -e ./- ] || fail "a file named '-'"
@@ -1307,6 +1308,23 @@ case_simulate_refuses_a_bad_plan() {
   bad_plan 'NR == 2 { $12 = "1e300" } { print }' "p.csv:2:109: column 'target_h_m': 1e+300 is outside [-12000, 1e+07]"
   bad_plan '$3 == 2 { $3 = -2.5 } { print }' "column 'order': expected a stop number (1, 2, ...), got '-2.5'"
   bad_plan '$3 == 2 { $3 = 1 } { print }' "column 'order': stop 1 is already taken"
+}
+
+case_unknown_verbs_and_empty_values_are_named() {
+  expect_exit 2 "$TCAL" calibrate
+  expect_err "tcal: error: unknown verb 'calibrate'"
+  expect_err "coarse, fine, guide, display, target, verify, simulate, study, sightings, report, plan"
+  expect_exit 2 "$TCAL" fien x.csv
+  expect_err "did you mean 'fine'?"
+  expect_exit 2 "$TCAL"
+  expect_err "a verb is required (coarse, fine,"
+  # An empty value names its flag (or argument), not an empty file name.
+  expect_exit 2 "$TCAL" display -c '' "$EXAMPLES/verify.csv"
+  expect_err "tcal: error: --calibration: an empty value"
+  expect_exit 2 "$TCAL" fine ''
+  expect_err "tcal: error: SIGHTINGS.csv: an empty value"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --residuals ''
+  expect_err "tcal: error: --residuals: an empty value"
 }
 
 "case_$case_name"
