@@ -149,11 +149,42 @@ Eigen::Vector3d lever_arm_or(const std::optional<std::array<double, 3>>& l,
   return l ? Eigen::Vector3d((*l)[0], (*l)[1], (*l)[2]) : fallback;
 }
 
-/// guide/display over arrays: `f(att, a)` for each element.
+// The ranges the command line holds its inputs to, so that Python refuses
+// what the CLI refuses, in the CLI's words (tcal.InputError, a ValueError).
+// Cells of a sightings CSV (the sightings reader): "100.000000 is outside
+// [-90, 90]" after the argument's name.
+void check_cell(double v, double lo, double hi, const char* name) {
+  if (!std::isfinite(v))
+    throw tcal::InputError(fmt::format("{}: {} {}", name, v,
+                                       tcal::describe(tcal::NumberStatus::not_finite)));
+  if (v < lo || v > hi)
+    throw tcal::InputError(fmt::format(
+        "{}: {} is outside [{}, {}]", name,
+        std::abs(v) < 1e9 ? tcal::format_fixed(v, 6) : fmt::format("{:g}", v),
+        tcal::format_fixed(lo, 0), tcal::format_fixed(hi, 0)));
+}
+// Flags (cli_common's finite_in and positive_up_to): "2 is outside [-1, 1]".
+void check_flag(double v, double lo, double hi, const char* name, bool open_low = false) {
+  if (!std::isfinite(v))
+    throw tcal::InputError(fmt::format("{}: {} {}", name, v,
+                                       tcal::describe(tcal::NumberStatus::not_finite)));
+  if (v < lo || v > hi || (open_low && v == lo))
+    throw tcal::InputError(
+        fmt::format("{}: {:g} is outside {}{:g}, {:g}]", name, v, open_low ? "(" : "[", lo, hi));
+}
+// --refraction-k and --wavelength-um (add_refraction_option,
+// add_wavelength_option).
+void check_refraction_k(double k) { check_flag(k, -1.0, 1.0, "refraction_k"); }
+void check_wavelength(double um) { check_flag(um, 0.1, 1e6, "wavelength_um"); }
+
+/// guide/display over arrays: `f(att, a)` for each element, the attitude
+/// and the angles (named `az_name`, `el_name`) in the sightings reader's
+/// ranges.
 template <typename F>
 py::tuple map_pointing(const Calibration& cal, const py::object& h, const py::object& p,
                        const py::object& r, const py::object& a, const py::object& e,
-                       const std::optional<py::tuple>& rates, F f) {
+                       const std::optional<py::tuple>& rates, const char* az_name,
+                       const char* el_name, F f) {
   std::vector<py::object> args{h, p, r, a, e};
   if (rates) {
     if (rates->size() != 3)
@@ -167,6 +198,11 @@ py::tuple map_pointing(const Calibration& cal, const py::object& h, const py::ob
   double* oe = out_e.mutable_data();
   for (py::ssize_t i = 0; i < n; ++i) {
     tcal::Sighting s;
+    check_cell(b[0].data()[i], -360, 720, "heading");  // like the azimuths
+    check_cell(b[1].data()[i], -90, 90, "pitch");
+    check_cell(b[2].data()[i], -180, 180, "roll");
+    check_cell(b[3].data()[i], -360, 720, az_name);
+    check_cell(b[4].data()[i], -90, 90, el_name);
     s.attitude = {b[0].data()[i], b[1].data()[i], b[2].data()[i]};
     // The latency applies to rows with INS rates, as at the command line.
     if (rates) s.ins_rate_deg_s = Eigen::Vector3d(b[5].data()[i], b[6].data()[i], b[7].data()[i]);
@@ -269,6 +305,8 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
     fo.mount_seed[tcal::MountTerm::IE] =
         coarse.cast<const Calibration&>().mount[tcal::MountTerm::IE];
   if (format != "csv" && format != "tpoint") throw InputError("format: expected csv or tpoint");
+  check_refraction_k(refraction_k);
+  check_wavelength(wavelength_um);
   tcal::SightingRequirements req{true, true, refraction_k};
   req.lever_arm_i_m = lever_arm_or(lever_arm, Eigen::Vector3d::Zero());
   tcal::validate_lever_arm(req.lever_arm_i_m, "lever_arm");
@@ -293,6 +331,9 @@ py::dict verify(const Calibration& cal, const py::object& input, double fov,
                 std::optional<double> threshold, double refraction_k,
                 const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um) {
   if (!(fov > 0 && fov <= 180)) throw tcal::InputError("fov: expected a number in (0, 180]");
+  if (threshold) check_flag(*threshold, 0, 180, "threshold", true);
+  check_refraction_k(refraction_k);
+  check_wavelength(wavelength_um);
   tcal::SightingRequirements req{true, true, refraction_k};
   req.lever_arm_i_m = lever_arm_or(lever_arm, cal.lever_arm_i_m);
   req.wavelength_um = wavelength_um;
@@ -441,6 +482,7 @@ py::dict simulate(const py::object& config, std::optional<unsigned> seed, bool w
 py::tuple target(const py::tuple& from, const py::tuple& to, double refraction_k) {
   if (from.size() != 3 || to.size() != 3)
     throw tcal::InputError("target: expected (lat, lon, h) for both points");
+  check_refraction_k(refraction_k);
   std::vector<py::object> args;
   for (const auto& x : from) args.push_back(py::reinterpret_borrow<py::object>(x));
   for (const auto& x : to) args.push_back(py::reinterpret_borrow<py::object>(x));
@@ -466,12 +508,14 @@ PYBIND11_MODULE(_tcal, m) {
   m.doc() =
       "tcal: calibration and pointing of the tracking turntable of a vehicle-borne EO system.\n\n"
       "Degrees everywhere; arrays broadcast as in numpy. Errors raise tcal.InputError (bad "
-      "input: the message names the file, line and column) or tcal.ModelError, both "
-      "tcal.Error (a RuntimeError).";
+      "input: the message names the file, line and column, or the argument; also a ValueError) "
+      "or tcal.ModelError, both tcal.Error (a RuntimeError).";
   m.attr("__version__") = tcal::kVersion;
 
   static py::exception<tcal::Error> error(m, "Error", PyExc_RuntimeError);
-  static py::exception<tcal::InputError> input_error(m, "InputError", error.ptr());
+  // Bad input is a ValueError too, as Python code expects of a bad value.
+  static py::exception<tcal::InputError> input_error(
+      m, "InputError", py::make_tuple(error, py::handle(PyExc_ValueError)));
   static py::exception<tcal::ModelError> model_error(m, "ModelError", error.ptr());
   // The most derived first: one translator sees every tcal exception.
   py::register_exception_translator([](std::exception_ptr p) {
@@ -530,7 +574,7 @@ PYBIND11_MODULE(_tcal, m) {
           [](const Calibration& c, const py::object& h, const py::object& p, const py::object& r,
              const py::object& az, const py::object& el, const std::optional<py::tuple>& rates) {
             return map_pointing(
-                c, h, p, r, az, el, rates,
+                c, h, p, r, az, el, rates, "target_az", "target_el",
                 [&](const tcal::Attitude& a, tcal::AzElDeg t) { return tcal::guide(c, a, t); });
           },
           py::arg("heading"), py::arg("pitch"), py::arg("roll"), py::arg("target_az"),
@@ -544,7 +588,7 @@ PYBIND11_MODULE(_tcal, m) {
           [](const Calibration& c, const py::object& h, const py::object& p, const py::object& r,
              const py::object& az, const py::object& el, const std::optional<py::tuple>& rates) {
             return map_pointing(
-                c, h, p, r, az, el, rates,
+                c, h, p, r, az, el, rates, "encoder_az", "encoder_el",
                 [&](const tcal::Attitude& a, tcal::AzElDeg e) { return tcal::display(c, a, e); });
           },
           py::arg("heading"), py::arg("pitch"), py::arg("roll"), py::arg("encoder_az"),

@@ -260,3 +260,49 @@ def test_fine_latency_and_lever_arm_options_equal_the_cli(tmp_path):
     cli = json.load(open(tmp_path / "cli.json"))
     np.testing.assert_allclose(r.calibration.lever_arm_i_m, cli["lever_arm_i_m"], rtol=0, atol=1e-9)
     assert any("lever arm is determined only" in w for w in r.warnings)
+
+
+def cli_error(*args):
+    """The message of a refused command line, without 'tcal: error: '."""
+    return run(*args, expect=2).stderr.splitlines()[0].removeprefix("tcal: error: ")
+
+
+def test_values_the_cli_refuses_raise_value_error_with_its_message(tmp_path):
+    # Issue 25: the CLI refuses these; Python returned numbers or NaN.
+    ident = tmp_path / "ident.json"
+    ident.write_text('{"format":"tcal-calibration","version":1,"kind":"fine",'
+                     '"T_i_t":[[1,0,0],[0,1,0],[0,0,1]]}')
+    cal = tcal.load_calibration(ident)
+    head = "ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n"
+    rows = {"encoder_el": ("10,1,1,20,100", cal.display, (10, 1, 1, 20, 100)),
+            "pitch": ("10,100,1,20,5", cal.display, (10, 100, 1, 20, 5)),
+            "heading": ("1e300,1,1,20,5", cal.display, (1e300, 1, 1, 20, 5))}
+    for name, (row, f, args) in rows.items():
+        csv_file = tmp_path / f"{name}.csv"
+        csv_file.write_text(head + row + "\n")
+        cli = cli_error("display", "-c", ident, csv_file)
+        # "FILE:2:COL: column 'encoder_el_deg': 100.000000 is outside [-90, 90]"
+        problem = cli.split("': ", 1)[1]
+        with pytest.raises(ValueError) as e:
+            f(*args)
+        assert str(e.value).endswith(": " + problem), (name, str(e.value), cli)
+        assert isinstance(e.value, tcal.InputError)
+    # The guide's target angles are held to the same ranges.
+    with pytest.raises(ValueError, match=r"target_el: 100.000000 is outside \[-90, 90\]"):
+        cal.guide(10, 1, 1, 20, 100)
+    # Flags: the CLI's check of the flag, the same words from Python.
+    verify_csv = os.path.join(EXAMPLES, "campaign", "verify.csv")
+    for kw, flag in (("refraction_k", "--refraction-k"), ("threshold", "--threshold"),
+                     ("wavelength_um", "--wavelength-um")):
+        cli = cli_error("verify", "-c", ident, verify_csv, flag, "nan")
+        assert cli == f"{flag}: 'nan' is not finite"
+        with pytest.raises(ValueError, match=f"^{kw}: nan is not finite$"):
+            tcal.verify(cal, verify_csv, **{kw: math.nan})
+    cli = cli_error("verify", "-c", ident, verify_csv, "--refraction-k", "2")
+    assert cli == "--refraction-k: '2' is outside [-1, 1]"
+    with pytest.raises(ValueError, match=r"^refraction_k: 2 is outside \[-1, 1\]$"):
+        tcal.verify(cal, verify_csv, refraction_k=2)
+    with pytest.raises(ValueError, match="^wavelength_um: nan is not finite$"):
+        tcal.fine(os.path.join(EXAMPLES, "campaign", "sightings.csv"), wavelength_um=math.nan)
+    with pytest.raises(ValueError, match="^refraction_k: nan is not finite$"):
+        tcal.target((43.88, 125.35, 220), (43.83, 125.25, 200), refraction_k=math.nan)
