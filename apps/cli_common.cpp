@@ -13,6 +13,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/celestial.hpp"
 #include "tcal/error.hpp"
+#include "tcal/geodesy.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/number.hpp"
@@ -149,7 +150,7 @@ void add_refraction_option(CLI::App& cmd, double& k) {
   cmd.add_option("--refraction-k", k,
                  "terrestrial refraction coefficient for targets given by positions "
                  "(0 = off, ~0.13 by day)")
-      ->check(finite_in(-1.0, 1.0));
+      ->check(finite_in(-kMaxRefractionK, kMaxRefractionK));
 }
 
 std::vector<double> parse_numbers(const std::string& text, const std::string& flag, int n,
@@ -195,7 +196,7 @@ void add_wavelength_option(CLI::App& cmd, double& wavelength_um) {
   cmd.add_option("--wavelength-um", wavelength_um,
                  "wavelength for the refraction of stars and bodies, micrometres (a "
                  "wavelength_um cell wins; >= 100 selects ERFA's radio model)")
-      ->check(finite_in(0.1, 1e6))
+      ->check(finite_in(kMinWavelengthUm, kMaxWavelengthUm))
       ->capture_default_str();
 }
 

@@ -18,6 +18,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration.hpp"
 #include "tcal/calibration_json.hpp"
+#include "tcal/celestial.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
@@ -174,8 +175,12 @@ void check_flag(double v, double lo, double hi, const char* name, bool open_low 
 }
 // --refraction-k and --wavelength-um (add_refraction_option,
 // add_wavelength_option).
-void check_refraction_k(double k) { check_flag(k, -1.0, 1.0, "refraction_k"); }
-void check_wavelength(double um) { check_flag(um, 0.1, 1e6, "wavelength_um"); }
+void check_refraction_k(double k) {
+  check_flag(k, -tcal::kMaxRefractionK, tcal::kMaxRefractionK, "refraction_k");
+}
+void check_wavelength(double um) {
+  check_flag(um, tcal::kMinWavelengthUm, tcal::kMaxWavelengthUm, "wavelength_um");
+}
 
 /// guide/display over arrays: `f(att, a)` for each element, the attitude
 /// and the angles (named `az_name`, `el_name`) in the sightings reader's

@@ -63,6 +63,8 @@ Weather standard_atmosphere(double h_m);
 
 /// The default wavelength for refraction: the IR tracker's band (SPEC 5.3).
 inline constexpr double kDefaultWavelengthUm = 4.0;
+/// The wavelengths tcal accepts, micrometres (>= 100: ERFA's radio model).
+inline constexpr double kMinWavelengthUm = 0.1, kMaxWavelengthUm = 1e6;
 
 /// When and where, and the air between.
 struct ObservingConditions {

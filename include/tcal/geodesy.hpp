@@ -54,6 +54,10 @@ TargetAngles target_angles(const GeodeticPosition& vehicle, const GeodeticPositi
 TargetAngles target_angles(const GeodeticPosition& vehicle, const Eigen::Vector3d& origin_offset_n_m,
                            const GeodeticPosition& target, double refraction_k = 0.0);
 
+/// The terrestrial refraction coefficients tcal accepts: [-k, k] (about
+/// 0.13 by day; beyond 1 the ray bends more than the Earth).
+inline constexpr double kMaxRefractionK = 1.0;
+
 /// Terrestrial refraction angle (radians) for the two positions and `k`.
 double refraction_angle_rad(const GeodeticPosition& vehicle, const GeodeticPosition& target,
                             double refraction_k);
