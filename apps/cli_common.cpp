@@ -27,6 +27,7 @@ std::unique_ptr<std::istream> open_input(const std::string& path) {
 
 namespace {
 std::string streamed_note(const std::string& error, std::size_t written) {
+  if (written == 0) return error + " (standard output streams: only the header was written)";
   return fmt::format(
       "{} (standard output streams: the header and {} row{} before this one were written)", error,
       written, written == 1 ? "" : "s");
@@ -91,10 +92,10 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
       if (!out.stream()) out.commit();
     }
   } catch (const InputError& e) {
-    if (!streamed || written == 0) throw;
+    if (!streamed) throw;
     throw InputError(streamed_note(e.what(), written));
   } catch (const ModelError& e) {
-    if (!streamed || written == 0) throw;
+    if (!streamed) throw;
     throw ModelError(streamed_note(e.what(), written));
   }
   if (reader.rows_read() == 0)

@@ -280,7 +280,7 @@ def test_values_the_cli_refuses_raise_value_error_with_its_message(tmp_path):
     for name, (row, f, args) in rows.items():
         csv_file = tmp_path / f"{name}.csv"
         csv_file.write_text(head + row + "\n")
-        cli = cli_error("display", "-c", ident, csv_file)
+        cli = cli_error("display", "-c", ident, csv_file, "-o", tmp_path / "d.csv")
         # "FILE:2:COL: column 'encoder_el_deg': 100.000000 is outside [-90, 90]"
         problem = cli.split("': ", 1)[1]
         with pytest.raises(ValueError) as e:

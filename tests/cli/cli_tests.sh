@@ -1254,6 +1254,11 @@ case_display_error_says_what_was_streamed() {
   expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" bad.csv -o d.csv
   [ ! -e d.csv ] || fail "output left behind"
   if grep -q "streams" err; then fail "a file output does not stream"; fi
+  # A first row refused: only the header went out.
+  { head -1 bad.csv; tail -n 1 bad.csv; } > first.csv
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" first.csv
+  expect_err "first.csv:2:"
+  expect_err "(standard output streams: only the header was written)"
 }
 
 no_nan_or_inf() {
