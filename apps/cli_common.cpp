@@ -246,8 +246,8 @@ FileIdentity identity_of(const std::string& path) {
 bool is_dev_null(const std::string& path) {
   struct stat st {};
   struct stat null {};
-  return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode) &&
-         ::stat("/dev/null", &null) == 0 && st.st_rdev == null.st_rdev;
+  return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode) && ::stat("/dev/null", &null) == 0 &&
+         st.st_rdev == null.st_rdev;
 }
 
 }  // namespace
@@ -270,13 +270,13 @@ void check_distinct_outputs(const std::vector<NamedOutput>& outputs) {
                  out_b = writes_to_standard_output(b.path);
       if (out_a && out_b)
         throw InputError(fmt::format(
-            "{} '{}' and {} '{}' both write to standard output: give one of them a file",
-            a.flag, a.path, b.flag, b.path));
+            "{} '{}' and {} '{}' both write to standard output: give one of them a file", a.flag,
+            a.path, b.flag, b.path));
       if (out_a || out_b || is_dev_null(a.path)) continue;
       if (identity_of(a.path) == identity_of(b.path))
-        throw InputError(fmt::format(
-            "{} '{}' and {} '{}' are the same file: the second would replace the first", a.flag,
-            a.path, b.flag, b.path));
+        throw InputError(
+            fmt::format("{} '{}' and {} '{}' are the same file: the second would replace the first",
+                        a.flag, a.path, b.flag, b.path));
     }
 }
 

@@ -1,9 +1,9 @@
 // tcal — calibrate and point the tracking turntable of a vehicle-borne
 // electro-optical tracking system. Each verb lives in apps/<verb>.cpp.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <csignal>
 #include <iostream>
@@ -87,7 +87,9 @@ int main(int argc, char** argv) {
     for (CLI::Option* opt : verb->get_options())
       if (opt->get_type_size_max() > 0)
         opt->check(CLI::Validator(
-            [](std::string& v) { return v.empty() ? std::string("an empty value") : std::string(); },
+            [](std::string& v) {
+              return v.empty() ? std::string("an empty value") : std::string();
+            },
             ""));
   if (const std::string verb_error = tcal::cli::verb_error(app, argc, argv); !verb_error.empty()) {
     std::cerr << "tcal: error: " << verb_error << "\nRun with --help for more information.\n";

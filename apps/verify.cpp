@@ -66,9 +66,9 @@ void register_verify(CLI::App& app, Action& action) {
       }
       table << fmt::format("verification of {} ({} calibration) on {}\n", o->calibration,
                            to_string(cal.kind), o->input);
-      table << fmt::format("{:>8} {:>9} {:>7} {:>7} | {:>10} {:>8} | {:>10} {:>8} | {:>8} {:>8} {:>8}\n",
-                           "row", "H", "P", "R", "disp A", "disp E", "true A", "true E", "dA",
-                           "dE", "total");
+      table << fmt::format(
+          "{:>8} {:>9} {:>7} {:>7} | {:>10} {:>8} | {:>10} {:>8} | {:>8} {:>8} {:>8}\n", "row", "H",
+          "P", "R", "disp A", "disp E", "true A", "true E", "dA", "dE", "total");
       double sum2 = 0, worst = 0, sum2_az = 0, sum2_el = 0;
       std::size_t inside = 0, passed = 0;
       for (const auto& x : s) {
@@ -85,7 +85,8 @@ void register_verify(CLI::App& app, Action& action) {
         sum2_el += e.el_deg * e.el_deg;
         worst = std::max(worst, e.total_deg);
         table << fmt::format(
-            "{:>8} {:>9.3f} {:>7.3f} {:>7.3f} | {:>10.4f} {:>8.4f} | {:>10.4f} {:>8.4f} | {:>+8.4f} "
+            "{:>8} {:>9.3f} {:>7.3f} {:>7.3f} | {:>10.4f} {:>8.4f} | {:>10.4f} {:>8.4f} | "
+            "{:>+8.4f} "
             "{:>+8.4f} {:>8.4f} {}\n",
             x.id, x.attitude.heading_deg, x.attitude.pitch_deg, x.attitude.roll_deg, shown.az_deg,
             shown.el_deg, x.target_n->az_deg, x.target_n->el_deg, e.az_deg, e.el_deg, e.total_deg,

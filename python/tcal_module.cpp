@@ -18,8 +18,8 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration.hpp"
 #include "tcal/calibration_json.hpp"
-#include "tcal/celestial.hpp"
 #include "tcal/campaign.hpp"
+#include "tcal/celestial.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
@@ -156,19 +156,19 @@ Eigen::Vector3d lever_arm_or(const std::optional<std::array<double, 3>>& l,
 // [-90, 90]" after the argument's name.
 void check_cell(double v, double lo, double hi, const char* name) {
   if (!std::isfinite(v))
-    throw tcal::InputError(fmt::format("{}: {} {}", name, v,
-                                       tcal::describe(tcal::NumberStatus::not_finite)));
+    throw tcal::InputError(
+        fmt::format("{}: {} {}", name, v, tcal::describe(tcal::NumberStatus::not_finite)));
   if (v < lo || v > hi)
-    throw tcal::InputError(fmt::format(
-        "{}: {} is outside [{}, {}]", name,
-        std::abs(v) < 1e9 ? tcal::format_fixed(v, 6) : fmt::format("{:g}", v),
-        tcal::format_fixed(lo, 0), tcal::format_fixed(hi, 0)));
+    throw tcal::InputError(
+        fmt::format("{}: {} is outside [{}, {}]", name,
+                    std::abs(v) < 1e9 ? tcal::format_fixed(v, 6) : fmt::format("{:g}", v),
+                    tcal::format_fixed(lo, 0), tcal::format_fixed(hi, 0)));
 }
 // Flags (cli_common's finite_in and positive_up_to): "2 is outside [-1, 1]".
 void check_flag(double v, double lo, double hi, const char* name, bool open_low = false) {
   if (!std::isfinite(v))
-    throw tcal::InputError(fmt::format("{}: {} {}", name, v,
-                                       tcal::describe(tcal::NumberStatus::not_finite)));
+    throw tcal::InputError(
+        fmt::format("{}: {} {}", name, v, tcal::describe(tcal::NumberStatus::not_finite)));
   if (v < lo || v > hi || (open_low && v == lo))
     throw tcal::InputError(
         fmt::format("{}: {:g} is outside {}{:g}, {:g}]", name, v, open_low ? "(" : "[", lo, hi));

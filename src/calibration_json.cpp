@@ -43,8 +43,8 @@ class Checker {
     // A huge value in %g: format_fixed would print hundreds of digits.
     if (std::abs(v) > limit)
       fail(key, fmt::format("{} is outside [-{:g}, {:g}] degrees",
-                            std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v),
-                            limit, limit));
+                            std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v), limit,
+                            limit));
     return v;
   }
 

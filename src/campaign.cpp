@@ -1,10 +1,10 @@
 #include "tcal/campaign.hpp"
 
+#include <fmt/format.h>
+
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
