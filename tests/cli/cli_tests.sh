@@ -356,7 +356,8 @@ case_output_dash_is_standard_output() {
   expect_exit 0 "$TCAL" display -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" -o -
   grep -q '^id,.*display_az_deg' out || fail "display -o -"
   expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" - --csv - < "$EXAMPLES/verify.csv"
-  grep -q "result: PASS" out && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
+  # The CSV on standard output comes alone: the table goes to standard error.
+  grep -q "result: PASS" err && grep -q '^id,ins_heading_deg' out || fail "verify - --csv -"
   expect_exit 0 "$TCAL" study -n 2 -j 1 -o -
   grep -q '^campaign,seed,method' out || fail "study -o -"
   [ ! -e ./- ] || fail "a file named '-'"
@@ -1326,6 +1327,165 @@ case_sightings_through_a_leap_second() {
     END { printf "%.9f", m }' s.csv)
   near "$worst" 0 1e-5
   grep -q "^2016-12-31T23:59:60.505Z," s.csv || fail "the leap second's rows"
+}
+
+# --- issue 25: outputs -------------------------------------------------------
+
+case_fine_refuses_two_outputs_to_one_file() {
+  local s="$EXAMPLES/sightings.csv"
+  expect_exit 2 "$TCAL" fine "$s" -o x.json --residuals x.json
+  expect_err "-o 'x.json' and --residuals 'x.json' are the same file"
+  [ ! -e x.json ] || fail "an output was written"
+  # The same file by another name: a dangling link (its target is what
+  # would be written), a path through "..", an existing file behind a link.
+  ln -s new.json link.json
+  expect_exit 2 "$TCAL" fine "$s" -o new.json --residuals link.json
+  expect_err "-o 'new.json' and --residuals 'link.json' are the same file"
+  mkdir d
+  expect_exit 2 "$TCAL" fine "$s" -o d/../y.json --residuals y.json
+  expect_err "are the same file"
+  echo old > old.csv && ln -s old.csv old_link.csv
+  expect_exit 2 "$TCAL" fine "$s" -o old_link.csv --residuals "$PWD/old.csv"
+  [ "$(cat old.csv)" = old ] || fail "the existing file changed"
+  # Standard output for at most one output, -o's default included.
+  expect_exit 2 "$TCAL" fine "$s" -o - --residuals -
+  expect_err "-o '-' and --residuals '-' both write to standard output"
+  expect_exit 2 "$TCAL" fine "$s" --residuals -
+  expect_err "both write to standard output"
+  expect_exit 2 "$TCAL" fine "$s" --residuals /dev/stdout
+  expect_err "both write to standard output"
+  # Distinct files, and /dev/null twice, are fine.
+  expect_exit 0 "$TCAL" fine "$s" -o /dev/null --residuals /dev/null
+  expect_exit 0 "$TCAL" fine "$s" -o cal.json --residuals res.csv
+  [ -s cal.json ] && [ -s res.csv ] || fail "outputs missing"
+  # The residuals alone on standard output: the report goes to stderr.
+  expect_exit 0 "$TCAL" fine "$s" -o cal2.json --residuals -
+  cmp out res.csv || fail "standard output is not the residuals CSV alone"
+  grep -q "fine calibration" err || fail "the report belongs on standard error"
+}
+
+case_verify_csv_on_stdout_comes_alone() {
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" --csv -
+  head -1 out | grep -q '^id,ins_heading_deg,' || fail "stdout starts with the CSV header"
+  [ "$(grep -c . out)" -eq "$(grep -c . "$EXAMPLES/verify.csv")" ] || fail "CSV rows only"
+  awk -F, 'NF != 13 { exit 1 }' out || fail "a line of stdout is not a CSV row"
+  grep -q "^summary: 20 rows" err || fail "the table belongs on standard error"
+  # With the CSV in a file the table stays on standard output.
+  expect_exit 0 "$TCAL" verify -c "$EXAMPLES/truth.json" "$EXAMPLES/verify.csv" --csv t.csv
+  grep -q "^summary: 20 rows" out || fail "the table on standard output"
+}
+
+# A big sightings file: enough output to outlast the pipe's buffer.
+big_sightings() {
+  head -1 "$EXAMPLES/verify.csv" > "$1"
+  for _ in $(seq 300); do tail -n +2 "$EXAMPLES/verify.csv"; done >> "$1"
+}
+
+case_display_and_verify_into_a_closed_pipe_exit_1() {
+  big_sightings big.csv
+  # SIGPIPE at its default (the harness may have it ignored, which would
+  # hide the death this case is about).
+  set +e
+  env --default-signal=PIPE "$TCAL" display -c "$EXAMPLES/truth.json" big.csv 2>err | head -1 >/dev/null
+  local rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" -eq 1 ] || fail "display into a closed pipe: exit $rc, expected 1"
+  expect_err "tcal: failure: write to standard output failed"
+  set +e
+  env --default-signal=PIPE "$TCAL" verify -c "$EXAMPLES/truth.json" big.csv 2>err | head -1 >/dev/null
+  rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" -eq 1 ] || fail "verify into a closed pipe: exit $rc, expected 1"
+  expect_err "tcal: failure: write to standard output failed"
+}
+
+case_display_error_says_what_was_streamed() {
+  head -3 "$EXAMPLES/verify.csv" > bad.csv
+  tail -n 1 "$EXAMPLES/verify.csv" | awk -F, -v OFS=, '{ $6 = 95; print }' >> bad.csv
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" bad.csv
+  [ "$(grep -c . out)" -eq 3 ] || fail "the header and two rows streamed"
+  expect_err "bad.csv:4:"
+  expect_err "(standard output streams: the header and 2 rows before this one were written)"
+  # To a file nothing is written, and nothing needs saying.
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" bad.csv -o d.csv
+  [ ! -e d.csv ] || fail "output left behind"
+  if grep -q "streams" err; then fail "a file output does not stream"; fi
+  # A first row refused: only the header went out.
+  { head -1 bad.csv; tail -n 1 bad.csv; } > first.csv
+  expect_exit 2 "$TCAL" display -c "$EXAMPLES/truth.json" first.csv
+  expect_err "first.csv:2:"
+  expect_err "(standard output streams: only the header was written)"
+}
+
+no_nan_or_inf() {
+  if grep -Eiow -- '-?(nan|inf)' "$1" | head -3 | grep -q .; then fail "nan or inf in $1"; fi
+}
+
+case_report_refuses_numbers_beyond_any_tcal_writes() {
+  report_example
+  no_nan_or_inf report.html
+  # 1e308 where the sightings place the residuals: refused at its cell.
+  awk -F, -v OFS=, 'NR == 3 { $5 = "1e308" } { print }' "$EXAMPLES/sightings.csv" > s.csv
+  expect_exit 2 "$TCAL" report fine.json --residuals res.csv --sightings s.csv -o r2.html
+  expect_err "s.csv:3:32: column 'encoder_az_deg': 1e+308 is outside [-360, 720]"
+  [ ! -e r2.html ] || fail "a report was written"
+  # The extremes of the ranges make a page of finite numbers.
+  awk -F, -v OFS=, 'NR == 2 { $3 = 180; $4 = -180; $5 = 180; $6 = 1e12 } { print }' res.csv > res2.csv
+  awk -F, -v OFS=, 'NR == 2 { $9 = -180; $10 = 180; $11 = 180 } { print }' table.csv > table2.csv
+  expect_exit 0 "$TCAL" report fine.json --residuals res2.csv --sightings "$EXAMPLES/sightings.csv" \
+    --verify table2.csv -o edge.html
+  no_nan_or_inf edge.html
+}
+
+case_guide_commands_below_the_nadir_are_refused() {
+  # An elevation index of +0.02° puts a target at -89.99° in t at an encoder
+  # elevation of -90.01°, which display (and the encoder) cannot take: guide
+  # refuses the row, and what it does write display reads back.
+  echo '{"format":"tcal-calibration","version":1,"kind":"fine","T_i_t":[[1,0,0],[0,1,0],[0,0,1]],"mount":{"IE_deg":0.02}}' > ie.json
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg\n1,0,0,0,10,-89.97\n2,0,0,0,10,-89.99\n' > t.csv
+  expect_exit 2 "$TCAL" guide -c ie.json t.csv -o cmd.csv
+  expect_err "t.csv:3: the command elevation -90.010000° is outside [-90, 90]"
+  [ ! -e cmd.csv ] || fail "output left behind"
+  head -2 t.csv > t1.csv
+  expect_exit 0 "$TCAL" guide -c ie.json t1.csv -o cmd.csv
+  sed '1s/command_az_deg,command_el_deg/encoder_az_deg,encoder_el_deg/' cmd.csv > enc.csv
+  expect_exit 0 "$TCAL" display -c ie.json enc.csv -o disp.csv
+  near "$(col disp.csv error_deg 1)" 0 1e-8
+}
+
+case_simulate_refuses_a_bad_plan() {
+  # A hand-edited plan is held to the sightings reader's ranges (fine reads
+  # the campaign), and its order column to the stop numbers 1, 2, ...
+  expect_exit 0 "$TCAL" plan --config "$EXAMPLES/config.json" --choose 6 -o plan.csv
+  bad_plan() {  # bad_plan AWK MESSAGE
+    awk -F, -v OFS=, "$1" plan.csv > p.csv
+    expect_exit 2 "$TCAL" simulate --config "$EXAMPLES/config.json" --plan p.csv -o sim
+    expect_err "$2"
+    [ "$(wc -c < err)" -lt 200 ] || fail "an overlong message: $(cut -c1-80 err)"
+    [ ! -e sim ] || fail "a campaign was written"
+  }
+  bad_plan 'NR == 2 { $5 = 95 } { print }' "p.csv:2:28: column 'ins_pitch_deg': 95.000000 is outside [-90, 90]"
+  bad_plan 'NR == 2 { $4 = "1e300" } { print }' "p.csv:2:17: column 'ins_heading_deg': 1e+300 is outside [-360, 720]"
+  bad_plan 'NR == 2 { $12 = "1e300" } { print }' "p.csv:2:109: column 'target_h_m': 1e+300 is outside [-12000, 1e+07]"
+  bad_plan '$3 == 2 { $3 = -2.5 } { print }' "column 'order': expected a stop number (1, 2, ...), got '-2.5'"
+  bad_plan '$3 == 2 { $3 = 1 } { print }' "column 'order': stop 1 is already taken"
+}
+
+case_unknown_verbs_and_empty_values_are_named() {
+  expect_exit 2 "$TCAL" calibrate
+  expect_err "tcal: error: unknown verb 'calibrate'"
+  expect_err "coarse, fine, guide, display, target, verify, simulate, study, sightings, report, plan"
+  expect_exit 2 "$TCAL" fien x.csv
+  expect_err "did you mean 'fine'?"
+  expect_exit 2 "$TCAL"
+  expect_err "a verb is required (coarse, fine,"
+  # An empty value names its flag (or argument), not an empty file name.
+  expect_exit 2 "$TCAL" display -c '' "$EXAMPLES/verify.csv"
+  expect_err "tcal: error: --calibration: an empty value"
+  expect_exit 2 "$TCAL" fine ''
+  expect_err "tcal: error: SIGHTINGS.csv: an empty value"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --residuals ''
+  expect_err "tcal: error: --residuals: an empty value"
 }
 
 "case_$case_name"
