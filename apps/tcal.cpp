@@ -13,27 +13,12 @@
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/error.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
 namespace {
-
-/// Edit distance (insertions, deletions, substitutions) of two short words.
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diag = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
 
 /// What is wrong with the verb of the command line ("" when nothing is):
 /// none given, or one tcal does not have. CLI11 says "A subcommand is
@@ -47,11 +32,9 @@ std::string verb_error(CLI::App& app, int argc, char** argv) {
   if (word.empty() || word[0] == '-' || std::find(verbs.begin(), verbs.end(), word) != verbs.end())
     return "";
   std::string msg = "unknown verb '" + word + "' (the verbs: " + list + ")";
-  std::size_t best = 3;  // suggest only a near miss
-  std::string guess;
-  for (const auto& v : verbs)
-    if (const std::size_t d = edit_distance(word, v); d < best) best = d, guess = v;
-  if (!guess.empty()) msg += "; did you mean '" + guess + "'?";
+  // The near miss, by the edit distance config keys are suggested by.
+  if (const std::string guess = closest_key(word, verbs); !guess.empty())
+    msg += "; did you mean '" + guess + "'?";
   return msg;
 }
 

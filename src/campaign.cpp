@@ -327,13 +327,7 @@ namespace {
 /// hand-edited plan is held to the ranges of the sightings reader, since the
 /// campaign simulated from it is read by fine.
 double plan_number(const CsvReader& r, const CsvRow& row, std::size_t col, double lo, double hi) {
-  const double v = r.number(row, col);
-  if (v < lo || v > hi)
-    r.fail(row, col,
-           "column '" + r.header()[col] +
-               "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
-               " is outside [" + fmt::format("{:g}", lo) + ", " + fmt::format("{:g}", hi) + "]");
-  return v;
+  return r.number_in(row, col, lo, hi);
 }
 
 }  // namespace

@@ -184,6 +184,16 @@ double CsvReader::number(const CsvRow& row, std::size_t col) const {
   return *v;
 }
 
+double CsvReader::number_in(const CsvRow& row, std::size_t col, double lo, double hi) const {
+  const double v = number(row, col);
+  if (v < lo || v > hi)
+    fail(row, col,
+         "column '" + header_[col] +
+             "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
+             " is outside [" + fmt::format("{:g}", lo) + ", " + fmt::format("{:g}", hi) + "]");
+  return v;
+}
+
 void CsvReader::fail(const CsvRow& row, std::size_t col, const std::string& message) const {
   throw InputError(source_, row.line, col < row.columns.size() ? row.columns[col] : 0, message);
 }

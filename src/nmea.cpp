@@ -360,21 +360,6 @@ bool dates_agree(const Zda& a, const Zda& b) {
   return abs_ns(civil_ns(a) - civil_ns(b)) <= kHalfDayNs;
 }
 
-namespace {
-// The date of a day count (H. Hinnant's civil_from_days, the inverse of
-// days_from_civil).
-void civil_from_days(std::int64_t z, int& y, int& m, int& d) {
-  z += 719468;
-  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const std::int64_t doe = z - era * 146097;
-  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const std::int64_t mp = (5 * doy + 2) / 153;
-  d = static_cast<int>(doy - (153 * mp + 2) / 5 + 1);
-  m = static_cast<int>(mp < 10 ? mp + 3 : mp - 9);
-  y = static_cast<int>(yoe + era * 400 + (m <= 2));
-}
-}  // namespace
 
 bool DateAnchorFinder::push(const Zda& d) {
   if (anchor_index_ >= 0) return true;

@@ -241,13 +241,7 @@ bool flag01(const CsvReader& r, const CsvRow& row, std::size_t col) {
 /// value beyond any that tcal writes there (1e308 in a residual) would
 /// reach the page as inf or nan coordinates and sums.
 double number_in(const CsvReader& r, const CsvRow& row, std::size_t col, double lo, double hi) {
-  const double v = r.number(row, col);
-  if (v < lo || v > hi)
-    r.fail(row, col,
-           "column '" + r.header()[col] +
-               "': " + (std::abs(v) < 1e9 ? format_fixed(v, 6) : fmt::format("{:g}", v)) +
-               " is outside [" + fmt::format("{:g}", lo) + ", " + fmt::format("{:g}", hi) + "]");
-  return v;
+  return r.number_in(row, col, lo, hi);
 }
 
 std::optional<double> optional_number_in(const CsvReader& r, const CsvRow& row, std::size_t col,

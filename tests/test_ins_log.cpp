@@ -15,33 +15,17 @@
 #include "tcal/ins_log.hpp"
 #include "tcal/novatel.hpp"
 #include "tcal/utc_time.hpp"
+#include "nmea_test_lines.hpp"
 #include "test_support.hpp"
 
 namespace tcal {
 namespace {
 
-std::string nmea(const std::string& body) {
-  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
-    return a ^ static_cast<unsigned char>(c);
-  });
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "*%02X", x);
-  return "$" + body + buf + "\r\n";
-}
+std::string nmea(const std::string& body) { return test::framed(body) + "\r\n"; }
+using test::hhmmss;
+using test::midnight;
+using test::ns;
 
-std::string hhmmss(double tod) {
-  char buf[32];
-  const int h = static_cast<int>(tod / 3600), m = static_cast<int>(tod / 60) % 60;
-  std::snprintf(buf, sizeof buf, "%02d%02d%05.2f", h, m, tod - h * 3600 - m * 60);
-  return buf;
-}
-
-std::int64_t midnight(int y, int m, int d) {
-  return days_from_civil(y, m, d) * 86400 * kNsPerS;
-}
-std::int64_t ns(double s) {
-  return std::llround(s * 1e9);
-}
 
 TEST(InsLog, ReadsNmeaAcrossMidnight) {
   // 10 Hz $PASHR from 23:59:59.0 to 00:00:01.0, one GGA per second, a ZDA

@@ -13,21 +13,18 @@
 
 #include "tcal/nmea.hpp"
 #include "tcal/utc_time.hpp"
+#include "nmea_test_lines.hpp"
 
 namespace tcal::nmea {
 namespace {
 
+using test::framed;
+using test::midnight;
+using test::ns;
+
+
 // "$" + body + "*hh": the XOR of the body's bytes, written independently of
 // the parser with std::accumulate.
-std::string framed(const std::string& body) {
-  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
-    return a ^ static_cast<unsigned char>(c);
-  });
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "*%02X", x);
-  return "$" + body + buf;
-}
-
 TEST(Nmea, KnownPublishedChecksum) {
   // The GGA example of the NMEA literature (gpsd's "NMEA revealed", D.
   // DePriester's NMEA data page): checksum 47.
@@ -90,13 +87,6 @@ TEST(Nmea, CorruptLines) {
           .status,
       Status::unsupported);
   EXPECT_EQ(parse_sentence("garbage").status, Status::corrupt);
-}
-
-std::int64_t midnight(int y, int m, int d) {
-  return days_from_civil(y, m, d) * 86400 * kNsPerS;
-}
-std::int64_t ns(double s) {
-  return std::llround(s * 1e9);
 }
 
 TEST(Nmea, DateRules) {

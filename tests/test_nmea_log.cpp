@@ -15,30 +15,15 @@
 #include "tcal/error.hpp"
 #include "tcal/ins_log.hpp"
 #include "tcal/utc_time.hpp"
+#include "nmea_test_lines.hpp"
 
 namespace tcal {
 namespace {
 
-std::string line(const std::string& body) {
-  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
-    return a ^ static_cast<unsigned char>(c);
-  });
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "*%02X", x);
-  return "$" + body + buf + "\r\n";
-}
+std::string line(const std::string& body) { return test::framed(body) + "\r\n"; }
+using test::framed;
+using test::hhmmss;
 
-// hhmmss.ss; a time of day from 86400 on is the leap second 23:59:60.
-std::string hhmmss(double tod) {
-  char buf[32];
-  if (tod >= 86400) {
-    std::snprintf(buf, sizeof buf, "2359%05.2f", tod - 86340);
-    return buf;
-  }
-  const int h = static_cast<int>(tod / 3600), m = static_cast<int>(tod / 60) % 60;
-  std::snprintf(buf, sizeof buf, "%02d%02d%05.2f", h, m, tod - h * 3600 - m * 60);
-  return buf;
-}
 
 std::string pashr(double tod, double heading, int status = 1) {
   char body[160];

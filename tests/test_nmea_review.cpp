@@ -16,32 +16,16 @@
 #include "tcal/ins_log.hpp"
 #include "tcal/nmea.hpp"
 #include "tcal/utc_time.hpp"
+#include "nmea_test_lines.hpp"
 
 namespace tcal {
 namespace {
 
-std::string framed(const std::string& body) {
-  const unsigned x = std::accumulate(body.begin(), body.end(), 0u, [](unsigned a, char c) {
-    return a ^ static_cast<unsigned char>(c);
-  });
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "*%02X", x);
-  return "$" + body + buf;
-}
+using test::framed;
+using test::hhmmss;
+using test::midnight;
+using test::ns;
 
-std::string hhmmss(double tod) {
-  char buf[32];
-  const int h = static_cast<int>(tod / 3600), m = static_cast<int>(tod / 60) % 60;
-  std::snprintf(buf, sizeof buf, "%02d%02d%05.2f", h, m, tod - h * 3600 - m * 60);
-  return buf;
-}
-
-std::int64_t midnight(int y, int m, int d) {
-  return days_from_civil(y, m, d) * 86400 * kNsPerS;
-}
-std::int64_t ns(double s) {
-  return std::llround(s * 1e9);
-}
 
 std::string pashr(double tod, const std::string& status = "1") {
   return framed("PASHR," + hhmmss(tod) + ",10.00,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2," +

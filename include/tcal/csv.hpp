@@ -49,6 +49,9 @@ class CsvReader {
   double number(const CsvRow& row, std::size_t col) const;
   /// As number(), but an empty field gives std::nullopt.
   std::optional<double> optional_number(const CsvRow& row, std::size_t col) const;
+  /// number() within [lo, hi], else an error at the cell naming the range
+  /// (a huge value written as 1e+300, not 300 digits).
+  double number_in(const CsvRow& row, std::size_t col, double lo, double hi) const;
 
   /// Throws an InputError located at a field of a row.
   [[noreturn]] void fail(const CsvRow& row, std::size_t col, const std::string& message) const;

@@ -45,6 +45,10 @@ namespace tcal {
 /// (H. Hinnant's days_from_civil algorithm; exact for all int dates).
 std::int64_t days_from_civil(int year, int month, int day);
 
+/// The date of a day count since 1970-01-01 (H. Hinnant's civil_from_days,
+/// the inverse of days_from_civil()).
+void civil_from_days(std::int64_t days, int& year, int& month, int& day);
+
 inline constexpr int kMinYear = 1970, kMaxYear = 2261;
 
 /// The time (see the conventions above) of `ns_of_day` nanoseconds after
