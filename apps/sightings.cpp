@@ -184,7 +184,8 @@ int run(const SightingsOptions& o) {
       put(5, format_fixed(q.state.attitude.pitch_deg));
       put(6, format_fixed(q.state.attitude.roll_deg));
       for (int k = 0; k < 3; ++k)
-        put(7 + static_cast<std::size_t>(k), format_fixed(q.state.rate_deg_s[k]));
+        put(7 + static_cast<std::size_t>(k),
+            q.state.rates_known ? format_fixed(q.state.rate_deg_s[k]) : std::string());
       if (ins_positions) {
         put(kPos, format_fixed(q.state.position->lat_deg, 10));
         put(kPos + 1, format_fixed(q.state.position->lon_deg, 10));

@@ -547,11 +547,51 @@ struct Limits {
   std::int64_t max_gap_ns, max_position_gap_ns, rate_half_window_ns;
 };
 
+/// The position at `t` into `q` (false, with q.status set, when there is
+/// none): linear between the bracketing fixes, or the one fix of a log
+/// that has one, at its time.
+template <class VP>
+bool position_at(const VP& p, const Limits& lim, std::int64_t t, InsQuery& q) {
+  if (p.size() == 1 && p.front().t_utc_ns == t) {
+    q.state.position = p.front().position;
+    q.state.height_known = p.front().height_known;
+    return true;
+  }
+  const auto j = bracket(p, t);
+  if (!j) {
+    q.status = InsLookup::outside;
+    return false;
+  }
+  const PositionSample &pa = p[*j], &pb = p[*j + 1];
+  const std::int64_t pdt = pb.t_utc_ns - pa.t_utc_ns;
+  if (pdt > lim.max_position_gap_ns) {
+    q.status = InsLookup::position_gap;
+    return false;
+  }
+  const double g = static_cast<double>(t - pa.t_utc_ns) / static_cast<double>(pdt);
+  const double dlon = wrap_pm180_deg(pb.position.lon_deg - pa.position.lon_deg);
+  q.state.position =
+      GeodeticPosition{pa.position.lat_deg + g * (pb.position.lat_deg - pa.position.lat_deg),
+                       wrap_pm180_deg(pa.position.lon_deg + g * dlon),
+                       pa.position.h_m + g * (pb.position.h_m - pa.position.h_m)};
+  q.state.height_known = pa.height_known && pb.height_known;
+  return true;
+}
+
 /// The state at `t` from attitude samples `v` and position samples `p`
 /// (vectors or deques, sorted, distinct times).
 template <class VA, class VP>
 InsQuery query(const VA& v, const VP& p, bool positions, const Limits& lim, std::int64_t t) {
   InsQuery q;
+  if (v.size() == 1 && v.front().t_utc_ns == t) {
+    // A log of one attitude epoch serves a row at that very time; with no
+    // second sample its rates are unknown (left empty in the sightings).
+    q.state.attitude = v.front().attitude;
+    q.state.rates_known = false;
+    if (positions && !position_at(p, lim, t, q)) return q;
+    q.status = InsLookup::ok;
+    return q;
+  }
   const auto k = bracket(v, t);
   if (!k) return q;
   const AttitudeSample &a = v[*k], &b = v[*k + 1];
@@ -581,26 +621,7 @@ InsQuery query(const VA& v, const VP& p, bool positions, const Limits& lim, std:
         wrap_pm180_deg(v[m + 1].attitude.roll_deg - v[m].attitude.roll_deg));
   q.state.rate_deg_s =
       ib - ia == 1 ? change / dt : change / ns_to_s(v[ib].t_utc_ns - v[ia].t_utc_ns);
-  if (positions) {
-    const auto j = bracket(p, t);
-    if (!j) {
-      q.status = InsLookup::outside;
-      return q;
-    }
-    const PositionSample &pa = p[*j], &pb = p[*j + 1];
-    const std::int64_t pdt = pb.t_utc_ns - pa.t_utc_ns;
-    if (pdt > lim.max_position_gap_ns) {
-      q.status = InsLookup::position_gap;
-      return q;
-    }
-    const double g = static_cast<double>(t - pa.t_utc_ns) / static_cast<double>(pdt);
-    const double dlon = wrap_pm180_deg(pb.position.lon_deg - pa.position.lon_deg);
-    q.state.position =
-        GeodeticPosition{pa.position.lat_deg + g * (pb.position.lat_deg - pa.position.lat_deg),
-                         wrap_pm180_deg(pa.position.lon_deg + g * dlon),
-                         pa.position.h_m + g * (pb.position.h_m - pa.position.h_m)};
-    q.state.height_known = pa.height_known && pb.height_known;
-  }
+  if (positions && !position_at(p, lim, t, q)) return q;
   q.status = InsLookup::ok;
   return q;
 }

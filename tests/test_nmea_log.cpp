@@ -256,3 +256,31 @@ TEST(NmeaLog, LeapSecondLinesHaveTheirOwnInstants) {
 
 }  // namespace
 }  // namespace tcal
+
+namespace tcal {
+namespace {
+
+TEST(NmeaLog, OneAttitudeEpochServesARowAtIt) {
+  // A log of one attitude epoch (and one fix) wrote nothing even for a row
+  // at its very time (issue 26); its rates are unknown.
+  const std::string text = zda(100.0, 2, 3, 2026) + pashr(100.0, 7.0) + gga(100.0);
+  const InsLog log = read(text);
+  ASSERT_EQ(log.attitude.size(), 1u);
+  const InsInterpolator interp(log);
+  const InsQuery q = interp.at(at(2026, 3, 2, 100.0));
+  ASSERT_EQ(q.status, InsLookup::ok);
+  EXPECT_DOUBLE_EQ(q.state.attitude.heading_deg, 7.0);
+  EXPECT_FALSE(q.state.rates_known);
+  ASSERT_TRUE(q.state.position);
+  EXPECT_NEAR(q.state.position->h_m, 187.5, 1e-9);
+  EXPECT_EQ(interp.at(at(2026, 3, 2, 100.001)).status, InsLookup::outside);
+  // Two epochs: rates as before.
+  const InsLog two = read(text + pashr(100.1, 8.0) + gga(100.1));
+  const InsQuery r = InsInterpolator(two).at(at(2026, 3, 2, 100.05));
+  ASSERT_EQ(r.status, InsLookup::ok);
+  EXPECT_TRUE(r.state.rates_known);
+  EXPECT_NEAR(r.state.rate_deg_s[0], 10.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace tcal

@@ -176,6 +176,7 @@ struct InsState {
   Eigen::Vector3d rate_deg_s = Eigen::Vector3d::Zero();  ///< dH/dt, dP/dt, dR/dt
   std::optional<GeodeticPosition> position;              ///< when the log has positions
   bool height_known = true;  ///< false when a bracketing fix had no height
+  bool rates_known = true;   ///< false for a log of one attitude epoch (no rate)
 };
 
 enum class InsLookup {

@@ -763,6 +763,15 @@ case_sightings_from_receivers_defaults() {
   # Angle targets do not need the height: fine and display read the rows.
   ident_cal cal.json
   expect_exit 0 "$TCAL" display --calibration cal.json s.csv -o d.csv
+  # A log of one attitude epoch serves a row at its very time, rates empty.
+  { nmea_line "GPZDA,170655.00,04,05,2026,00,00"
+    nmea_line "PASHR,170655.00,33.00,T,+1.00,-0.50,+0.00,0.010,0.010,0.050,2,1"; } > one.nmea
+  printf 'time_utc,encoder_az_deg,encoder_el_deg,target_az_deg,target_el_deg\n2026-05-04T17:06:55Z,0,0,0,0\n' > one.csv
+  expect_exit 0 "$TCAL" sightings --ins one.nmea --turntable one.csv -o s1.csv
+  expect_err "1 written"
+  near "$(col s1.csv ins_heading_deg 1)" 33 1e-9
+  [ -z "$(col s1.csv ins_heading_rate_deg_s 1)" ] || fail "the rate of a one-epoch log"
+  expect_exit 0 "$TCAL" display --calibration cal.json s1.csv -o d1.csv
 }
 
 case_output_to_a_pipe_keeps_the_pipe() {
