@@ -434,10 +434,18 @@ std::optional<std::int64_t> UtcDater::push(const TimeOfDayStamp& s, DateVerdict*
   if (verdict) *verdict = v;
   // The day and time of day so found, on tcal's time scale (utc_time.hpp:
   // 23:59:60.x of a day that ends with a leap second is its own instant).
+  // The day's midnight and length are looked up once a day, not per line.
   const std::int64_t tod = tod_ns(s.time_of_day_s);
-  int y = 0, m = 0, d = 0;
-  civil_from_days((t - tod) / kDayNs, y, m, d);
-  return utc_ns_from_civil(y, m, d, tod);
+  const std::int64_t day = (t - tod) / kDayNs;
+  if (day != day_) {
+    int y = 0, m = 0, d = 0;
+    civil_from_days(day, y, m, d);
+    day_ = day;
+    midnight_ = utc_ns_from_civil(y, m, d, 0);
+    day_length_ns_ = midnight_ ? utc_day_length_s(y, m, d) * kNsPerS : 0;
+  }
+  if (!midnight_ || tod < 0 || tod >= day_length_ns_) return std::nullopt;
+  return *midnight_ + tod;
 }
 
 std::optional<std::vector<std::optional<std::int64_t>>> assign_utc(

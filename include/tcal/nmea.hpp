@@ -209,6 +209,10 @@ class UtcDater {
  private:
   std::int64_t ref_ns_ = 0;
   std::optional<std::int64_t> jump_;  // a line more than 1 h from the reference, unconfirmed
+  // The day of the last line: its midnight on tcal's scale and its length.
+  std::int64_t day_ = -(std::int64_t{1} << 62);
+  std::optional<std::int64_t> midnight_;
+  std::int64_t day_length_ns_ = 0;
   std::optional<Zda> pending_;  // a rejected date waiting for confirmation
   int pending_count_ = 0;       // date lines in a row that agree with it
   std::int64_t pending_since_ = 0;  // civil_ns() of the first of them

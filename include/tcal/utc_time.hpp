@@ -166,6 +166,12 @@ class TimeStampScreen {
     if (v == TimeVerdict::keep) {
       if (latest_ && t > *latest_) {
         intervals_[n_intervals_++ % intervals_.size()] = t - *latest_;
+        // The median of the window, every 16th interval (and for the first
+        // ones): a tolerance of 100 intervals does not need it per stamp,
+        // and a median per stamp was 2 % of `tcal sightings`.
+        if (n_intervals_ <= intervals_.size() || n_intervals_ % 16 == 0)
+          limit_ = time_screen_limit(min_limit_ns_, intervals_.data(),
+                                     std::min(n_intervals_, intervals_.size()));
       }
       if (!latest_ || t > *latest_) latest_ = t;
     }
@@ -181,13 +187,13 @@ class TimeStampScreen {
   std::optional<std::int64_t> latest_;
   std::array<std::int64_t, 15> intervals_{};
   std::size_t n_intervals_ = 0;
+  std::int64_t limit_ = 0;  // time_screen_limit() of the window, refreshed
 };
 
 
 template <class T>
 std::int64_t TimeStampScreen<T>::limit_ns() const {
-  return time_screen_limit(min_limit_ns_, intervals_.data(),
-                           std::min(n_intervals_, intervals_.size()));
+  return n_intervals_ == 0 ? min_limit_ns_ : limit_;
 }
 
 }  // namespace tcal
