@@ -173,7 +173,7 @@ int run(const SightingsOptions& o) {
       const AzElDeg los = s.tracker_x_deg
                               ? correct_for_tracker(s.encoder, *s.tracker_x_deg, *s.tracker_y_deg)
                               : s.encoder;
-      fields = std::move(row.fields);
+      std::swap(fields, row.fields);  // the buffers go back to the reader
       fields.resize(header.size());
       auto put = [&](std::size_t k, std::string v) { fields[slot[k]] = std::move(v); };
       put(0, format_fixed(los.az_deg));

@@ -93,18 +93,19 @@ void TurntableLogReader::count(const std::string& kind, const std::string& where
 }
 
 bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
-  // The time screen of docs/logs.md "Time order" over the good rows.
-  Pending p;
+  // The time screen of docs/logs.md "Time order" over the good rows. The
+  // rows pass through spare_: the caller's row buffers come back to it, so
+  // reading a row allocates nothing (as before the screen).
+  Pending& p = spare_;
   while (true) {
     while (!screen_.ready() && next_parsed(p.row, p.sample))
       screen_.push(p.sample.t_utc_ns, std::move(p));
     if (screen_.empty()) return false;
     std::int64_t t = 0;
     const TimeVerdict v = screen_.pop(t, p);
-    const std::string where =
-        std::to_string(p.row.line) + ":" + std::to_string(p.row.columns[*time_]);
     if (v == TimeVerdict::outlier) {
-      count("time stamp far from its neighbours", where);
+      count("time stamp far from its neighbours",
+            std::to_string(p.row.line) + ":" + std::to_string(p.row.columns[*time_]));
       continue;
     }
     if (v == TimeVerdict::backwards)
@@ -123,8 +124,8 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
       latest_line_ = p.row.line;
     }
     prev_ = t;
-    row = std::move(p.row);
-    s = std::move(p.sample);
+    std::swap(row, p.row);
+    std::swap(s, p.sample);
     return true;
   }
 }
@@ -140,12 +141,12 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
       continue;
     }
     ++rows_;
-    const std::string where = std::to_string(row.line);
+    const auto where = [&] { return std::to_string(row.line); };
     bool out_of_range = false;
     const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
     if (!t) {
       count(out_of_range ? "time_utc outside the years 1970..2261" : "bad time_utc",
-            where + ":" + std::to_string(row.columns[*time_]));
+            where() + ":" + std::to_string(row.columns[*time_]));
       continue;
     }
     s.t_utc_ns = *t;
@@ -157,7 +158,7 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
     }
     if (!az || *az < -360 || *az > 720 || !el || std::abs(*el) > 90) {
       const std::size_t bad = !az || *az < -360 || *az > 720 ? *az_ : *el_;
-      count("bad encoder reading", where + ":" + std::to_string(row.columns[bad]));
+      count("bad encoder reading", where() + ":" + std::to_string(row.columns[bad]));
       continue;
     }
     s.encoder = AzElDeg{*az, *el};
@@ -168,13 +169,13 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
         s.tracker_x_deg = csv_.optional_number(row, *tx_);
         s.tracker_y_deg = csv_.optional_number(row, *ty_);
       } catch (const InputError&) {
-        count("bad tracker offset", where + ":" + std::to_string(row.columns[*tx_]));
+        count("bad tracker offset", where() + ":" + std::to_string(row.columns[*tx_]));
         continue;
       }
       if (s.tracker_x_deg.has_value() != s.tracker_y_deg.has_value() ||
           (s.tracker_x_deg &&
            (std::abs(*s.tracker_x_deg) > 45 || std::abs(*s.tracker_y_deg) > 45))) {
-        count("bad tracker offset", where + ":" + std::to_string(row.columns[*tx_]));
+        count("bad tracker offset", where() + ":" + std::to_string(row.columns[*tx_]));
         continue;
       }
     }
@@ -186,7 +187,7 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
       else if (v == "0" || v == "false")
         s.locked = false;
       else {
-        count("bad locked flag", where + ":" + std::to_string(row.columns[*locked_]));
+        count("bad locked flag", where() + ":" + std::to_string(row.columns[*locked_]));
         continue;
       }
     }

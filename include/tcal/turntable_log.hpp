@@ -98,6 +98,7 @@ class TurntableLogReader {
   bool next_parsed(CsvRow& row, TurntableSample& sample);
   void count(const std::string& kind, const std::string& where);
   TimeStampScreen<Pending> screen_{static_cast<std::int64_t>(kOrderToleranceS * 1e9)};
+  Pending spare_;  // the row being read; the caller's buffers come back to it
   std::int64_t latest_ = 0, prev_ = 0;
   std::size_t latest_line_ = 0, first_back_line_ = 0;
   CsvReader csv_;
