@@ -62,11 +62,11 @@ InsLogFormat detect(std::istream& in) {
   for (int lines = 0; seen < 200 && lines < 100000 && std::getline(in, line); ++lines) {
     strip(line);
     if (line.empty()) continue;
+    const bool novatel_line = is_novatel_line(line);
+    if (!novatel_line && line[0] == '#') continue;  // a logger's comment: evidence of neither
     ++seen;
-    if (is_novatel_line(line)) {
+    if (novatel_line) {
       ++novatel;
-    } else if (line[0] == '#') {
-      --seen;  // a logger's comment: evidence of neither
     } else {
       // A sentence start, also after a byte-order mark or line noise.
       const std::size_t at = line.find_first_of("$!");
@@ -278,8 +278,9 @@ bool InsLogReader::next_parsed(Pending& out) {
   }
   out.sample = ready_.front();
   ready_.pop_front();
-  // NovAtel and CSV: one sample per line, of the line just read; NMEA
-  // samples wait for their date, so their line is not known here.
+  // NovAtel and CSV: one sample per line, of the line just read. NMEA
+  // samples are not located (a line may hold several sentences; the
+  // backwards error names the time instead).
   out.line = summary_.format == InsLogFormat::nmea ? 0 : physical_line_;
   return true;
 }
@@ -414,7 +415,7 @@ void InsLogReader::nmea_parsed(const nmea::ParseResult& r) {
   if (!t)
     return void(++summary_.corrupt[r.type + (stamp.time_of_day_s >= 86400
                                                  ? ": second 60 on a day without a leap second"
-                                                 : ": date outside the years 1970..2261")]);
+                                                 : ": date " + years_outside_text())]);
   s.t_utc_ns = *t;
   if (s.attitude || s.position) ready_.push_back(s);
 }
@@ -448,7 +449,7 @@ bool InsLogReader::read_csv_row() {
   bool out_of_range = false;
   const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
   if (!t)
-    return ++summary_.corrupt[out_of_range ? "CSV: time_utc outside the years 1970..2261"
+    return ++summary_.corrupt[out_of_range ? "CSV: time_utc " + years_outside_text()
                                            : "CSV: bad time_utc"],
            true;
   try {

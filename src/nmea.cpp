@@ -100,6 +100,13 @@ ParseResult no_data(std::string type, std::string what) {
   return r;
 }
 
+ParseResult unsupported(std::string type) {
+  ParseResult r;
+  r.status = Status::unsupported;
+  r.type = std::move(type);
+  return r;
+}
+
 template <class T>
 ParseResult ok(std::string type, T sentence) {
   ParseResult r;
@@ -111,10 +118,7 @@ ParseResult ok(std::string type, T sentence) {
 
 // A calendar date that exists (no 31 February).
 bool date_exists(int y, int m, int d) {
-  if (y < 1970 || y > 2200 || m < 1 || m > 12 || d < 1 || d > 31) return false;
-  const std::int64_t first_next =
-      m < 12 ? days_from_civil(y, m + 1, 1) : days_from_civil(y + 1, 1, 1);
-  return days_from_civil(y, m, 1) + (d - 1) < first_next;
+  return y >= 1970 && y <= 2200 && m >= 1 && m <= 12 && d >= 1 && d <= days_in_month(y, m);
 }
 
 ParseResult parse_pashr(const std::vector<std::string_view>& f) {
@@ -122,12 +126,8 @@ ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   // 7..9 roll/pitch/heading accuracy, 10 GPS quality, 11 INS status.
   // Ashtech's own $PASHR messages name their kind first ($PASHR,POS,…,
   // $PASHR,ATT,…): other messages, not the NovAtel attitude read here.
-  if (f.size() > 1 && !f[1].empty() && (f[1][0] < '0' || f[1][0] > '9')) {
-    ParseResult r;
-    r.status = Status::unsupported;
-    r.type = "PASHR," + std::string(f[1].substr(0, 8));
-    return r;
-  }
+  if (f.size() > 1 && !f[1].empty() && (f[1][0] < '0' || f[1][0] > '9'))
+    return unsupported("PASHR," + std::string(f[1].substr(0, 8)));
   if (f.size() < 6) return corrupt("PASHR", "too few fields");
   if (f.size() > 12) return corrupt("PASHR", "too many fields");
   if (f[1].empty()) return no_data("PASHR", "empty time");
@@ -256,20 +256,10 @@ std::string_view next_sentence(std::string_view& rest, std::string_view& junk) {
     return {};
   }
   junk = rest.substr(0, start);
-  std::size_t end = rest.size();
-  for (std::size_t k = start + 1; k < rest.size(); ++k) {
-    const char c = rest[k];
-    if (c == '\r' || c == '\n') {
-      end = k;
-      break;
-    }
-    // '$' and '!' are reserved (NMEA 0183 §5.1.3): one inside a line starts
-    // the next sentence, after a complete or a truncated one.
-    if (c == '$' || c == '!') {
-      end = k;
-      break;
-    }
-  }
+  // A CR or LF ends a sentence; '$' and '!' are reserved (NMEA 0183
+  // §5.1.3): one inside a line starts the next sentence, after a complete
+  // or a truncated one.
+  const std::size_t end = std::min(rest.find_first_of("\r\n$!", start + 1), rest.size());
   const std::string_view sentence = rest.substr(start, end - start);
   rest = rest.substr(end);
   return sentence;
@@ -310,12 +300,7 @@ ParseResult parse_sentence(std::string_view line) {
   const int hi = hex_value(line[star + 1]), lo = hex_value(line[star + 2]);
   if (hi < 0 || lo < 0) return corrupt(type, "no checksum");
   if (checksum(body) != hi * 16 + lo) return corrupt(type, "bad checksum");
-  if (line.front() == '!') {
-    ParseResult r;
-    r.status = Status::unsupported;
-    r.type = type;
-    return r;
-  }
+  if (line.front() == '!') return unsupported(type);
   const auto fields = split_fields(body);
   if (address == "PASHR") return parse_pashr(fields);
   if (approved && address[0] >= 'A' && address[0] <= 'Z' && address[1] >= 'A' &&
@@ -325,10 +310,7 @@ ParseResult parse_sentence(std::string_view line) {
     if (type == "RMC") return parse_rmc(fields);
     if (type == "HDT") return parse_hdt(fields);
   }
-  ParseResult r;
-  r.status = Status::unsupported;
-  r.type = type;
-  return r;
+  return unsupported(type);
 }
 
 namespace {
@@ -359,7 +341,6 @@ std::int64_t civil_ns(const Zda& d) {
 bool dates_agree(const Zda& a, const Zda& b) {
   return abs_ns(civil_ns(a) - civil_ns(b)) <= kHalfDayNs;
 }
-
 
 bool DateAnchorFinder::push(const Zda& d) {
   if (anchor_index_ >= 0) return true;

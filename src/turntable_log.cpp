@@ -87,6 +87,13 @@ std::size_t TurntableLogReader::corrupt_total() const {
   return n;
 }
 
+namespace {
+// "LINE:COLUMN" of a cell, for the first corrupt row's place.
+std::string cell(const CsvRow& row, std::size_t col) {
+  return std::to_string(row.line) + ":" + std::to_string(row.columns[col]);
+}
+}  // namespace
+
 void TurntableLogReader::count(const std::string& kind, const std::string& where) {
   if (first_problem_.empty()) first_problem_ = where + ": " + kind;
   ++corrupt_[kind];
@@ -104,8 +111,7 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
     std::int64_t t = 0;
     const TimeVerdict v = screen_.pop(t, p);
     if (v == TimeVerdict::outlier) {
-      count("time stamp far from its neighbours",
-            std::to_string(p.row.line) + ":" + std::to_string(p.row.columns[*time_]));
+      count("time stamp far from its neighbours", cell(p.row, *time_));
       continue;
     }
     if (v == TimeVerdict::backwards)
@@ -141,12 +147,11 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
       continue;
     }
     ++rows_;
-    const auto where = [&] { return std::to_string(row.line); };
     bool out_of_range = false;
     const auto t = parse_iso8601_utc(row.fields[*time_], &out_of_range);
     if (!t) {
-      count(out_of_range ? "time_utc outside the years 1970..2261" : "bad time_utc",
-            where() + ":" + std::to_string(row.columns[*time_]));
+      count(out_of_range ? "time_utc " + years_outside_text() : "bad time_utc",
+            cell(row, *time_));
       continue;
     }
     s.t_utc_ns = *t;
@@ -158,7 +163,7 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
     }
     if (!az || *az < -360 || *az > 720 || !el || std::abs(*el) > 90) {
       const std::size_t bad = !az || *az < -360 || *az > 720 ? *az_ : *el_;
-      count("bad encoder reading", where() + ":" + std::to_string(row.columns[bad]));
+      count("bad encoder reading", cell(row, bad));
       continue;
     }
     s.encoder = AzElDeg{*az, *el};
@@ -169,13 +174,13 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
         s.tracker_x_deg = csv_.optional_number(row, *tx_);
         s.tracker_y_deg = csv_.optional_number(row, *ty_);
       } catch (const InputError&) {
-        count("bad tracker offset", where() + ":" + std::to_string(row.columns[*tx_]));
+        count("bad tracker offset", cell(row, *tx_));
         continue;
       }
       if (s.tracker_x_deg.has_value() != s.tracker_y_deg.has_value() ||
           (s.tracker_x_deg &&
            (std::abs(*s.tracker_x_deg) > 45 || std::abs(*s.tracker_y_deg) > 45))) {
-        count("bad tracker offset", where() + ":" + std::to_string(row.columns[*tx_]));
+        count("bad tracker offset", cell(row, *tx_));
         continue;
       }
     }
@@ -187,7 +192,7 @@ bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {
       else if (v == "0" || v == "false")
         s.locked = false;
       else {
-        count("bad locked flag", where() + ":" + std::to_string(row.columns[*locked_]));
+        count("bad locked flag", cell(row, *locked_));
         continue;
       }
     }

@@ -36,6 +36,16 @@ void civil_from_days(std::int64_t z, int& year, int& month, int& day) {
   year = static_cast<int>(yoe + era * 400 + (month <= 2));
 }
 
+int days_in_month(int y, int m) {
+  static constexpr std::array<int, 12> kDays{31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  return m == 2 && leap ? 29 : kDays[static_cast<std::size_t>(m - 1)];
+}
+
+std::string years_outside_text() {
+  return "outside the years " + std::to_string(kMinYear) + ".." + std::to_string(kMaxYear);
+}
+
 namespace {
 
 bool digits(std::string_view s, std::size_t at, std::size_t n, int& out) {
@@ -46,12 +56,6 @@ bool digits(std::string_view s, std::size_t at, std::size_t n, int& out) {
     out = out * 10 + (s[k] - '0');
   }
   return true;
-}
-
-int days_in_month(int y, int m) {
-  static constexpr std::array<int, 12> kDays{31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
-  return m == 2 && leap ? 29 : kDays[static_cast<std::size_t>(m - 1)];
 }
 
 // TAI − UTC in whole seconds from ERFA's eraDat, as steps: from the day
@@ -142,8 +146,7 @@ std::optional<std::int64_t> parse_iso8601_utc(std::string_view s, bool* out_of_r
     return std::nullopt;
   }
   // Second 60 exists only at the end of a day with a leap second.
-  if (sec == 60 && (h != 23 || mi != 59 || utc_day_length_s(y, mo, d) != 86401))
-    return std::nullopt;
+  if (sec == 60 && (h != 23 || mi != 59)) return std::nullopt;
   return utc_ns_from_civil(y, mo, d, (h * 3600 + mi * 60 + sec) * kNsPerS + frac_ns);
 }
 

@@ -49,7 +49,13 @@ std::int64_t days_from_civil(int year, int month, int day);
 /// the inverse of days_from_civil()).
 void civil_from_days(std::int64_t days, int& year, int& month, int& day);
 
+/// Days in a month of the Gregorian calendar (`month` 1..12).
+int days_in_month(int year, int month);
+
 inline constexpr int kMinYear = 1970, kMaxYear = 2261;
+
+/// "outside the years 1970..2261", for the readers' counts and messages.
+std::string years_outside_text();
 
 /// The time (see the conventions above) of `ns_of_day` nanoseconds after
 /// 00:00:00 UTC of year-month-day. `ns_of_day` may reach 86401 s on a day
