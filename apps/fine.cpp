@@ -71,6 +71,7 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
 struct Opts {
   std::string input, method = "ml", terms = "auto", format = "csv";
   std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
+  std::vector<std::string> term_priors;
   double wavelength_um = 4.0;
   bool no_robust = false, given_noise = false, estimate_lever_arm = false;
   double refraction_k = 0.0;
@@ -103,6 +104,10 @@ void add_fine_options(CLI::App* cmd, Opts* o) {
                   "mount terms to fit: auto (when the data support them), none, all, or a list "
                   "such as IE,CA,TF,HASA (docs/mount-model.md)")
       ->capture_default_str();
+  cmd->add_option("--term-prior", o->term_priors,
+                  "TERM=DEG: a Gaussian prior of σ DEG on a mount term, centred on its seed (0, "
+                  "or --coarse's IE); the term is fitted with it, the posterior mode (repeat for "
+                  "more terms; TERM=none: no prior)");
   cmd->add_option("--noise", o->noise_file, "sensor profile JSON overriding the noise figures");
   cmd->add_option("--coarse", o->coarse_file,
                   "coarse calibration whose elevation zero seeds the IE term");
@@ -143,6 +148,16 @@ FineOptions fine_options_from(const Opts* o) {
   if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
     throw InputError("--terms: mount terms are fitted by --method ml only");
   if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
+  std::array<bool, kMountTermCount> seen{};
+  for (const auto& p : o->term_priors) parse_term_prior(p, fo.term_prior_deg, seen, "--term-prior");
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const bool listed = fo.terms == TermSelection::automatic || fo.terms == TermSelection::all ||
+                        (fo.terms == TermSelection::list && fo.term_list[t]);
+    if (seen[t] && std::isfinite(fo.term_prior_deg[t]) && !listed)
+      throw InputError(fmt::format("--term-prior: {} is not fitted (--terms {}): a prior needs "
+                                   "the term fitted",
+                                   mount_term_name(static_cast<MountTerm>(t)), o->terms));
+  }
   if (o->noise_file) fo.noise = read_noise_profile(*o->noise_file, fo.noise);
   for (auto [flag, member] : {std::pair{&o->s_heading, &NoiseModel::heading_deg},
                               std::pair{&o->s_pitch, &NoiseModel::pitch_deg},

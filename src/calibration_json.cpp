@@ -287,6 +287,14 @@ ordered_json fit_json(const FineResult& r, std::size_t sightings) {
                       {"terms_fitted", fitted},
                       {"term_selection", r.term_selection_log},
                       {"warnings", r.warnings}};
+  ordered_json priors = ordered_json::object();
+  for (const auto& d : kMountTermTable) {
+    const int t = static_cast<int>(d.id);
+    if (r.terms_fitted[t] && r.term_prior_deg[t] > 0)
+      priors[d.name] = {{"sigma_deg", r.term_prior_deg[t]},
+                        {"determined_by", r.term_prior_dominates[t] ? "prior" : "data"}};
+  }
+  if (!priors.empty()) fit["term_priors"] = priors;
   if (r.eq11_matrix) {
     fit["eq11_matrix"] = matrix_json(*r.eq11_matrix, 1.0);
     fit["eq11_orthogonality_error"] = *r.eq11_orthogonality_error;

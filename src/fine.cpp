@@ -20,6 +20,7 @@
 
 #include "fine_problem.hpp"
 #include "tcal/error.hpp"
+#include "tcal/number.hpp"
 #include "tcal/wahba.hpp"
 
 namespace tcal {
@@ -63,6 +64,30 @@ void parse_term_selection(const std::string& text, TermSelection& sel,
   }
   if (count == 0 || text.back() == ',')
     throw InputError(flag + ": expected auto, none, all or a list of term names, got '" + text + "'");
+}
+
+void parse_term_prior(const std::string& text, std::array<double, kMountTermCount>& prior,
+                      std::array<bool, kMountTermCount>& seen, const std::string& flag) {
+  const auto eq = text.find('=');
+  const std::string name = text.substr(0, eq);
+  const auto t = mount_term_from_name(name);
+  if (eq == std::string::npos || !t)
+    throw InputError(fmt::format("{}: expected TERM=DEG or TERM=none with TERM one of {}, got '{}'",
+                                 flag, mount_term_names(), text));
+  const int i = static_cast<int>(*t);
+  if (seen[i]) throw InputError(fmt::format("{}: term '{}' given twice", flag, name));
+  const std::string v = text.substr(eq + 1);
+  if (v == "none") {
+    prior[i] = INFINITY;
+  } else {
+    const ParsedNumber x = parse_number(v);
+    if (x.status != NumberStatus::ok || !(x.value > 0 && x.value <= 90))
+      throw InputError(fmt::format(
+          "{}: the prior sigma of {} must be a number of degrees in (0, 90] or none, got '{}'",
+          flag, name, v));
+    prior[i] = x.value;
+  }
+  seen[i] = true;
 }
 
 Eigen::Matrix3d eq11_matrix(const std::array<Eigen::Vector3d, 3>& t,
@@ -205,7 +230,34 @@ void check_request(ObsList& obs, const FineOptions& opt, FreeSet& free,
           "ways, SPEC 5.1), so it is taken as 0 (give --latency to set it)");
     }
   }
-  if (free.extra() > 0) check_identifiable(obs, start, free, {});
+  const TermPrior prior = term_prior(opt);
+  if (free.extra() > 0) check_identifiable(obs, start, free, {}, &prior);
+}
+
+/// The priors of the fitted terms and those the prior determined more than
+/// the data did: posterior variance above half the prior's, i.e. the data's
+/// information after the other parameters below the prior's.
+void report_priors(FineResult& out, const ObsList& obs, const Fit& f) {
+  int pos = 3;
+  for (int t = 0; t < kMountTermCount; ++t) {
+    if (!f.fitted.terms[t]) continue;
+    const double s = f.prior.sigma[t];
+    if (s > 0) {
+      out.term_prior_deg[t] = rad_to_deg(s);
+      const double var = f.cov_ok && f.cov.rows() > pos ? f.cov(pos, pos) : INFINITY;
+      out.term_prior_dominates[t] = !(var <= 0.5 * s * s);
+      if (out.term_prior_dominates[t]) {
+        double el_lo = INFINITY, el_hi = -INFINITY;
+        for (const auto& o : obs) el_lo = std::min(el_lo, o.el), el_hi = std::max(el_hi, o.el);
+        out.warnings.push_back(fmt::format(
+            "{} ({}) is determined more by its prior (σ {:.4g}°) than by these sightings "
+            "({:.1f}° to {:.1f}° of elevation): its value and σ are mostly the prior's",
+            mount_term_name(static_cast<MountTerm>(t)), kMountTermTable[t].meaning,
+            rad_to_deg(s), rad_to_deg(el_lo), rad_to_deg(el_hi)));
+      }
+    }
+    ++pos;
+  }
 }
 
 void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
@@ -404,6 +456,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
     f = select_terms(obs, opt, std::move(f), out.term_selection_log, selection_warnings);
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
+  report_priors(out, obs, f);
   out.status = f.status;
   out.correlation_time = f.correlation_time;
   out.correlation_lags = f.correlation_lags;

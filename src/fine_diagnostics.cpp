@@ -106,17 +106,19 @@ void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given) {
         "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
         "add sightings",
         u, 2 * used, used));
-  check_identifiable(obs, f.p, f.fitted, f.inlier);
+  check_identifiable(obs, f.p, f.fitted, f.inlier, &f.prior);
 }
 
 void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitted,
-                        const std::vector<bool>& inlier) {
+                        const std::vector<bool>& inlier, const TermPrior* prior) {
   // Information matrix of the fitted parameters, scaled to unit diagonal:
   // a near-zero eigenvalue is a combination the sightings do not determine.
   const auto free = free_parameters(fitted);
   const int u = static_cast<int>(free.size());
   const std::vector<bool> mask = inlier.empty() ? std::vector<bool>(obs.size(), true) : inlier;
-  const Eigen::MatrixXd N = normal_equations(obs, mask, p, fitted, false).H;
+  NormalEquations ne = normal_equations(obs, mask, p, fitted, false);
+  if (prior) add_prior(ne, p, fitted, *prior);
+  const Eigen::MatrixXd& N = ne.H;
   const double top = N.diagonal().maxCoeff();
   const Eigen::VectorXd d = N.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd Nc = d.asDiagonal() * N * d.asDiagonal();

@@ -705,10 +705,41 @@ Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H) {
   return C.allFinite() ? C : Eigen::MatrixXd();
 }
 
+TermPrior term_prior(const FineOptions& opt) {
+  TermPrior pr;
+  pr.mean = opt.mount_seed.term_rad;
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const double s = opt.term_prior_deg[t];
+    pr.sigma[t] = std::isfinite(s) && s > 0 ? deg_to_rad(s) : 0.0;
+  }
+  return pr;
+}
+
+void add_prior(NormalEquations& ne, const Params& p, const FreeSet& fitted, const TermPrior& prior) {
+  int pos = 3;  // the packed block follows the rotation's tangent
+  for (int t = 0; t < kMountTermCount; ++t) {
+    if (!fitted.terms[t]) continue;
+    if (prior.sigma[t] > 0 && ne.H.rows() > pos) {
+      const double info = 1.0 / (prior.sigma[t] * prior.sigma[t]);
+      const double d = p.terms[t] - prior.mean[t];
+      ne.H(pos, pos) += info;
+      ne.g[pos] += info * d;
+      ne.cost += 0.5 * info * d * d;
+    }
+    ++pos;
+  }
+}
+
 SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
-                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize) {
+                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize,
+                   const TermPrior* prior) {
   SolverStatus status{true, 0, "covariance only"};
-  NormalEquations ne = normal_equations(obs, mask, p, fitted, robust_loss);
+  const auto equations = [&](const Params& at) {
+    NormalEquations e = normal_equations(obs, mask, at, fitted, robust_loss);
+    if (prior) add_prior(e, at, fitted, *prior);
+    return e;
+  };
+  NormalEquations ne = equations(p);
   if (optimize) {
     // Levenberg–Marquardt with Nielsen's update of the damping μ, on the
     // diagonal of H. It stops at a step below 1e-14 (rad, s, m: far below
@@ -751,7 +782,7 @@ SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& f
       const Params trial = plus(p, delta, fitted);
       // The trial's cost and its normal equations in one pass: steps are
       // nearly always accepted, and each pass streams every sighting.
-      NormalEquations at_trial = normal_equations(obs, mask, trial, fitted, robust_loss);
+      NormalEquations at_trial = equations(trial);
       const double c1 = at_trial.cost;
       const double predicted = -(ne.g.dot(delta) + 0.5 * delta.dot(ne.H * delta));
       if (c1 < ne.cost) {

@@ -486,6 +486,24 @@ struct NormalEquations {
 };
 NormalEquations normal_equations(const ObsList& obs, const std::vector<bool>& mask,
                                  const Params& p, const FreeSet& fitted, bool robust_loss);
+/// Gaussian priors on the mount terms (FineOptions::term_prior_deg): the
+/// mean (the seed) and σ in rad, 0 for none.
+struct TermPrior {
+  Terms mean{};
+  Terms sigma{};
+  bool any() const {
+    for (double s : sigma)
+      if (s > 0) return true;
+    return false;
+  }
+};
+/// The priors `opt` gives: finite σ > 0 of term_prior_deg (NaN and +inf are
+/// none), centred on the seed.
+TermPrior term_prior(const FineOptions& opt);
+/// Adds the prior's information on the fitted terms to normal equations of
+/// `fitted` at `p`: H += 1/σ², g += (θ − μ)/σ², cost += ½ ((θ − μ)/σ)².
+void add_prior(NormalEquations& ne, const Params& p, const FreeSet& fitted, const TermPrior& prior);
+
 /// The covariance from the information H as Ceres' DENSE_SVD covariance
 /// gives it: the inverse, or the pseudo-inverse without the eigenvalues
 /// below 1e-14 of the largest (singular values below 1e-7); empty when H is
@@ -500,8 +518,10 @@ Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H);
 /// Returns the solver's status; `cov` (if given) receives the covariance of
 /// free_parameters(fitted) in internal units, or is emptied when singular.
 /// When the latency or the lever arm moved, the directions are refreshed.
+/// With `prior`, its information is added (the posterior mode and covariance).
 SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
-                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize = true);
+                   bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize = true,
+                   const TermPrior* prior = nullptr);
 
 /// Weighted SVD (Wahba) rotation over the sightings `idx`.
 Mat3 weighted_svd_rotation(const ObsList& obs, const std::vector<std::size_t>& idx,
@@ -536,6 +556,8 @@ struct Fit {
     NoiseScale scale;
   };
   std::optional<FirstRound> first_round;
+  /// The priors the fit had (term_prior()).
+  TermPrior prior;
 };
 
 /// How the noise scale was found (fine_noise.cpp).
@@ -567,6 +589,20 @@ NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
 Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm = nullptr, bool estimate_scale = true,
             bool reuse_first_round = false);
+
+/// Leave-one-out prediction error of the fit `f` (PRESS; Allen 1974),
+/// from its hat matrix: with A_k = W J_k and e_k = W r_k a sighting's
+/// whitened Jacobian and residual and C = (Σ AᵀA + prior)⁻¹ over the
+/// inliers, the residual of sighting k under the fit without it is
+/// (I − A_k C A_kᵀ)⁻¹ e_k, exact for a linear model and to first order
+/// here. Each sighting's squared length is capped at `cut`, and a sighting
+/// the fit excluded counts its own capped length, so fits that exclude
+/// different sightings compare on every sighting, as the capped χ² does.
+/// Under the current whitening: candidates compare under one
+/// (fine_terms.cpp).
+double press(const ObsList& obs, const Fit& f, double cut);
+/// press()'s terms, one a sighting.
+std::vector<double> press_terms(const ObsList& obs, const Fit& f, double cut);
 
 /// Whether the data can carry term `t`: its basis stays within
 /// ±kMaxTermBasis at every sighting (fine_terms.cpp).
@@ -606,9 +642,10 @@ void fit_warnings(FineResult& out);
 /// the sightings do not determine (fine_diagnostics.cpp).
 void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given);
 /// Refuses (tcal::ModelError) fitted parameters that the sightings (the
-/// inliers, or all when `inlier` is empty) do not determine at `p`.
+/// inliers, or all when `inlier` is empty) with the priors `prior` (if
+/// any) do not determine at `p`.
 void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitted,
-                        const std::vector<bool>& inlier);
+                        const std::vector<bool>& inlier, const TermPrior* prior = nullptr);
 
 /// Residual table and summary of `f` into `out`. With `release` the
 /// sightings are consumed: each block is freed once its rows are out, so

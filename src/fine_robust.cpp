@@ -110,7 +110,8 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
       whitened = false;
       SolverStatus s{true, 0, ""};
       if (ml) {
-        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr);
+        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true,
+                  f.prior.any() ? &f.prior : nullptr);
         add_iterations(f.status, s);
       } else {
         f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
@@ -154,6 +155,7 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   const std::size_t n = obs.size();
   Fit f;
   f.fitted = fitted;
+  f.prior = term_prior(opt);
   // With `warm`, parameters only: the warm fit's inlier set was judged
   // without the candidate term, which makes good sightings look like
   // outliers; the Cauchy loss of the first round re-judges every sighting.
@@ -170,14 +172,16 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   f.status = {true, 0, ""};
   const Fit::FirstRound* first = nullptr;
   if (reuse_first_round && warm && warm->first_round && warm->first_round->status.converged &&
-      warm->fitted == fitted && warm->first_round->scale.theta == f.scale.theta)
+      warm->fitted == fitted && warm->first_round->scale.theta == f.scale.theta &&
+      warm->prior.sigma == f.prior.sigma)
     first = &*warm->first_round;
   const bool whitened =
       robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f, first);
   SolverStatus total = f.status;
   if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
   if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
-  const SolverStatus last = solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml);
+  const SolverStatus last = solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml,
+                                  f.prior.any() ? &f.prior : nullptr);
   if (ml) add_iterations(total, last);
   f.status = total;
   f.cov_ok = f.cov.size() > 0;

@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "fine_problem.hpp"
+#include "tcal/error.hpp"
 
 namespace tcal::fine_detail {
 namespace {
@@ -196,6 +197,7 @@ ScoreEquations score_equations(ObsList& obs, const FineOptions& opt, const Fit& 
   if (!any) return se;  // nothing to score: no pass
   update_whitening(obs, f.p, opt.noise, f.scale);
   se.ne = normal_equations(obs, f.inlier, f.p, se.aug, false);
+  add_prior(se.ne, f.p, se.aug, f.prior);
   return se;
 }
 
@@ -265,7 +267,121 @@ Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
   return best;
 }
 
+
+/// The terms whose prior the user gave (a finite σ): fitted with it, not
+/// selected (issue 24: a near-degenerate term is shrunk, not vetoed).
+TermMask given_prior_terms(const FineOptions& opt, const Fit& f, const TermMask& supported) {
+  TermMask m{};
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const double s = opt.term_prior_deg[t];
+    m[t] = !f.fitted.terms[t] && supported[t] && std::isfinite(s) && s > 0;
+  }
+  return m;
+}
+
+/// The physical terms fitted together (issue 24): the selection adds terms
+/// one at a time and needs each to stand alone, but two real terms that
+/// look alike on the sightings (CA and NPAE at moderate elevations, IE and
+/// TF near the horizon) each stand weakly and together strongly, and a
+/// term left out is absorbed by its look-alike, which points well only
+/// where the sightings are. So the selected model is held against itself
+/// with every physical term the sightings can carry added, and the one
+/// with the smaller leave-one-out prediction error (press(), under the
+/// selected fit's whitening) is kept.
+Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask& supported,
+                    std::vector<std::string>& log) {
+  FreeSet all = f.fitted;
+  for (int t = 0; t < kMountTermCount; ++t)
+    if (supported[t] && kMountTermTable[t].family == TermFamily::physical) all.terms[t] = true;
+  if (all == f.fitted) return f;
+  // Leave-one-out judges a model by the sightings' own leverage: with
+  // fewer than five numbers a parameter its choice follows the noise (the
+  // bundled 12-sighting campaign: the larger model's tail error ×3).
+  if (static_cast<double>(2 * obs.size()) < 5.0 * all.count()) return f;
+  Fit g = run_fit(obs, opt, all, true, &f, true);
+  try {
+    check_identifiable(obs, g.p, g.fitted, g.inlier, &g.prior);
+  } catch (const ModelError&) {
+    update_whitening(obs, f.p, opt.noise, f.scale);
+    return f;  // the sightings do not determine the terms together
+  }
+  update_whitening(obs, f.p, opt.noise, f.scale);
+  const std::vector<double> pf = press_terms(obs, f, opt.outlier_chi2),
+                            pg = press_terms(obs, g, opt.outlier_chi2);
+  // The gain and its standard error over the sightings (the paired
+  // differences): the larger model is taken only for a gain larger than
+  // its own noise, since the choice among candidates favours whichever the
+  // noise flatters.
+  const double n = static_cast<double>(obs.size());
+  double sf = 0, sg = 0, sd = 0, sd2 = 0;
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    sf += pf[k], sg += pg[k];
+    const double d = pf[k] - pg[k];
+    sd += d, sd2 += d * d;
+  }
+  const double se = std::sqrt(std::max(n * (sd2 / n - (sd / n) * (sd / n)), 0.0));
+  std::string names;
+  for (int t = 0; t < kMountTermCount; ++t)
+    if (all.terms[t] && !f.fitted.terms[t]) {
+      if (!names.empty()) names += ',';
+      names += mount_term_name(static_cast<MountTerm>(t));
+    }
+  const bool take = sf - sg > se;
+  log.push_back(fmt::format(
+      "review: leave-one-out prediction error (capped PRESS) {:.2f} as selected, {:.2f} with "
+      "{} added (gain {:.2f} ± {:.2f}): {}",
+      sf, sg, names, sf - sg, se, take ? "added" : "kept as selected"));
+  if (take) {
+    // As the fit left it, and as the checks after the selection see it.
+    update_whitening(obs, g.p, opt.noise, g.scale);
+    try {
+      check_identifiable(obs, g.p, g.fitted, g.inlier, &g.prior);
+      return g;
+    } catch (const ModelError&) {
+      log.back() += " (not determined together: kept as selected)";
+    }
+  }
+  update_whitening(obs, f.p, opt.noise, f.scale);
+  return f;
+}
+
 }  // namespace
+
+std::vector<double> press_terms(const ObsList& obs, const Fit& f, double cut) {
+  const FreeSet& fitted = f.fitted;
+  const int u = fitted.count();
+  NormalEquations ne = normal_equations(obs, f.inlier, f.p, fitted, false);
+  add_prior(ne, f.p, fitted, f.prior);
+  const Eigen::MatrixXd C = covariance_from_information(ne.H);
+  std::vector<double> out(obs.size(), cut);
+  if (C.size() == 0) return out;
+  const Mat3 R = f.p.R();
+  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
+    Eigen::Vector2d r;
+    JacobianRows J;
+    for (std::size_t k = b; k < e; ++k) {
+      const Obs& o = obs[k];
+      residual_and_jacobian(o, f.p, R, fitted, r, J);
+      const Eigen::Vector2d w = o.W() * r;
+      Eigen::Vector2d loo = w;
+      if (f.inlier[k]) {
+        const Eigen::Matrix<double, 2, Eigen::Dynamic> A = o.W() * J.leftCols(u);
+        const Eigen::Matrix2d h = A * C * A.transpose();
+        loo = (Eigen::Matrix2d::Identity() - h).fullPivLu().solve(w);
+      }
+      const double d2 = loo.squaredNorm();
+      out[k] = std::isfinite(d2) ? std::min(d2, cut) : cut;
+    }
+  });
+  return out;
+}
+
+double press(const ObsList& obs, const Fit& f, double cut) {
+  const std::vector<double> t = press_terms(obs, f, cut);
+  double s = 0;
+  for (double x : t) s += x;
+  return s;
+}
 
 bool term_supported(const ObsList& obs, MountTerm t) {
   const MountTermDef& d = kMountTermTable[static_cast<int>(t)];
@@ -289,30 +405,45 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
   // Physical terms first; the harmonics only for what they leave. Once a
   // physical term is in, the next physical pass scores the harmonics too:
   // it usually adds nothing, and they are then scored at the same fit.
+  // Terms with a prior given are fitted with it from the start, not selected.
+  const TermMask given = given_prior_terms(opt, f, supported);
+  if (given != TermMask{}) {
+    FreeSet with = f.fitted;
+    for (int t = 0; t < kMountTermCount; ++t) with.terms[t] = with.terms[t] || given[t];
+    f = run_fit(obs, opt, with, true, &f, true);
+    bic = bic_of(f, opt, n_obs);
+  }
+  const FineOptions* o = &opt;
+  const TermMask& offer = supported;
   std::optional<ScoreEquations> se;  // at f
   bool added = false;
   DegenerateTerms degenerate;
-  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
-    if (!se || !se->covers(family))
-      se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
-                           family == TermFamily::harmonic || added);
-    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
-    if (c.term < 0) break;
-    se.reset();
-    added = true;
-    // The noise scale was held while candidates competed; with the term
-    // accepted, it is estimated again (the residuals shrank). The refit
-    // starts as the candidate's fit did, from every sighting at the same
-    // scale, so the candidate's first round stands for its own.
-    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
-                           : std::move(c.fit);
-    bic = bic_of(f, opt, n_obs);
+  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) {
+    const TermMask& offered_now = family == TermFamily::physical ? offer : supported;
+    while (true) {
+      if (!se || !se->covers(family))
+        se = score_equations(obs, *o, f, offered_now, family == TermFamily::physical,
+                             family == TermFamily::harmonic || added);
+      Candidate c =
+          best_addition(obs, *o, f, bic, n_obs, family, offered_now, *se, log, degenerate);
+      if (c.term < 0) break;
+      se.reset();
+      added = true;
+      // The noise scale was held while candidates competed; with the term
+      // accepted, it is estimated again (the residuals shrank). The refit
+      // starts as the candidate's fit did, from every sighting at the same
+      // scale, so the candidate's first round stands for its own.
+      f = o->estimate_noise ? run_fit(obs, *o, c.fit.fitted, true, &c.fit, true, true)
+                            : std::move(c.fit);
+      bic = bic_of(f, *o, n_obs);
+    }
   }
+  if (o->estimate_noise) f = review_physical(obs, *o, std::move(f), supported, log);
   // Every physical term left out because a fitted parameter stands for it
   // is said (issue 31): that parameter absorbs the term, which holds the
   // pointing where the sightings are and nowhere else.
   double el_lo = INFINITY, el_hi = -INFINITY;
-  for (const auto& o : obs) el_lo = std::min(el_lo, o.el), el_hi = std::max(el_hi, o.el);
+  for (const auto& ob : obs) el_lo = std::min(el_lo, ob.el), el_hi = std::max(el_hi, ob.el);
   for (const auto& [t, d] : degenerate) {
     if (f.fitted.terms[t]) continue;
     const char* name = mount_term_name(static_cast<MountTerm>(t));

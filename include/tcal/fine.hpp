@@ -11,6 +11,7 @@
 /// tangent plane at the measured LOS: (azimuth × cos E, elevation), degrees.
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -40,6 +41,13 @@ enum class TermSelection { none, all, list, automatic };
 void parse_term_selection(const std::string& text, TermSelection& sel,
                           std::array<bool, kMountTermCount>& list, const std::string& flag);
 
+/// Parses `TERM=DEG` (a prior σ in degrees, in (0, 90]) or `TERM=none` (no
+/// prior) into `prior` (FineOptions::term_prior_deg); throws
+/// tcal::InputError naming `flag` otherwise, or for a term given twice
+/// (`seen` tracks the terms already given).
+void parse_term_prior(const std::string& text, std::array<double, kMountTermCount>& prior,
+                      std::array<bool, kMountTermCount>& seen, const std::string& flag);
+
 struct FineOptions {
   FineMethod method = FineMethod::ml;
   NoiseModel noise;
@@ -53,6 +61,20 @@ struct FineOptions {
   /// Values of the terms that are not estimated (and the start of those
   /// that are), e.g. IE from a coarse calibration.
   MountModel mount_seed;
+  /// Gaussian priors on the fitted mount terms (issue 24): σ in degrees,
+  /// centred on `mount_seed`; the fit is the posterior mode and its
+  /// covariance the posterior's. NaN: not given (with `terms` automatic,
+  /// the physical terms other than IE then get a common σ estimated from
+  /// the data, by empirical Bayes: so a near-degenerate pair, CA and NPAE
+  /// at moderate elevations, is shrunk rather than refused or exploded;
+  /// otherwise none). +inf: no prior. A finite σ > 0: that prior, in every
+  /// mode.
+  std::array<double, kMountTermCount> term_prior_deg = nan_terms();
+  static constexpr std::array<double, kMountTermCount> nan_terms() {
+    std::array<double, kMountTermCount> a{};
+    for (double& x : a) x = std::numeric_limits<double>::quiet_NaN();
+    return a;
+  }
   unsigned seed = 1;  ///< for the consensus sampling of large data sets
   /// Estimate the noise scale from the data (variance components of the
   /// INS-attitude and line-of-sight groups; `noise` then fixes only the
@@ -89,6 +111,12 @@ struct FineResult {
   /// Covariance of eq. 3's (α, β, γ) of `T_i_t`, rad².
   Eigen::Matrix3d angles_covariance = Eigen::Matrix3d::Zero();
   std::array<bool, kMountTermCount> terms_fitted{};
+  /// The prior σ each fitted term had (degrees; 0: none), given or
+  /// estimated (FineOptions::term_prior_deg), and whether the prior
+  /// determined the term more than the data did (its prior information
+  /// exceeds the data's, after the other parameters).
+  std::array<double, kMountTermCount> term_prior_deg{};
+  std::array<bool, kMountTermCount> term_prior_dominates{};
   bool latency_fitted = false;    ///< calibration.latency_s estimated (σ in latency_sigma_s)
   bool lever_arm_fitted = false;  ///< calibration.lever_arm_i_m estimated
   std::vector<SightingResidual> residuals;

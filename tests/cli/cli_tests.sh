@@ -1497,5 +1497,25 @@ case_unknown_verbs_and_empty_values_are_named() {
   expect_err "tcal: error: --residuals: an empty value"
 }
 
+case_fine_term_prior() {
+  # --term-prior fits a term with a Gaussian prior (issue 24): the file says
+  # its σ and whether the prior or the data determined it; bad values name
+  # the flag.
+  expect_exit 0 "$TCAL" fine "$EXAMPLES/sightings.csv" --terms IE,NPAE --term-prior NPAE=0.0001 -o p.json
+  /usr/bin/python3 -c "
+import json
+j = json.load(open('p.json'))
+p = j['fit']['term_priors']['NPAE']
+assert p == {'sigma_deg': 0.0001, 'determined_by': 'prior'}, p
+assert abs(j['mount']['NPAE_deg']) < 5e-4, j['mount']
+assert 'IE' not in j['fit']['term_priors'], j['fit']['term_priors']" || fail "term prior in the file"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --term-prior NPAE=0
+  expect_err "--term-prior: the prior sigma of NPAE must be a number of degrees in (0, 90] or none, got '0'"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --term-prior XX=1
+  expect_err "--term-prior: expected TERM=DEG or TERM=none"
+  expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --terms IE --term-prior CA=0.1
+  expect_err "--term-prior: CA is not fitted (--terms IE)"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
