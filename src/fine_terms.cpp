@@ -279,6 +279,9 @@ TermMask given_prior_terms(const FineOptions& opt, const Fit& f, const TermMask&
   return m;
 }
 
+/// Most sightings review_physical() judges by leave-one-out.
+constexpr std::size_t kReviewMaxSightings = 5000;
+
 /// The physical terms fitted together (issue 24): the selection adds terms
 /// one at a time and needs each to stand alone, but two real terms that
 /// look alike on the sightings (CA and NPAE at moderate elevations, IE and
@@ -294,6 +297,14 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
   for (int t = 0; t < kMountTermCount; ++t)
     if (supported[t] && kMountTermTable[t].family == TermFamily::physical) all.terms[t] = true;
   if (all == f.fitted) return f;
+  // Leave-one-out assumes each sighting's errors its own. Thousands of
+  // sightings are a track or many sightings of a few targets, whose errors
+  // they share (a track's correlated errors, one survey error a target):
+  // leaving one out then keeps its twins in, and any term that fits the
+  // shared errors looks predictive (10⁶ sightings of two targets, truth
+  // IE only: CA, NPAE and TF taken). There the selection's own verdict,
+  // on thousands of numbers per term, stands.
+  if (obs.size() > kReviewMaxSightings) return f;
   // Leave-one-out judges a model by the sightings' own leverage: with
   // fewer than five numbers a parameter its choice follows the noise (the
   // bundled 12-sighting campaign: the larger model's tail error ×3).
@@ -309,9 +320,12 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
   const std::vector<double> pf = press_terms(obs, f, opt.outlier_chi2),
                             pg = press_terms(obs, g, opt.outlier_chi2);
   // The gain and its standard error over the sightings (the paired
-  // differences): the larger model is taken only for a gain larger than
-  // its own noise, since the choice among candidates favours whichever the
-  // noise flatters.
+  // differences): the larger model is taken only for a gain above its
+  // standard error (the one-standard-error rule), since of two noisy
+  // estimates the smaller flatters its model. Taking any gain fitted all
+  // the physical terms in 13 % of bench_model_choice's campaigns without
+  // mount errors and lost 1–2 % on five of its seven scenarios, for 4 %
+  // on the one with sensors five times better than the profile told.
   const double n = static_cast<double>(obs.size());
   double sf = 0, sg = 0, sd = 0, sd2 = 0;
   for (std::size_t k = 0; k < obs.size(); ++k) {
