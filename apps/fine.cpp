@@ -148,16 +148,7 @@ FineOptions fine_options_from(const Opts* o) {
   if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
     throw InputError("--terms: mount terms are fitted by --method ml only");
   if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
-  std::array<bool, kMountTermCount> seen{};
-  for (const auto& p : o->term_priors) parse_term_prior(p, fo.term_prior_deg, seen, "--term-prior");
-  for (int t = 0; t < kMountTermCount; ++t) {
-    const bool listed = fo.terms == TermSelection::automatic || fo.terms == TermSelection::all ||
-                        (fo.terms == TermSelection::list && fo.term_list[t]);
-    if (seen[t] && std::isfinite(fo.term_prior_deg[t]) && !listed)
-      throw InputError(fmt::format("--term-prior: {} is not fitted (--terms {}): a prior needs "
-                                   "the term fitted",
-                                   mount_term_name(static_cast<MountTerm>(t)), o->terms));
-  }
+  apply_term_priors(o->term_priors, fo, "--term-prior");
   if (o->noise_file) fo.noise = read_noise_profile(*o->noise_file, fo.noise);
   for (auto [flag, member] : {std::pair{&o->s_heading, &NoiseModel::heading_deg},
                               std::pair{&o->s_pitch, &NoiseModel::pitch_deg},

@@ -272,7 +272,7 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
                 std::optional<double> sigma_position, double refraction_k,
                 const std::optional<std::array<double, 3>>& lever_arm, bool estimate_lever_arm,
                 std::optional<double> latency, double wavelength_um, const std::string& format,
-                unsigned seed) {
+                unsigned seed, const py::object& term_prior) {
   using tcal::InputError;
   // The options as `tcal fine` builds them from its flags.
   tcal::FineOptions fo;
@@ -284,6 +284,23 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
   if (fo.method != tcal::FineMethod::ml && terms != "auto" && terms != "none")
     throw InputError("terms: mount terms are fitted by method ml only");
   if (fo.method != tcal::FineMethod::ml) fo.terms = tcal::TermSelection::none;
+  // {"CA": 0.05, "TX": None} or ["CA=0.05", "TX=none"], checked as --term-prior is.
+  std::vector<std::string> priors;
+  if (py::isinstance<py::dict>(term_prior)) {
+    for (const auto& [k, v] : term_prior.cast<py::dict>()) {
+      const std::string name = py::str(k);
+      if (v.is_none()) {
+        priors.push_back(name + "=none");
+      } else if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
+        priors.push_back(fmt::format("{}={}", name, v.cast<double>()));
+      } else {
+        throw InputError("term_prior: the prior sigma of " + name + " must be a number of degrees or None");
+      }
+    }
+  } else if (!term_prior.is_none()) {
+    priors = term_prior.cast<std::vector<std::string>>();
+  }
+  tcal::apply_term_priors(priors, fo, "term_prior");
   if (is_path(noise))
     fo.noise = tcal::read_noise_profile(as_path(noise), fo.noise);
   else if (!noise.is_none())
@@ -670,14 +687,15 @@ PYBIND11_MODULE(_tcal, m) {
         py::arg("sigma_position") = py::none(), py::arg("refraction_k") = 0.0,
         py::arg("lever_arm") = py::none(), py::arg("estimate_lever_arm") = false,
         py::arg("latency") = py::none(), py::arg("wavelength_um") = tcal::kDefaultWavelengthUm,
-        py::arg("format") = "csv", py::arg("seed") = 1u,
+        py::arg("format") = "csv", py::arg("seed") = 1u, py::arg("term_prior") = py::none(),
         "Fine calibration (as `tcal fine`). `sightings` is a path to a sightings CSV (SPEC 3; a\n"
         "TPOINT file with format='tpoint') or a dict of columns named as in the CSV (arrays or\n"
         "lists; None/NaN for empty cells). Options as the CLI's flags: method ml|svd|paper,\n"
         "terms auto|none|all|'IE,CA,...', robust (False = --no-robust), given_noise, noise (a\n"
         "profile path or dict), coarse (a path or Calibration seeding IE), sigma_* (deg; m for\n"
         "position), refraction_k, lever_arm (x, y, z) m, estimate_lever_arm, latency (s; None:\n"
-        "estimated when the sightings have INS rates), wavelength_um. Returns a FineResult:\n"
+        "estimated when the sightings have INS rates), wavelength_um, term_prior (a dict of\n"
+        "term: sigma deg or None, as --term-prior). Returns a FineResult:\n"
         ".calibration, .covariance, .residuals, ...");
   m.def("verify", &verify, py::arg("calibration"), py::arg("sightings"), py::kw_only(),
         py::arg("fov") = 1.0, py::arg("threshold") = py::none(), py::arg("refraction_k") = 0.0,

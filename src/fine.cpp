@@ -90,6 +90,20 @@ void parse_term_prior(const std::string& text, std::array<double, kMountTermCoun
   seen[i] = true;
 }
 
+void apply_term_priors(const std::vector<std::string>& specs, FineOptions& opt,
+                       const std::string& flag) {
+  std::array<bool, kMountTermCount> seen{};
+  for (const auto& p : specs) parse_term_prior(p, opt.term_prior_deg, seen, flag);
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const bool fitted = opt.terms == TermSelection::automatic || opt.terms == TermSelection::all ||
+                        (opt.terms == TermSelection::list && opt.term_list[t]);
+    if (seen[t] && std::isfinite(opt.term_prior_deg[t]) && !fitted)
+      throw InputError(fmt::format("{}: {} is not fitted (terms {}): a prior needs the term fitted",
+                                   flag, mount_term_name(static_cast<MountTerm>(t)),
+                                   opt.terms == TermSelection::none ? "none" : "listed without it"));
+  }
+}
+
 Eigen::Matrix3d eq11_matrix(const std::array<Eigen::Vector3d, 3>& t,
                             const std::array<Eigen::Vector3d, 3>& i) {
   Eigen::Matrix3d Mt, Mi;

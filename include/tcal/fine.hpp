@@ -48,6 +48,13 @@ void parse_term_selection(const std::string& text, TermSelection& sel,
 void parse_term_prior(const std::string& text, std::array<double, kMountTermCount>& prior,
                       std::array<bool, kMountTermCount>& seen, const std::string& flag);
 
+struct FineOptions;
+/// parse_term_prior() of each of `specs` into `opt`, then refuses a prior on
+/// a term `opt` does not fit (with `opt.terms` a list without it, or none):
+/// the one check of `tcal fine --term-prior` and the Python `term_prior`.
+void apply_term_priors(const std::vector<std::string>& specs, FineOptions& opt,
+                       const std::string& flag);
+
 struct FineOptions {
   FineMethod method = FineMethod::ml;
   NoiseModel noise;

@@ -306,3 +306,22 @@ def test_values_the_cli_refuses_raise_value_error_with_its_message(tmp_path):
         tcal.fine(os.path.join(EXAMPLES, "campaign", "sightings.csv"), wavelength_um=math.nan)
     with pytest.raises(ValueError, match="^refraction_k: nan is not finite$"):
         tcal.target((43.88, 125.35, 220), (43.83, 125.25, 200), refraction_k=math.nan)
+
+
+def test_fine_term_prior_equals_the_cli(campaign, tmp_path):
+    # term_prior is --term-prior: the same posterior, the same file, the same refusals.
+    r = tcal.fine(str(campaign / "sightings.csv"), terms="IE,NPAE", term_prior={"NPAE": 0.001})
+    run("fine", campaign / "sightings.csv", "--terms", "IE,NPAE", "--term-prior", "NPAE=0.001",
+        "-o", tmp_path / "p.json")
+    cli = json.load(open(tmp_path / "p.json"))
+    mine = json.loads(r.calibration.to_json())
+    for j in (mine, cli):
+        del j["provenance"]["time_utc"]
+    assert mine == cli
+    assert cli["fit"]["term_priors"]["NPAE"]["sigma_deg"] == 0.001
+    for bad, message in (({"NPAE": 0}, "term_prior: the prior sigma of NPAE must be"),
+                         ({"NPAE": float("nan")}, "term_prior: the prior sigma of NPAE must be"),
+                         ({"XX": 1}, "term_prior: expected TERM=DEG"),
+                         ({"CA": 1}, "term_prior: CA is not fitted")):
+        with pytest.raises(ValueError, match=message):
+            tcal.fine(str(campaign / "sightings.csv"), terms="IE,NPAE", term_prior=bad)

@@ -1514,7 +1514,7 @@ assert 'IE' not in j['fit']['term_priors'], j['fit']['term_priors']" || fail "te
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --term-prior XX=1
   expect_err "--term-prior: expected TERM=DEG or TERM=none"
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --terms IE --term-prior CA=0.1
-  expect_err "--term-prior: CA is not fitted (--terms IE)"
+  expect_err "--term-prior: CA is not fitted (terms listed without it)"
 }
 
 "case_$case_name"
