@@ -222,6 +222,13 @@ void register_plan(CLI::App& app, Action& action) {
     action = [o] {
       if (o->candidates && !o->choose) throw InputError("--candidates needs --choose");
       if (o->png && !o->choose) throw InputError("--png needs --choose");
+      // Refused before any work: the later of two files renamed onto one
+      // path would silently replace the earlier, and two streams on standard
+      // output would interleave.
+      std::vector<NamedOutput> outputs;
+      if (o->output) outputs.push_back({"-o", *o->output});
+      if (o->png) outputs.push_back({"--png", *o->png});
+      check_distinct_outputs(outputs);
       const CampaignConfig cfg = read_campaign_config(o->config);
       // The geometry of the campaign simulate would write: the same stops,
       // measured without noise.
@@ -311,7 +318,10 @@ void register_plan(CLI::App& app, Action& action) {
         std::cout << j.dump(2) << "\n";
         return 0;
       }
-      std::ostream& out = std::cout;
+      // The summary is for people: with the plan or the figure on standard
+      // output it goes to standard error, so that the data reach their
+      // reader alone.
+      std::ostream& out = human_stream(outputs);
       out << fmt::format("plan: {} calibration stops, {} verification directions ({})\n",
                          chosen.size(), ver.size(), o->config);
       out << "fitted: " << fmt::format("{}", fmt::join(pred.parameters.fitted_names(), ", "))

@@ -172,12 +172,17 @@ void register_study(CLI::App& app, Action& action) {
           }
         out.commit();
       }
-      std::cout << fmt::format(
+      // The table is for people: with the CSV on standard output it goes to
+      // standard error, so that the CSV reaches its reader alone.
+      std::vector<NamedOutput> outputs;
+      if (o->output) outputs.push_back({"-o", *o->output});
+      std::ostream& table = human_stream(outputs);
+      table << fmt::format(
           "{} campaigns ({} calibration + {} verification sightings each), seeds {}..{}\n", n,
           cfg.sightings, cfg.verification, seed0, seed0 + n - 1);
-      std::cout << fmt::format("{:<8} {:>6} {:>12} {:>12} {:>12} {:>12} {:>10}\n", "method", "ok",
-                               "mean RMS°", "ratio p50", "ratio p95", "max° p95",
-                               fmt::format("≤{:g}° max", o->fov / 2));
+      table << fmt::format("{:<8} {:>6} {:>12} {:>12} {:>12} {:>12} {:>10}\n", "method", "ok",
+                           "mean RMS°", "ratio p50", "ratio p95", "max° p95",
+                           fmt::format("≤{:g}° max", o->fov / 2));
       for (int m = 0; m < kMethodCount; ++m) {
         std::vector<double> ratio, worst;
         double rms = 0;
@@ -190,10 +195,10 @@ void register_study(CLI::App& app, Action& action) {
           pass += r[m].max_deg <= o->fov / 2;
         }
         const double k = static_cast<double>(ratio.size());
-        std::cout << fmt::format("{:<8} {:>6} {:>12.5f} {:>12.3f} {:>12.3f} {:>12.5f} {:>9.1f}%\n",
-                                 kMethods[m], ratio.size(), k ? rms / k : NAN,
-                                 percentile(ratio, 0.5), percentile(ratio, 0.95),
-                                 percentile(worst, 0.95), k ? 100.0 * pass / k : NAN);
+        table << fmt::format("{:<8} {:>6} {:>12.5f} {:>12.3f} {:>12.3f} {:>12.5f} {:>9.1f}%\n",
+                             kMethods[m], ratio.size(), k ? rms / k : NAN, percentile(ratio, 0.5),
+                             percentile(ratio, 0.95), percentile(worst, 0.95),
+                             k ? 100.0 * pass / k : NAN);
       }
       return 0;
     };

@@ -1384,6 +1384,55 @@ case_verify_csv_on_stdout_comes_alone() {
   grep -q "^summary: 20 rows" out || fail "the table on standard output"
 }
 
+case_plan_refuses_two_outputs_to_one_file() {
+  local cfg="$EXAMPLES/config.json"
+  expect_exit 2 "$TCAL" plan --config "$cfg" --choose 3 -o x.csv --png x.csv
+  expect_err "-o 'x.csv' and --png 'x.csv' are the same file"
+  [ ! -e x.csv ] || fail "an output was written"
+  echo keep > old.csv && ln -s old.csv link.csv
+  expect_exit 2 "$TCAL" plan --config "$cfg" --choose 3 -o old.csv --png link.csv
+  expect_err "-o 'old.csv' and --png 'link.csv' are the same file"
+  [ "$(cat old.csv)" = keep ] || fail "the existing file changed"
+  # Standard output for at most one of them.
+  expect_exit 2 "$TCAL" plan --config "$cfg" --choose 3 -o - --png -
+  expect_err "-o '-' and --png '-' both write to standard output"
+  [ ! -s out ] || fail "something was written to standard output"
+  expect_exit 2 "$TCAL" plan --config "$cfg" --choose 3 -o - --png /dev/stdout
+  expect_err "both write to standard output"
+}
+
+case_plan_data_on_stdout_comes_alone() {
+  local cfg="$EXAMPLES/config.json"
+  expect_exit 0 "$TCAL" plan --config "$cfg" -o -
+  head -1 out | grep -q '^id,role,ins_heading_deg,' || fail "stdout starts with the plan's header"
+  [ "$(grep -c . out)" -eq 33 ] || fail "the header and 32 plan rows only"
+  awk -F, 'NR == 1 { n = NF } NF != n { exit 1 }' out || fail "a line of stdout is not a CSV row"
+  grep -q "^plan: 12 calibration stops" err || fail "the summary belongs on standard error"
+  expect_exit 0 "$TCAL" plan --config "$cfg" --choose 3 -o -
+  head -1 out | grep -q '^id,role,order,' || fail "stdout starts with the plan's header"
+  awk -F, 'NR == 1 { n = NF } NF != n { exit 1 }' out || fail "a line of stdout is not a CSV row"
+  grep -q "^    3  c" err || fail "the driving order belongs on standard error"
+  # The figure on standard output comes alone too.
+  expect_exit 0 "$TCAL" plan --config "$cfg" --choose 3 -o p.csv --png -
+  [ "$(head -c 8 out | od -An -tx1 | tr -d ' \n')" = 89504e470d0a1a0a ] || fail "stdout is not the PNG"
+  grep -q "^plan: 3 calibration stops" err || fail "the summary belongs on standard error"
+  # With the data in files the summary stays on standard output.
+  expect_exit 0 "$TCAL" plan --config "$cfg" -o p.csv
+  grep -q "^plan: 12 calibration stops" out || fail "the summary on standard output"
+}
+
+case_study_csv_on_stdout_comes_alone() {
+  expect_exit 0 "$TCAL" study --config "$EXAMPLES/config.json" -n 2 -j 1 -o -
+  head -1 out | grep -qx 'campaign,seed,method,status,rms_deg,max_deg,ratio_to_truth,excluded' ||
+    fail "stdout starts with the CSV header"
+  [ "$(grep -c . out)" -eq 13 ] || fail "the header and 2 x 6 rows only"
+  awk -F, 'NF != 8 { exit 1 }' out || fail "a line of stdout is not a CSV row"
+  grep -q "^2 campaigns (" err && grep -q "^method " err || fail "the table belongs on standard error"
+  # With the CSV in a file the table stays on standard output.
+  expect_exit 0 "$TCAL" study --config "$EXAMPLES/config.json" -n 2 -j 1 -o s.csv
+  grep -q "^2 campaigns (" out || fail "the table on standard output"
+}
+
 # A big sightings file: enough output to outlast the pipe's buffer.
 big_sightings() {
   head -1 "$EXAMPLES/verify.csv" > "$1"
