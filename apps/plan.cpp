@@ -228,6 +228,7 @@ void register_plan(CLI::App& app, Action& action) {
       std::vector<NamedOutput> outputs;
       if (o->output) outputs.push_back({"-o", *o->output});
       if (o->png) outputs.push_back({"--png", *o->png});
+      if (o->json_out) outputs.push_back({"--json", "-"});  // printed on standard output
       check_distinct_outputs(outputs);
       const CampaignConfig cfg = read_campaign_config(o->config);
       // The geometry of the campaign simulate would write: the same stops,

@@ -1399,6 +1399,11 @@ case_plan_refuses_two_outputs_to_one_file() {
   [ ! -s out ] || fail "something was written to standard output"
   expect_exit 2 "$TCAL" plan --config "$cfg" --choose 3 -o - --png /dev/stdout
   expect_err "both write to standard output"
+  # --json prints on standard output too.
+  expect_exit 2 "$TCAL" plan --config "$cfg" -o - --json
+  expect_err "-o '-' and --json '-' both write to standard output"
+  expect_exit 0 "$TCAL" plan --config "$cfg" -o p.csv --json
+  /usr/bin/python3 -c "import json; json.load(open('out'))" || fail "--json with -o FILE: stdout is not the JSON alone"
 }
 
 case_plan_data_on_stdout_comes_alone() {
