@@ -295,6 +295,23 @@ ordered_json fit_json(const FineResult& r, std::size_t sightings) {
                         {"determined_by", r.term_prior_dominates[t] ? "prior" : "data"}};
   }
   if (!priors.empty()) fit["term_priors"] = priors;
+  if (r.held_out_rms_deg) fit["held_out_rms_deg"] = *r.held_out_rms_deg;
+  if (const auto& mr = r.model_review) {
+    const auto candidate = [](const ModelReview::Candidate& c) {
+      return ordered_json{{"terms", c.terms},
+                          {"press", c.press},
+                          {"held_out_rms_deg", c.held_out_rms_deg}};
+    };
+    fit["model_review"] = {
+        {"criterion", "leave-one-out prediction error (capped PRESS); the physical terms together "
+                      "taken for a gain above its standard error"},
+        {"selected", candidate(mr->selected)},
+        {"all_physical", candidate(mr->all_physical)},
+        {"gain", mr->gain},
+        {"gain_sigma", mr->gain_sigma},
+        {"chosen", mr->took_all_physical ? "all_physical" : "selected"},
+        {"reason", mr->reason}};
+  }
   if (r.eq11_matrix) {
     fit["eq11_matrix"] = matrix_json(*r.eq11_matrix, 1.0);
     fit["eq11_orthogonality_error"] = *r.eq11_orthogonality_error;

@@ -81,9 +81,10 @@ void parse_term_prior(const std::string& text, std::array<double, kMountTermCoun
     prior[i] = INFINITY;
   } else {
     const ParsedNumber x = parse_number(v);
-    if (x.status != NumberStatus::ok || !(x.value > 0 && x.value <= 90))
+    // Below 1e-9° (4 µas) a prior is a constant: fix the term by its seed.
+    if (x.status != NumberStatus::ok || !(x.value >= 1e-9 && x.value <= 90))
       throw InputError(fmt::format(
-          "{}: the prior sigma of {} must be a number of degrees in (0, 90] or none, got '{}'",
+          "{}: the prior sigma of {} must be a number of degrees in [1e-09, 90] or none, got '{}'",
           flag, name, v));
     prior[i] = x.value;
   }
@@ -94,6 +95,8 @@ void apply_term_priors(const std::vector<std::string>& specs, FineOptions& opt,
                        const std::string& flag) {
   std::array<bool, kMountTermCount> seen{};
   for (const auto& p : specs) parse_term_prior(p, opt.term_prior_deg, seen, flag);
+  if (!specs.empty() && opt.method != FineMethod::ml)
+    throw InputError(flag + ": mount terms are fitted by method ml only");
   for (int t = 0; t < kMountTermCount; ++t) {
     const bool fitted = opt.terms == TermSelection::automatic || opt.terms == TermSelection::all ||
                         (opt.terms == TermSelection::list && opt.term_list[t]);
@@ -258,8 +261,9 @@ void report_priors(FineResult& out, const ObsList& obs, const Fit& f) {
     const double s = f.prior.sigma[t];
     if (s > 0) {
       out.term_prior_deg[t] = rad_to_deg(s);
-      const double var = f.cov_ok && f.cov.rows() > pos ? f.cov(pos, pos) : INFINITY;
-      out.term_prior_dominates[t] = !(var <= 0.5 * s * s);
+      // Without a covariance nothing can be said either way.
+      const double var = f.cov_ok && f.cov.rows() > pos ? f.cov(pos, pos) : 0.0;
+      out.term_prior_dominates[t] = var > 0.5 * s * s;
       if (out.term_prior_dominates[t]) {
         double el_lo = INFINITY, el_hi = -INFINITY;
         for (const auto& o : obs) el_lo = std::min(el_lo, o.el), el_hi = std::max(el_hi, o.el);
@@ -467,7 +471,8 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   Fit f = run_fit(obs, opt, requested, ml);
   std::vector<std::string> selection_warnings;
   if (opt.terms == TermSelection::automatic && ml)
-    f = select_terms(obs, opt, std::move(f), out.term_selection_log, selection_warnings);
+    f = select_terms(obs, opt, std::move(f), out.term_selection_log, selection_warnings,
+                     out.model_review);
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
   report_priors(out, obs, f);
@@ -478,6 +483,10 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
   fill_uncertainty(out, obs, f);
+  if (ml && obs.size() <= kLeaveOneOutMaxSightings) {
+    // Under the fit's own whitening, which the fit and the review leave.
+    out.held_out_rms_deg = rad_to_deg(leave_one_out(obs, f, opt.outlier_chi2).rms_rad());
+  }
   report_time_and_lever(out, opt, f);
   fill_residuals(out, obs, f, true);  // the last use of the sightings
   out.dof = static_cast<int>(2 * out.used) - f.fitted.count();

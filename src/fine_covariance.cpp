@@ -130,7 +130,12 @@ void account_for_serial_correlation(const ObsList& obs, Fit& f) {
       }
     }
   });
-  const Eigen::MatrixXd M = sum.M;
+  // The priors' information belongs in the middle too: C (M + P) C, which
+  // is C where the residuals are uncorrelated (M = H) and never wider than
+  // a prior.
+  NormalEquations mp{sum.M, Eigen::VectorXd::Zero(sum.M.rows()), 0.0};
+  add_prior(mp, f.p, f.fitted, f.prior);
+  const Eigen::MatrixXd& M = mp.H;
   f.cov = f.cov * M * f.cov;
   f.cov = 0.5 * (f.cov + f.cov.transpose());
   f.correlation_lags = static_cast<int>(rho.size());

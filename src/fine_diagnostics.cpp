@@ -117,9 +117,11 @@ void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitt
   const int u = static_cast<int>(free.size());
   const std::vector<bool> mask = inlier.empty() ? std::vector<bool>(obs.size(), true) : inlier;
   NormalEquations ne = normal_equations(obs, mask, p, fitted, false);
+  // What "empty" means is the data's scale: a tight prior on one term
+  // would otherwise make every other row look empty.
+  const double top = ne.H.diagonal().maxCoeff();
   if (prior) add_prior(ne, p, fitted, *prior);
   const Eigen::MatrixXd& N = ne.H;
-  const double top = N.diagonal().maxCoeff();
   const Eigen::VectorXd d = N.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
   const Eigen::MatrixXd Nc = d.asDiagonal() * N * d.asDiagonal();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Nc);

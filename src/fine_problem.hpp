@@ -601,8 +601,22 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
 /// Under the current whitening: candidates compare under one
 /// (fine_terms.cpp).
 double press(const ObsList& obs, const Fit& f, double cut);
-/// press()'s terms, one a sighting.
-std::vector<double> press_terms(const ObsList& obs, const Fit& f, double cut);
+/// press()'s terms, one a sighting (`capped`), and the pointing error the
+/// fit without each inlier makes at it: the unwhitened leave-one-out
+/// residual W⁻¹(I − A C Aᵀ)⁻¹e on the sky, summed in rad² over the inliers.
+struct LeaveOneOut {
+  std::vector<double> capped;
+  double angle2_rad2 = 0;
+  std::size_t inliers = 0;
+  double sum() const;
+  /// RMS over the inliers of the leave-one-out pointing error, rad.
+  double rms_rad() const { return inliers ? std::sqrt(angle2_rad2 / inliers) : 0.0; }
+};
+LeaveOneOut leave_one_out(const ObsList& obs, const Fit& f, double cut);
+/// Most sightings judged or reported by leave-one-out: thousands are a track
+/// or many sightings of a few targets, whose errors they share, and leaving
+/// one out keeps its twins in (review_physical()).
+inline constexpr std::size_t kLeaveOneOutMaxSightings = 5000;
 
 /// Whether the data can carry term `t`: its basis stays within
 /// ±kMaxTermBasis at every sighting (fine_terms.cpp).
@@ -612,7 +626,7 @@ bool term_supported(const ObsList& obs, MountTerm t);
 /// Appends to `warnings` each physical term left out because a fitted
 /// parameter cannot be told apart from it on these sightings.
 Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start, std::vector<std::string>& log,
-                 std::vector<std::string>& warnings);
+                 std::vector<std::string>& warnings, std::optional<ModelReview>& review);
 
 /// Successive sightings of a continuous track share their errors (tracker,
 /// INS and target errors are not white at 50–100 Hz), which the classical

@@ -62,6 +62,9 @@ std::pair<double, std::string> worst_correlation(const Fit& x, int pos) {
   return {worst, with};
 }
 
+/// A term the other parameters reproduce to this multiple correlation
+/// (variance inflation 5·10³) is a twin of them, not a look-alike.
+constexpr double kTwin = 0.9999;
 /// Two parameters this correlated cannot be told apart by the data.
 constexpr double kDegenerate = 0.995;
 /// A harmonic (an empirical term) whose shape the parameters already fitted
@@ -270,17 +273,20 @@ Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
 
 /// The terms whose prior the user gave (a finite σ): fitted with it, not
 /// selected (issue 24: a near-degenerate term is shrunk, not vetoed).
+/// Throws tcal::ModelError for a prior on a term the sightings cannot carry.
 TermMask given_prior_terms(const FineOptions& opt, const Fit& f, const TermMask& supported) {
   TermMask m{};
   for (int t = 0; t < kMountTermCount; ++t) {
     const double s = opt.term_prior_deg[t];
-    m[t] = !f.fitted.terms[t] && supported[t] && std::isfinite(s) && s > 0;
+    m[t] = !f.fitted.terms[t] && std::isfinite(s) && s > 0;
+    if (m[t] && !supported[t])
+      throw ModelError(fmt::format(
+          "term {} has a prior (--term-prior) but cannot be fitted on these sightings: its basis "
+          "exceeds ±{:g} at some elevation or azimuth",
+          mount_term_name(static_cast<MountTerm>(t)), kMaxTermBasis));
   }
   return m;
 }
-
-/// Most sightings review_physical() judges by leave-one-out.
-constexpr std::size_t kReviewMaxSightings = 5000;
 
 /// The physical terms fitted together (issue 24): the selection adds terms
 /// one at a time and needs each to stand alone, but two real terms that
@@ -288,11 +294,15 @@ constexpr std::size_t kReviewMaxSightings = 5000;
 /// TF near the horizon) each stand weakly and together strongly, and a
 /// term left out is absorbed by its look-alike, which points well only
 /// where the sightings are. So the selected model is held against itself
-/// with every physical term the sightings can carry added, and the one
-/// with the smaller leave-one-out prediction error (press(), under the
-/// selected fit's whitening) is kept.
+/// with every physical term the sightings can carry added (less any the
+/// others reproduce exactly), and the larger is kept when its leave-one-out
+/// prediction error (press(), both under the selected fit's whitening) is
+/// lower by more than the difference's standard error and the sightings
+/// determine it. Not where leave-one-out is not honest (a track, thousands
+/// of sightings) or has too few numbers a parameter; `review` receives the
+/// evidence when it ran.
 Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask& supported,
-                    std::vector<std::string>& log) {
+                    std::vector<std::string>& log, std::optional<ModelReview>& review) {
   FreeSet all = f.fitted;
   for (int t = 0; t < kMountTermCount; ++t)
     if (supported[t] && kMountTermTable[t].family == TermFamily::physical) all.terms[t] = true;
@@ -304,21 +314,65 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
   // shared errors looks predictive (10⁶ sightings of two targets, truth
   // IE only: CA, NPAE and TF taken). There the selection's own verdict,
   // on thousands of numbers per term, stands.
-  if (obs.size() > kReviewMaxSightings) return f;
+  if (obs.size() > kLeaveOneOutMaxSightings) return f;
+  // The same for fewer sightings whose residuals are serially correlated
+  // (a track: account_for_serial_correlation() found a correlation time
+  // above one sighting): 3000 sightings of a 60 s drive took IE, CA, NPAE
+  // and TF at ±1° where the truth is IE 0.02°.
+  if (f.correlation_time > 1.0) {
+    log.push_back(fmt::format(
+        "review: not by leave-one-out (the residuals are serially correlated over {:.1f} "
+        "sightings)",
+        f.correlation_time));
+    return f;
+  }
   // Leave-one-out judges a model by the sightings' own leverage: with
   // fewer than five numbers a parameter its choice follows the noise (the
   // bundled 12-sighting campaign: the larger model's tail error ×3).
   if (static_cast<double>(2 * obs.size()) < 5.0 * all.count()) return f;
+  // Every fit below leaves the sightings' directions at its own latency and
+  // lever arm (solve() refreshes them) and its whitening: a candidate is
+  // judged, and the fit returned, at its own directions.
+  const bool moves = all.moves_direction();
+  const auto at = [&](const Fit& x, const Fit& whitened_as) {
+    if (moves) refresh_directions(obs, x.p);
+    update_whitening(obs, whitened_as.p, opt.noise, whitened_as.scale);
+  };
   Fit g = run_fit(obs, opt, all, true, &f, true);
+  // A term the others reproduce to R > 0.9999 on these sightings (CA and
+  // the rotation, IE and TF, all near the horizon) is not a look-alike but
+  // a twin: its value would be anything. It is left out and the rest
+  // refitted; a prior (--term-prior) is what fits such a term.
+  if (g.cov_ok) {
+    FreeSet fewer = all;
+    const auto free = free_parameters(all);
+    for (int j = 0; j < static_cast<int>(free.size()); ++j) {
+      const auto t = mount_term_from_name(free[j].name);
+      if (!t || std::string_view(free[j].block) != "mount") continue;
+      const int i = static_cast<int>(*t);
+      if (!f.fitted.terms[i] && !(g.prior.sigma[i] > 0) && multiple_correlation(g.cov, j) > kTwin)
+        fewer.terms[i] = false;
+    }
+    if (fewer == f.fitted) {
+      at(f, f);
+      return f;
+    }
+    if (!(fewer == all)) {
+      all = fewer;
+      g = run_fit(obs, opt, all, true, &f, true);
+    }
+  }
   try {
     check_identifiable(obs, g.p, g.fitted, g.inlier, &g.prior);
   } catch (const ModelError&) {
-    update_whitening(obs, f.p, opt.noise, f.scale);
+    at(f, f);
     return f;  // the sightings do not determine the terms together
   }
-  update_whitening(obs, f.p, opt.noise, f.scale);
-  const std::vector<double> pf = press_terms(obs, f, opt.outlier_chi2),
-                            pg = press_terms(obs, g, opt.outlier_chi2);
+  at(g, f);
+  const LeaveOneOut lg = leave_one_out(obs, g, opt.outlier_chi2);
+  at(f, f);
+  const LeaveOneOut lf = leave_one_out(obs, f, opt.outlier_chi2);
+  const std::vector<double>&pf = lf.capped, &pg = lg.capped;
   // The gain and its standard error over the sightings (the paired
   // differences): the larger model is taken only for a gain above its
   // standard error (the one-standard-error rule), since of two noisy
@@ -341,60 +395,94 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
       names += mount_term_name(static_cast<MountTerm>(t));
     }
   const bool take = sf - sg > se;
+  const auto terms_of = [](const FreeSet& x) {
+    std::vector<std::string> t;
+    for (int k = 0; k < kMountTermCount; ++k)
+      if (x.terms[k]) t.emplace_back(mount_term_name(static_cast<MountTerm>(k)));
+    return t;
+  };
+  review = ModelReview{{terms_of(f.fitted), sf, rad_to_deg(lf.rms_rad())},
+                       {terms_of(g.fitted), sg, rad_to_deg(lg.rms_rad())},
+                       sf - sg, se, take,
+                       take ? "the physical terms together predict the sightings left out better, "
+                              "by more than the standard error of the difference"
+                            : "the physical terms together do not predict the sightings left out "
+                              "better by more than the standard error of the difference"};
   log.push_back(fmt::format(
       "review: leave-one-out prediction error (capped PRESS) {:.2f} as selected, {:.2f} with "
       "{} added (gain {:.2f} ± {:.2f}): {}",
       sf, sg, names, sf - sg, se, take ? "added" : "kept as selected"));
   if (take) {
     // As the fit left it, and as the checks after the selection see it.
-    update_whitening(obs, g.p, opt.noise, g.scale);
+    at(g, g);
     try {
       check_identifiable(obs, g.p, g.fitted, g.inlier, &g.prior);
       return g;
     } catch (const ModelError&) {
       log.back() += " (not determined together: kept as selected)";
+      review->took_all_physical = false;
+      review->reason = "the physical terms together are not determined by the sightings";
     }
   }
-  update_whitening(obs, f.p, opt.noise, f.scale);
+  at(f, f);
   return f;
 }
 
 }  // namespace
 
-std::vector<double> press_terms(const ObsList& obs, const Fit& f, double cut) {
+LeaveOneOut leave_one_out(const ObsList& obs, const Fit& f, double cut) {
   const FreeSet& fitted = f.fitted;
   const int u = fitted.count();
   NormalEquations ne = normal_equations(obs, f.inlier, f.p, fitted, false);
   add_prior(ne, f.p, fitted, f.prior);
   const Eigen::MatrixXd C = covariance_from_information(ne.H);
-  std::vector<double> out(obs.size(), cut);
-  if (C.size() == 0) return out;
+  LeaveOneOut out;
+  out.capped.assign(obs.size(), cut);
+  if (C.size() == 0) {
+    out.angle2_rad2 = INFINITY;
+    out.inliers = 1;
+    return out;
+  }
   const Mat3 R = f.p.R();
-  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
+  struct Sum {
+    double a2 = 0;
+    std::size_t n = 0;
+    Sum& operator+=(const Sum& o) { return a2 += o.a2, n += o.n, *this; }
+  };
+  const Sum sum = reduce_chunks(obs.size(), Sum{}, [&](std::size_t b, std::size_t e, Sum& acc) {
     Eigen::Vector2d r;
     JacobianRows J;
     for (std::size_t k = b; k < e; ++k) {
       const Obs& o = obs[k];
       residual_and_jacobian(o, f.p, R, fitted, r, J);
-      const Eigen::Vector2d w = o.W() * r;
+      const Eigen::Matrix2d W = o.W();
+      const Eigen::Vector2d w = W * r;
       Eigen::Vector2d loo = w;
       if (f.inlier[k]) {
-        const Eigen::Matrix<double, 2, Eigen::Dynamic> A = o.W() * J.leftCols(u);
+        const Eigen::Matrix<double, 2, Eigen::Dynamic> A = W * J.leftCols(u);
         const Eigen::Matrix2d h = A * C * A.transpose();
         loo = (Eigen::Matrix2d::Identity() - h).fullPivLu().solve(w);
+        const double a2 = W.triangularView<Eigen::Lower>().solve(loo).squaredNorm();
+        acc.a2 += std::isfinite(a2) ? a2 : INFINITY;
+        ++acc.n;
       }
       const double d2 = loo.squaredNorm();
-      out[k] = std::isfinite(d2) ? std::min(d2, cut) : cut;
+      out.capped[k] = std::isfinite(d2) ? std::min(d2, cut) : cut;
     }
   });
+  out.angle2_rad2 = sum.a2;
+  out.inliers = sum.n;
   return out;
 }
 
-double press(const ObsList& obs, const Fit& f, double cut) {
-  const std::vector<double> t = press_terms(obs, f, cut);
+double LeaveOneOut::sum() const {
   double s = 0;
-  for (double x : t) s += x;
+  for (double x : capped) s += x;
   return s;
+}
+
+double press(const ObsList& obs, const Fit& f, double cut) {
+  return leave_one_out(obs, f, cut).sum();
 }
 
 bool term_supported(const ObsList& obs, MountTerm t) {
@@ -406,7 +494,7 @@ bool term_supported(const ObsList& obs, MountTerm t) {
 }
 
 Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::string>& log,
-                 std::vector<std::string>& warnings) {
+                 std::vector<std::string>& warnings, std::optional<ModelReview>& review) {
   // The χ² is capped per sighting at the outlier cut and summed over all
   // sightings, so fits that exclude different sightings compare fairly
   // (unmodelled terms make good sightings look like outliers).
@@ -427,19 +515,16 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
     f = run_fit(obs, opt, with, true, &f, true);
     bic = bic_of(f, opt, n_obs);
   }
-  const FineOptions* o = &opt;
-  const TermMask& offer = supported;
   std::optional<ScoreEquations> se;  // at f
   bool added = false;
   DegenerateTerms degenerate;
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) {
-    const TermMask& offered_now = family == TermFamily::physical ? offer : supported;
     while (true) {
       if (!se || !se->covers(family))
-        se = score_equations(obs, *o, f, offered_now, family == TermFamily::physical,
+        se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
                              family == TermFamily::harmonic || added);
       Candidate c =
-          best_addition(obs, *o, f, bic, n_obs, family, offered_now, *se, log, degenerate);
+          best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
       if (c.term < 0) break;
       se.reset();
       added = true;
@@ -447,12 +532,12 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
       // accepted, it is estimated again (the residuals shrank). The refit
       // starts as the candidate's fit did, from every sighting at the same
       // scale, so the candidate's first round stands for its own.
-      f = o->estimate_noise ? run_fit(obs, *o, c.fit.fitted, true, &c.fit, true, true)
+      f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
                             : std::move(c.fit);
-      bic = bic_of(f, *o, n_obs);
+      bic = bic_of(f, opt, n_obs);
     }
   }
-  if (o->estimate_noise) f = review_physical(obs, *o, std::move(f), supported, log);
+  if (opt.estimate_noise) f = review_physical(obs, opt, std::move(f), supported, log, review);
   // Every physical term left out because a fitted parameter stands for it
   // is said (issue 31): that parameter absorbs the term, which holds the
   // pointing where the sightings are and nowhere else.

@@ -641,7 +641,8 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     body += "<h2 id=\"fit\">Fit</h2>\n";
     std::vector<std::pair<std::string, std::string>> rows;
     for (const char* k : {"method", "robust", "sightings", "used", "excluded_count",
-                          "rms_residual_deg", "chi2", "dof", "reduced_chi2"})
+                          "rms_residual_deg", "held_out_rms_deg", "chi2", "dof",
+                          "reduced_chi2"})
       if (fit->contains(k)) {
         if ((*fit)[k].is_structured()) b.fail(k, "expected a number, string or boolean");
         rows.emplace_back(k, scalar_text((*fit)[k]));
@@ -660,6 +661,13 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     body += key_value_table(rows, "fit");
     for (const auto& w : b.strings(*fit, "warnings")) warnings.push_back(w);
     excluded_ids = b.strings(*fit, "excluded");
+    if (const json* mr = b.object(*fit, "model_review")) {
+      std::vector<std::pair<std::string, std::string>> mrows;
+      flatten(*mr, "", mrows);
+      body += "<details><summary>model review: " +
+              html_escape(mr->value("chosen", std::string("?"))) + "</summary>\n" +
+              key_value_table(mrows, "model-review") + "</details>\n";
+    }
     const auto log = b.strings(*fit, "term_selection");
     if (!log.empty()) {
       body += "<details><summary>term selection</summary><ul class=\"terms\">\n";

@@ -177,3 +177,54 @@ TEST(FineSelect, LookAlikePhysicalTermsAreFittedTogether) {
   EXPECT_LT(std::sqrt(e_default / e_told), 1.08);  // 1.051 now; 1.117 without fitting them together
   EXPECT_GT(std::sqrt(e_ie / e_told), 1.08);  // what the default avoids
 }
+
+TEST(FineSelect, APriorLetsTheSightingsLeaveATermUndetermined) {
+  // Every sighting at one elevation, the mount level: TF (cos E) is IE
+  // there. Told IE and TF, the fit is refused (rank-deficient); with a
+  // prior on TF the posterior is determined, TF stays near its seed and its
+  // σ is the prior's.
+  std::mt19937_64 rng(test::kSeed + 243);
+  Calibration truth;  // T_i_t identity: the encoder elevation is the target's
+  truth.mount[MountTerm::IE] = deg_to_rad(0.02);
+  std::vector<TruePose> ps;
+  for (int k = 0; k < 40; ++k)
+    ps.push_back({{test::uniform(rng, 0, 360), 0, 0}, {test::uniform(rng, 0, 360), 10}});
+  const auto s = sightings(truth, ps, NoiseModel{}, rng);
+  FineOptions told;
+  told.terms = TermSelection::list;
+  told.term_list[static_cast<int>(MountTerm::IE)] = true;
+  told.term_list[static_cast<int>(MountTerm::TF)] = true;
+  EXPECT_THROW(fine_calibrate(s, told), ModelError);
+  told.term_prior_deg[static_cast<int>(MountTerm::TF)] = 0.01;
+  const FineResult r = fine_calibrate(s, told);
+  EXPECT_LT(std::abs(rad_to_deg(r.calibration.mount[MountTerm::TF])), 0.03);
+  EXPECT_TRUE(r.term_prior_dominates[static_cast<int>(MountTerm::TF)]);
+  EXPECT_LE(r.term_sigma_rad(MountTerm::TF), deg_to_rad(0.01) * (1 + 1e-9));
+  // IE + TF cos E is what the sightings determine.
+  EXPECT_NEAR(r.calibration.mount[MountTerm::IE] +
+                  r.calibration.mount[MountTerm::TF] * std::cos(deg_to_rad(10.0)),
+              deg_to_rad(0.02), deg_to_rad(0.002));
+}
+
+TEST(FineSelect, TheReviewRarelyAddsTermsToAMountWithout) {
+  // No mount errors: the physical terms together must not be taken on a
+  // gain the noise explains (one standard error; taking any gain took
+  // them in 13 % of such campaigns).
+  std::mt19937_64 rng(test::kSeed + 244);
+  int added = 0, reviewed = 0;
+  for (int c = 0; c < 40; ++c) {
+    Calibration truth;
+    truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+    const auto s = sightings(truth, poses(rng, 30, 5, 70), NoiseModel{}, rng);
+    FineOptions dflt;
+    dflt.terms = TermSelection::automatic;
+    const FineResult r = fine_calibrate(s, dflt);
+    if (!r.model_review) continue;
+    ++reviewed;
+    added += r.model_review->took_all_physical;
+    EXPECT_EQ(r.model_review->took_all_physical,
+              r.model_review->gain > r.model_review->gain_sigma);
+  }
+  EXPECT_GE(reviewed, 35);
+  EXPECT_LE(added, 2);
+}

@@ -48,6 +48,21 @@ void parse_term_selection(const std::string& text, TermSelection& sel,
 void parse_term_prior(const std::string& text, std::array<double, kMountTermCount>& prior,
                       std::array<bool, kMountTermCount>& seen, const std::string& flag);
 
+/// The review of the selected terms by their prediction error (issue 24):
+/// the selection's model and the one with every physical term the
+/// sightings carry, each with its leave-one-out figures, and the choice.
+struct ModelReview {
+  struct Candidate {
+    std::vector<std::string> terms;  ///< the mount terms fitted
+    double press = 0;                ///< Σ capped squared normalised leave-one-out residuals
+    double held_out_rms_deg = 0;     ///< RMS pointing error at each inlier, fitted without it
+  };
+  Candidate selected, all_physical;
+  double gain = 0, gain_sigma = 0;  ///< press(selected) − press(all_physical) and its σ
+  bool took_all_physical = false;
+  std::string reason;
+};
+
 struct FineOptions;
 /// parse_term_prior() of each of `specs` into `opt`, then refuses a prior on
 /// a term `opt` does not fit (with `opt.terms` a list without it, or none):
@@ -68,14 +83,11 @@ struct FineOptions {
   /// Values of the terms that are not estimated (and the start of those
   /// that are), e.g. IE from a coarse calibration.
   MountModel mount_seed;
-  /// Gaussian priors on the fitted mount terms (issue 24): σ in degrees,
-  /// centred on `mount_seed`; the fit is the posterior mode and its
-  /// covariance the posterior's. NaN: not given (with `terms` automatic,
-  /// the physical terms other than IE then get a common σ estimated from
-  /// the data, by empirical Bayes: so a near-degenerate pair, CA and NPAE
-  /// at moderate elevations, is shrunk rather than refused or exploded;
-  /// otherwise none). +inf: no prior. A finite σ > 0: that prior, in every
-  /// mode.
+  /// Gaussian priors on mount terms (issue 24): σ in degrees, centred on
+  /// `mount_seed`; a term with a prior is fitted with it (with `terms`
+  /// automatic always, with a list only if listed), the fit is the
+  /// posterior mode and its covariance the posterior's. NaN (not given) and
+  /// +inf: no prior; a finite σ in [1e-9, 90]: that prior.
   std::array<double, kMountTermCount> term_prior_deg = nan_terms();
   static constexpr std::array<double, kMountTermCount> nan_terms() {
     std::array<double, kMountTermCount> a{};
@@ -142,6 +154,14 @@ struct FineResult {
   std::optional<Eigen::Matrix3d> eq11_matrix;
   std::vector<std::string> warnings;
   std::vector<std::string> term_selection_log;
+  /// The review of the selected terms, when it ran (ModelReview).
+  std::optional<ModelReview> model_review;
+  /// RMS pointing error at the sightings (inliers), each predicted by the
+  /// fit without it (leave-one-out, from the hat matrix: first order in
+  /// the parameters' change); what a user's pointing at other targets in
+  /// the same directions can expect, the noise of the sightings included.
+  /// Not computed above 5000 sightings (a pass and the normal equations).
+  std::optional<double> held_out_rms_deg;
   bool robust = true;  ///< whether the robust steps ran
   /// Every INS attitude 0 (a fixed mount, e.g. a telescope): T_i_t is then
   /// T_n_t and its TPOINT equivalents IA, AN, AW mean something.

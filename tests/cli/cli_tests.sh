@@ -1564,11 +1564,27 @@ assert p == {'sigma_deg': 0.0001, 'determined_by': 'prior'}, p
 assert abs(j['mount']['NPAE_deg']) < 5e-4, j['mount']
 assert 'IE' not in j['fit']['term_priors'], j['fit']['term_priors']" || fail "term prior in the file"
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --term-prior NPAE=0
-  expect_err "--term-prior: the prior sigma of NPAE must be a number of degrees in (0, 90] or none, got '0'"
+  expect_err "--term-prior: the prior sigma of NPAE must be a number of degrees in [1e-09, 90] or none, got '0'"
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --term-prior XX=1
   expect_err "--term-prior: expected TERM=DEG or TERM=none"
   expect_exit 2 "$TCAL" fine "$EXAMPLES/sightings.csv" --terms IE --term-prior CA=0.1
   expect_err "--term-prior: CA is not fitted (terms listed without it)"
+}
+
+case_fine_review_skips_tracks() {
+  # Leave-one-out is not honest on a track (neighbours share their errors):
+  # on 3000 sightings of a drive the review must not run, and the default
+  # must not fit the look-alike terms at ±1° (issue 24, review finding).
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o trk --logs nmea
+  expect_exit 0 "$TCAL" sightings --ins trk/drive_ins.nmea --turntable trk/drive_turntable.csv -o track.csv
+  head -3001 track.csv > t3k.csv
+  expect_exit 0 "$TCAL" fine t3k.csv -o t.json
+  /usr/bin/python3 -c "
+import json
+f = json.load(open('t.json'))['fit']
+assert 'model_review' not in f, f['term_selection']
+assert any(l.startswith('review: not by leave-one-out') for l in f['term_selection']), f['term_selection']
+assert not set(f['terms_fitted']) & {'CA', 'NPAE', 'TF'}, f['terms_fitted']" || fail "review on a track"
 }
 
 "case_$case_name"
