@@ -50,6 +50,7 @@ struct Row {
   CampaignConfig cfg;  // the defaults of tcal simulate: paper-like truth
   bool ignore_lever = false;
   bool estimate_lever = false;
+  bool told_default_noise = false;  // the fit told NoiseModel{}, not the simulation's noise
 };
 Row make_row(const std::string& name) {
   Row r;
@@ -88,6 +89,12 @@ int main(int argc, char** argv) {
     est.name = "near targets, the same arm estimated";
     est.ignore_lever = est.estimate_lever = true;
     rows.push_back(est);
+    // Issue 24: the user does not say the positions are RTK; the fit is told
+    // the default profile (positions 1 m), 50× worse than the truth.
+    Row told = est;
+    told.name = "near targets, arm estimated, told 1 m positions";
+    told.told_default_noise = true;
+    rows.push_back(told);
     Row ig = r;
     ig.name = "near targets, the same arm ignored";
     ig.ignore_lever = true;
@@ -108,7 +115,7 @@ int main(int argc, char** argv) {
           s.target_n = target_angles(*s.vehicle_position, *s.target_position).azel();
       FineOptions opt;
       opt.terms = TermSelection::automatic;
-      opt.noise = row.cfg.noise;
+      opt.noise = row.told_default_noise ? NoiseModel{} : row.cfg.noise;
       opt.estimate_lever_arm = row.estimate_lever;
       try {
         const FineResult r = fine_calibrate(camp.calibration.sightings, opt);

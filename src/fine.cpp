@@ -483,7 +483,9 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
   fill_uncertainty(out, obs, f);
-  if (ml && obs.size() <= kLeaveOneOutMaxSightings) {
+  // Not on a track: leaving one sighting out keeps its correlated
+  // neighbours in, and the figure would flatter the fit.
+  if (ml && obs.size() <= kLeaveOneOutMaxSightings && !(f.correlation_time > 1.0)) {
     // Under the fit's own whitening, which the fit and the review leave.
     out.held_out_rms_deg = rad_to_deg(leave_one_out(obs, f, opt.outlier_chi2).rms_rad());
   }

@@ -75,14 +75,21 @@ TEST(FineSelect, LeaveOneOutErrorEqualsRefitsWithoutEachSighting) {
   const Fit f = run_fit(obs, opt, fitted, true);
   update_whitening(obs, f.p, opt.noise, f.scale);
   const double hat = press(obs, f, INFINITY);
-  double brute = 0;
+  double brute = 0, brute_angle2 = 0;
   for (std::size_t k = 0; k < obs.size(); ++k) {
     std::vector<bool> mask(obs.size(), true);
     mask[k] = false;
     Params p = f.p;
     ASSERT_TRUE(solve(obs, mask, fitted, false, p, nullptr).converged);
-    brute += (obs[k].W() * residual_of(obs[k], p.R(), p.terms)).squaredNorm();
+    const Eigen::Vector2d r = residual_of(obs[k], p.R(), p.terms);
+    brute += (obs[k].W() * r).squaredNorm();
+    brute_angle2 += r.squaredNorm();
   }
+  // The pointing error on the sky of each sighting left out, as
+  // fit.held_out_rms_deg reports it.
+  const LeaveOneOut loo = leave_one_out(obs, f, INFINITY);
+  EXPECT_EQ(loo.inliers, obs.size());
+  EXPECT_NEAR(loo.rms_rad() / std::sqrt(brute_angle2 / obs.size()), 1.0, 0.01);
   // First order in the parameters' change without one sighting (about
   // σ/√n): agreement to a per cent, where leaving no sighting out (χ²)
   // differs by 2u/n ≈ 40 %.

@@ -160,7 +160,8 @@ struct FineResult {
   /// fit without it (leave-one-out, from the hat matrix: first order in
   /// the parameters' change); what a user's pointing at other targets in
   /// the same directions can expect, the noise of the sightings included.
-  /// Not computed above 5000 sightings (a pass and the normal equations).
+  /// Not computed above 5000 sightings nor for serially correlated ones (a
+  /// track: the neighbours left in share the error), nor by svd or paper.
   std::optional<double> held_out_rms_deg;
   bool robust = true;  ///< whether the robust steps ran
   /// Every INS attitude 0 (a fixed mount, e.g. a telescope): T_i_t is then
