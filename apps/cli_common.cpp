@@ -25,14 +25,12 @@ std::unique_ptr<std::istream> open_input(const std::string& path) {
   return std::make_unique<std::ifstream>(open_input_file(path));
 }
 
-namespace {
 std::string streamed_note(const std::string& error, std::size_t written) {
   if (written == 0) return error + " (standard output streams: only the header was written)";
   return fmt::format(
       "{} (standard output streams: the header and {} row{} before this one were written)", error,
       written, written == 1 ? "" : "s");
 }
-}  // namespace
 
 void filter_csv(const std::string& input, const std::optional<std::string>& output,
                 const std::vector<std::string>& added, const std::function<void(CsvReader&)>& bind,

@@ -35,6 +35,11 @@ void register_plan(CLI::App& app, Action& action);
 /// Opens a file for reading; throws InputError.
 std::unique_ptr<std::istream> open_input(const std::string& path);
 
+/// `error` with what a streaming verb already wrote to standard output
+/// before it: its reader has the header and `written` rows, and must know
+/// the stream ended early (issue 25).
+std::string streamed_note(const std::string& error, std::size_t written);
+
 /// Streams a CSV from `input` to `output` (or standard output), keeping each
 /// row and its columns and setting the columns named `added` (appended, or
 /// overwritten where the input already has them) to what `compute` returns

@@ -244,7 +244,10 @@ int run(const SightingsOptions& o) {
                                       : ""))
                 .what();
   if (error) {
-    std::cerr << "tcal: error: " << *error << "\n";
+    // To standard output the rows streamed as they were made: the reader
+    // must learn how many it has before the stream ended.
+    const bool streamed = !o.output || writes_to_standard_output(*o.output);
+    std::cerr << "tcal: error: " << (streamed ? streamed_note(*error, written) : *error) << "\n";
     summary(*ins);
     return 2;  // nothing committed: no output file
   }

@@ -1587,5 +1587,21 @@ assert any(l.startswith('review: not by leave-one-out') for l in f['term_selecti
 assert not set(f['terms_fitted']) & {'CA', 'NPAE', 'TF'}, f['terms_fitted']" || fail "review on a track"
 }
 
+case_sightings_streamed_error_says_how_many_rows() {
+  # To standard output sightings stream: an error after rows were written
+  # must say how many the reader has (issue 25), and to a file nothing.
+  expect_exit 0 "$TCAL" simulate --config "$EXAMPLES/config.json" -o c --logs nmea
+  t=c/drive_turntable.csv
+  (head -1 "$t"; sed -n 3000,6001p "$t"; sed -n 2,2999p "$t") > rev.csv
+  expect_exit 2 "$TCAL" sightings --ins c/drive_ins.nmea --turntable rev.csv
+  rows=$(($(wc -l < out) - 1))
+  [ "$rows" -gt 0 ] || fail "no rows streamed before the error"
+  expect_err "the turntable log is not in time order"
+  expect_err "(standard output streams: the header and $rows rows before this one were written)"
+  expect_exit 2 "$TCAL" sightings --ins c/drive_ins.nmea --turntable rev.csv -o s.csv
+  [ ! -e s.csv ] || fail "a partial output file"
+  if grep -qF "standard output streams" err; then fail "the streamed note for a file"; fi
+}
+
 "case_$case_name"
 echo "ok: $case_name"
