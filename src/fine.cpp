@@ -265,13 +265,12 @@ void report_priors(FineResult& out, const ObsList& obs, const Fit& f) {
       const double var = f.cov_ok && f.cov.rows() > pos ? f.cov(pos, pos) : 0.0;
       out.term_prior_dominates[t] = var > 0.5 * s * s;
       if (out.term_prior_dominates[t]) {
-        double el_lo = INFINITY, el_hi = -INFINITY;
-        for (const auto& o : obs) el_lo = std::min(el_lo, o.el), el_hi = std::max(el_hi, o.el);
+        const auto [el_lo, el_hi] = elevation_span_deg(obs);
         out.warnings.push_back(fmt::format(
             "{} ({}) is determined more by its prior (σ {:.4g}°) than by these sightings "
             "({:.1f}° to {:.1f}° of elevation): its value and σ are mostly the prior's",
             mount_term_name(static_cast<MountTerm>(t)), kMountTermTable[t].meaning,
-            rad_to_deg(s), rad_to_deg(el_lo), rad_to_deg(el_hi)));
+            rad_to_deg(s), el_lo, el_hi));
       }
     }
     ++pos;

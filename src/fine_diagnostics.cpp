@@ -80,6 +80,12 @@ double rms_residual_rad(const ObsList& obs, const Fit& f) {
 }
 }  // namespace
 
+std::pair<double, double> elevation_span_deg(const ObsList& obs) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& o : obs) lo = std::min(lo, o.el), hi = std::max(hi, o.el);
+  return {rad_to_deg(lo), rad_to_deg(hi)};
+}
+
 void refuse_hopeless(const ObsList& obs, const Fit& f, bool noise_given) {
   const std::size_t n = obs.size();
   // Self-calibration can explain anything as noise: residuals this far

@@ -491,11 +491,6 @@ NormalEquations normal_equations(const ObsList& obs, const std::vector<bool>& ma
 struct TermPrior {
   Terms mean{};
   Terms sigma{};
-  bool any() const {
-    for (double s : sigma)
-      if (s > 0) return true;
-    return false;
-  }
 };
 /// The priors `opt` gives: finite σ > 0 of term_prior_deg (NaN and +inf are
 /// none), centred on the seed.
@@ -595,15 +590,13 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
 /// whitened Jacobian and residual and C = (Σ AᵀA + prior)⁻¹ over the
 /// inliers, the residual of sighting k under the fit without it is
 /// (I − A_k C A_kᵀ)⁻¹ e_k, exact for a linear model and to first order
-/// here. Each sighting's squared length is capped at `cut`, and a sighting
-/// the fit excluded counts its own capped length, so fits that exclude
-/// different sightings compare on every sighting, as the capped χ² does.
-/// Under the current whitening: candidates compare under one
+/// here. `capped` holds each sighting's squared length capped at `cut` (a
+/// sighting the fit excluded counts its own capped length, so fits that
+/// exclude different sightings compare on every sighting, as the capped χ²
+/// does), their sum() is PRESS; `angle2_rad2` sums the pointing error the
+/// fit without each inlier makes at it, the unwhitened W⁻¹(I − A C Aᵀ)⁻¹e
+/// on the sky. Under the current whitening: candidates compare under one
 /// (fine_terms.cpp).
-double press(const ObsList& obs, const Fit& f, double cut);
-/// press()'s terms, one a sighting (`capped`), and the pointing error the
-/// fit without each inlier makes at it: the unwhitened leave-one-out
-/// residual W⁻¹(I − A C Aᵀ)⁻¹e on the sky, summed in rad² over the inliers.
 struct LeaveOneOut {
   std::vector<double> capped;
   double angle2_rad2 = 0;
@@ -651,6 +644,9 @@ void check_geometry(const ObsList& obs, const AttitudeSpan& span,
                     std::vector<std::string>& warnings);
 /// Warnings after the fit: correlations, weak rotation, χ² against the noise.
 void fit_warnings(FineResult& out);
+/// The lowest and highest encoder elevation of the sightings, degrees: where
+/// a calibration whose terms stand for one another holds (the warnings).
+std::pair<double, double> elevation_span_deg(const ObsList& obs);
 /// Refuses (tcal::ModelError) a fit no calibration can come from: a
 /// consensus of less than half the sightings, no redundancy, or parameters
 /// the sightings do not determine (fine_diagnostics.cpp).

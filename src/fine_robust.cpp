@@ -110,8 +110,7 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
       whitened = false;
       SolverStatus s{true, 0, ""};
       if (ml) {
-        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true,
-                  f.prior.any() ? &f.prior : nullptr);
+        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true, &f.prior);
         add_iterations(f.status, s);
       } else {
         f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
@@ -180,8 +179,8 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   SolverStatus total = f.status;
   if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
   if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
-  const SolverStatus last = solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml,
-                                  f.prior.any() ? &f.prior : nullptr);
+  const SolverStatus last =
+      solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml, &f.prior);
   if (ml) add_iterations(total, last);
   f.status = total;
   f.cov_ok = f.cov.size() > 0;

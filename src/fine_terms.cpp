@@ -296,7 +296,7 @@ TermMask given_prior_terms(const FineOptions& opt, const Fit& f, const TermMask&
 /// where the sightings are. So the selected model is held against itself
 /// with every physical term the sightings can carry added (less any the
 /// others reproduce exactly), and the larger is kept when its leave-one-out
-/// prediction error (press(), both under the selected fit's whitening) is
+/// prediction error (leave_one_out(), both under the selected fit's whitening) is
 /// lower by more than the difference's standard error and the sightings
 /// determine it. Not where leave-one-out is not honest (a track, thousands
 /// of sightings) or has too few numbers a parameter; `review` receives the
@@ -388,21 +388,16 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
     sd += d, sd2 += d * d;
   }
   const double se = std::sqrt(std::max(n * (sd2 / n - (sd / n) * (sd / n)), 0.0));
-  std::string names;
-  for (int t = 0; t < kMountTermCount; ++t)
-    if (all.terms[t] && !f.fitted.terms[t]) {
-      if (!names.empty()) names += ',';
-      names += mount_term_name(static_cast<MountTerm>(t));
-    }
   const bool take = sf - sg > se;
-  const auto terms_of = [](const FreeSet& x) {
+  // The terms of `x` that `but` does not fit.
+  const auto terms_of = [](const FreeSet& x, const FreeSet& but) {
     std::vector<std::string> t;
     for (int k = 0; k < kMountTermCount; ++k)
-      if (x.terms[k]) t.emplace_back(mount_term_name(static_cast<MountTerm>(k)));
+      if (x.terms[k] && !but.terms[k]) t.emplace_back(mount_term_name(static_cast<MountTerm>(k)));
     return t;
   };
-  review = ModelReview{{terms_of(f.fitted), sf, rad_to_deg(lf.rms_rad())},
-                       {terms_of(g.fitted), sg, rad_to_deg(lg.rms_rad())},
+  review = ModelReview{{terms_of(f.fitted, {}), sf, rad_to_deg(lf.rms_rad())},
+                       {terms_of(g.fitted, {}), sg, rad_to_deg(lg.rms_rad())},
                        sf - sg, se, take,
                        take ? "the physical terms together predict the sightings left out better, "
                               "by more than the standard error of the difference"
@@ -411,7 +406,8 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
   log.push_back(fmt::format(
       "review: leave-one-out prediction error (capped PRESS) {:.2f} as selected, {:.2f} with "
       "{} added (gain {:.2f} ± {:.2f}): {}",
-      sf, sg, names, sf - sg, se, take ? "added" : "kept as selected"));
+      sf, sg, fmt::join(terms_of(all, f.fitted), ","), sf - sg, se,
+      take ? "added" : "kept as selected"));
   if (take) {
     // As the fit left it, and as the checks after the selection see it.
     at(g, g);
@@ -481,10 +477,6 @@ double LeaveOneOut::sum() const {
   return s;
 }
 
-double press(const ObsList& obs, const Fit& f, double cut) {
-  return leave_one_out(obs, f, cut).sum();
-}
-
 bool term_supported(const ObsList& obs, MountTerm t) {
   const MountTermDef& d = kMountTermTable[static_cast<int>(t)];
   if (d.basis == TermBasis::none) return true;
@@ -518,31 +510,27 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
   std::optional<ScoreEquations> se;  // at f
   bool added = false;
   DegenerateTerms degenerate;
-  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) {
-    while (true) {
-      if (!se || !se->covers(family))
-        se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
-                             family == TermFamily::harmonic || added);
-      Candidate c =
-          best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
-      if (c.term < 0) break;
-      se.reset();
-      added = true;
-      // The noise scale was held while candidates competed; with the term
-      // accepted, it is estimated again (the residuals shrank). The refit
-      // starts as the candidate's fit did, from every sighting at the same
-      // scale, so the candidate's first round stands for its own.
-      f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
-                            : std::move(c.fit);
-      bic = bic_of(f, opt, n_obs);
-    }
+  for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
+    if (!se || !se->covers(family))
+      se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
+                           family == TermFamily::harmonic || added);
+    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
+    if (c.term < 0) break;
+    se.reset();
+    added = true;
+    // The noise scale was held while candidates competed; with the term
+    // accepted, it is estimated again (the residuals shrank). The refit
+    // starts as the candidate's fit did, from every sighting at the same
+    // scale, so the candidate's first round stands for its own.
+    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
+                           : std::move(c.fit);
+    bic = bic_of(f, opt, n_obs);
   }
   if (opt.estimate_noise) f = review_physical(obs, opt, std::move(f), supported, log, review);
   // Every physical term left out because a fitted parameter stands for it
   // is said (issue 31): that parameter absorbs the term, which holds the
   // pointing where the sightings are and nowhere else.
-  double el_lo = INFINITY, el_hi = -INFINITY;
-  for (const auto& ob : obs) el_lo = std::min(el_lo, ob.el), el_hi = std::max(el_hi, ob.el);
+  const auto [el_lo, el_hi] = elevation_span_deg(obs);
   for (const auto& [t, d] : degenerate) {
     if (f.fitted.terms[t]) continue;
     const char* name = mount_term_name(static_cast<MountTerm>(t));
@@ -551,8 +539,7 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
         "fitted, so {} absorbs it and {}'s σ does not include it; the pointing holds at the "
         "sightings' elevations ({:.1f}° to {:.1f}°), not beyond. Sightings over a wider range of "
         "elevations separate them (tcal plan --choose picks such stops)",
-        name, kMountTermTable[t].meaning, d.with, d.corr, d.with, d.with, rad_to_deg(el_lo),
-        rad_to_deg(el_hi)));
+        name, kMountTermTable[t].meaning, d.with, d.corr, d.with, d.with, el_lo, el_hi));
   }
   return f;
 }

@@ -74,7 +74,7 @@ TEST(FineSelect, LeaveOneOutErrorEqualsRefitsWithoutEachSighting) {
   fitted.terms[static_cast<int>(MountTerm::CA)] = true;
   const Fit f = run_fit(obs, opt, fitted, true);
   update_whitening(obs, f.p, opt.noise, f.scale);
-  const double hat = press(obs, f, INFINITY);
+  const double hat = leave_one_out(obs, f, INFINITY).sum();
   double brute = 0, brute_angle2 = 0;
   for (std::size_t k = 0; k < obs.size(); ++k) {
     std::vector<bool> mask(obs.size(), true);
@@ -96,7 +96,7 @@ TEST(FineSelect, LeaveOneOutErrorEqualsRefitsWithoutEachSighting) {
   EXPECT_NEAR(hat / brute, 1.0, 0.01);
   EXPECT_GT(brute / f.chi2, 1.2);
   // A sighting's capped length is capped.
-  EXPECT_LE(press(obs, f, 0.5), 0.5 * static_cast<double>(obs.size()) + 1e-12);
+  EXPECT_LE(leave_one_out(obs, f, 0.5).sum(), 0.5 * static_cast<double>(obs.size()) + 1e-12);
 }
 
 TEST(FineSelect, ATermPriorGivesTheGaussianPosterior) {
