@@ -664,7 +664,16 @@ PYBIND11_MODULE(_tcal, m) {
       .def_property_readonly("used", [](const FineOutput& f) { return f.result.used; })
       .def_property_readonly("excluded", [](const FineOutput& f) { return f.result.excluded; })
       .def_property_readonly("converged",
-                             [](const FineOutput& f) { return f.result.status.converged; })
+                             [](const FineOutput& f) { return f.result.status.converged(); })
+      .def_property_readonly(
+          "termination",
+          [](const FineOutput& f) {
+            return std::string(tcal::termination_name(f.result.status.termination));
+          },
+          "convergence, no_convergence or failure (the calibration file's fit.status)")
+      .def_property_readonly(
+          "solver_message", [](const FineOutput& f) { return f.result.status.message; },
+          "the criterion that stopped the solver")
       .def_property_readonly("warnings", [](const FineOutput& f) { return f.result.warnings; })
       .def_property_readonly(
           "predicted_pointing_sigma_deg",

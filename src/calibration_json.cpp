@@ -253,7 +253,10 @@ ordered_json parameters_json(const ParameterSet& ps) {
 }
 
 ordered_json status_json(const SolverStatus& s) {
-  return {{"converged", s.converged}, {"iterations", s.iterations}, {"message", s.message}};
+  return {{"converged", s.converged()},
+          {"termination", termination_name(s.termination)},
+          {"iterations", s.iterations},
+          {"message", s.message}};
 }
 
 /// The excluded sightings' ids, at most kListed of them (the residuals CSV

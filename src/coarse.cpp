@@ -60,7 +60,7 @@ CoarseResult coarse_calibrate(const CoarseInput& in) {
     if (std::abs(x) > 1.0) throw InputError("level readings are inconsistent (no attitude fits)");
     return std::asin(x);
   };
-  out.status = {false, 0, "fixed-point iteration did not settle to 1e-15 rad in 50 steps"};
+  out.status = {Termination::no_convergence, 0, "fixed-point iteration did not settle to 1e-15 rad in 50 steps"};
   for (int it = 1; it <= 50; ++it) {
     out.status.iterations = it;
     const double P1 = checked_asin(d / std::cos(e));
@@ -71,7 +71,7 @@ CoarseResult coarse_calibrate(const CoarseInput& in) {
     e = e1;
     R = R1;
     if (change < 1e-15) {
-      out.status.converged = true;
+      out.status.termination = Termination::convergence;
       out.status.message = "fixed-point iteration settled to 1e-15 rad";
       break;
     }

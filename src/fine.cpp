@@ -174,7 +174,7 @@ FineResult paper_method(ObsList& obs, const FineOptions& opt, FineResult out) {
   fill_residuals(out, obs, f);
   out.dof = 3;
   out.robust = false;
-  out.status = {true, 0, "closed form (eq. 11), no iterations"};
+  out.status = {Termination::convergence, 0, "closed form (eq. 11), no iterations"};
   out.noise_method = "given (eq. 11 has no redundancy to estimate it)";
   out.noise_given = out.noise_used = opt.noise;
   f.cov = eq11_covariance(obs, f.p, opt.seed);

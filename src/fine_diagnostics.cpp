@@ -175,7 +175,7 @@ void fit_warnings(FineResult& out) {
           "reported uncertainties are pessimistic",
           red));
   }
-  if (!out.status.converged) out.warnings.push_back("the solver did not report convergence");
+  if (!out.status.converged()) out.warnings.push_back("the solver did not report convergence");
 }
 
 }  // namespace tcal::fine_detail

@@ -1,5 +1,5 @@
 // The fine calibration's problem: prepared sightings, parameter blocks,
-// residuals, whitening and one Ceres solve (fine_problem.hpp).
+// residuals, whitening and one solve (fine_problem.hpp).
 #include "fine_problem.hpp"
 
 #include <fmt/format.h>
@@ -730,86 +730,54 @@ void add_prior(NormalEquations& ne, const Params& p, const FreeSet& fitted, cons
   }
 }
 
+namespace {
+
+/// The fit of solve() as minimize() sees it: the point is `p`, moved by
+/// plus(); each evaluation one pass over the masked sightings.
+class MaskedFit final : public NormalEquationProblem {
+ public:
+  MaskedFit(const ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+            bool robust_loss, const TermPrior* prior, Params& p)
+      : obs_(obs), mask_(mask), fitted_(fitted), robust_(robust_loss), prior_(prior), p_(p) {}
+  NormalEquations at(const Params& x) const {
+    NormalEquations e = normal_equations(obs_, mask_, x, fitted_, robust_);
+    if (prior_) add_prior(e, x, fitted_, *prior_);
+    return e;
+  }
+  NormalEquations evaluate(const Eigen::VectorXd& delta) override {
+    trial_ = plus(p_, delta, fitted_);
+    trial_delta_ = delta;
+    return at(*trial_);
+  }
+  void step(const Eigen::VectorXd& delta) override {
+    if (trial_ && delta.size() == trial_delta_.size() && delta == trial_delta_)
+      p_ = *trial_;
+    else
+      p_ = plus(p_, delta, fitted_);
+    trial_.reset();
+  }
+
+ private:
+  const ObsList& obs_;
+  const std::vector<bool>& mask_;
+  const FreeSet& fitted_;
+  bool robust_;
+  const TermPrior* prior_;
+  Params& p_;
+  std::optional<Params> trial_;
+  Eigen::VectorXd trial_delta_;
+};
+
+}  // namespace
+
 SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize,
                    const TermPrior* prior) {
-  SolverStatus status{true, 0, "covariance only"};
-  const auto equations = [&](const Params& at) {
-    NormalEquations e = normal_equations(obs, mask, at, fitted, robust_loss);
-    if (prior) add_prior(e, at, fitted, *prior);
-    return e;
-  };
-  NormalEquations ne = equations(p);
+  MaskedFit problem(obs, mask, fitted, robust_loss, prior, p);
+  NormalEquations ne = problem.at(p);
+  SolverStatus status{Termination::convergence, 0, "covariance only"};
   if (optimize) {
-    // Levenberg–Marquardt with Nielsen's update of the damping μ, on the
-    // diagonal of H. It stops at a step below 1e-14 (rad, s, m: far below
-    // any sensor), an undamped step below 1e-11 (taken), a step below 1e-11
-    // or a relative decrease of the cost below 1e-15 after a pass, or when
-    // no damped step lowers the cost (the minimum to rounding).
-    constexpr double kStep = 1e-14, kSmallStep = 1e-11, kDecrease = 1e-15;
-    double mu = 1e-4, nu = 2.0;
-    status = {false, 0, "no convergence in 100 iterations"};
-    for (int it = 0; it < 100; ++it) {
-      status.iterations = it + 1;
-      if (!(ne.cost > 0) || ne.g.lpNorm<Eigen::Infinity>() == 0.0) {
-        status = {true, it + 1, "zero cost or gradient"};
-        break;
-      }
-      Eigen::MatrixXd A = ne.H;
-      A.diagonal() += mu * ne.H.diagonal().cwiseMax(1e-6 * ne.H.diagonal().maxCoeff());
-      const Eigen::VectorXd delta = A.ldlt().solve(-ne.g);
-      if (!delta.allFinite()) {
-        status = {false, it + 1, "singular normal equations"};
-        break;
-      }
-      if (delta.lpNorm<Eigen::Infinity>() <= kStep) {
-        status = {true, it + 1, "step below 1e-14"};
-        break;
-      }
-      if (delta.lpNorm<Eigen::Infinity>() <= kSmallStep && mu <= 1e-3) {
-        // At the minimum already (a fit started from its own solution, as
-        // the robust rounds and the covariance do): a step this small is
-        // taken without the pass that would confirm it, and the normal
-        // equations of the start stand for the end's. At 10⁶ sightings
-        // such steps are the rounding of g (4e-12 … 1e-11), whose cost
-        // change no pass can tell from zero; confirming them was a fifth
-        // of the fit. Where a confirming pass would have refused one (the
-        // cost's rounding), the result differs by the step, < 1e-11.
-        p = plus(p, delta, fitted);
-        status = {true, it + 1, "step below 1e-11 (at the minimum)"};
-        break;
-      }
-      const Params trial = plus(p, delta, fitted);
-      // The trial's cost and its normal equations in one pass: steps are
-      // nearly always accepted, and each pass streams every sighting.
-      NormalEquations at_trial = equations(trial);
-      const double c1 = at_trial.cost;
-      const double predicted = -(ne.g.dot(delta) + 0.5 * delta.dot(ne.H * delta));
-      if (c1 < ne.cost) {
-        const double decrease = ne.cost - c1;
-        const double rho = predicted > 0 ? decrease / predicted : 1.0;
-        p = trial;
-        ne = std::move(at_trial);
-        mu *= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
-        mu = std::max(mu, 1e-12);
-        nu = 2.0;
-        // Gauss–Newton converges at least linearly here: after a step of
-        // 1e-11 the rest is below 1e-12 (6e-11°).
-        if (decrease <= kDecrease * c1 || delta.lpNorm<Eigen::Infinity>() <= kSmallStep) {
-          status = {true, it + 1, "step below 1e-11 or relative cost decrease below 1e-15"};
-          break;
-        }
-      } else {
-        mu *= nu;
-        nu *= 2.0;
-        // A step this small that does not lower the cost is rounding: more
-        // damping would only shrink it (each try streams every sighting).
-        if (mu > 1e12 || delta.lpNorm<Eigen::Infinity>() <= kSmallStep) {
-          status = {true, it + 1, "no step lowers the cost (minimum to rounding)"};
-          break;
-        }
-      }
-    }
+    status = minimize(problem, ne);
     if (fitted.moves_direction()) refresh_directions(obs, p);
   }
   if (cov) *cov = covariance_from_information(ne.H);

@@ -27,6 +27,7 @@
 
 #include "tcal/angle.hpp"
 #include "tcal/fine.hpp"
+#include "tcal/levenberg_marquardt.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/noise_model.hpp"
 #include "tcal/parameter_block.hpp"
@@ -469,21 +470,11 @@ void for_each_chunk(std::size_t n, const Body& body) {
   reduce_chunks(n, 0, [&](std::size_t b, std::size_t e, int&) { body(b, e); });
 }
 
-/// The normal equations of the whitened residuals over the masked
-/// sightings at `p`: H = Σ ρ′ AᵀA, g = Σ ρ′ Aᵀe, cost = ½ Σ ρ(|e|²), A = W J,
-/// e = W r, ρ the Cauchy loss (scale 3) when `robust_loss`, else ρ(s) = s.
-/// Gauss–Newton's information matrix: its inverse is the covariance.
-struct NormalEquations {
-  Eigen::MatrixXd H;
-  Eigen::VectorXd g;
-  double cost = 0;
-  NormalEquations& operator+=(const NormalEquations& o) {
-    H += o.H;
-    g += o.g;
-    cost += o.cost;
-    return *this;
-  }
-};
+/// The normal equations (levenberg_marquardt.hpp) of the whitened residuals
+/// over the masked sightings at `p`: H = Σ ρ′ AᵀA, g = Σ ρ′ Aᵀe,
+/// cost = ½ Σ ρ(|e|²), A = W J, e = W r, ρ the Cauchy loss (scale 3) when
+/// `robust_loss`, else ρ(s) = s. Gauss–Newton's information matrix: its
+/// inverse is the covariance.
 NormalEquations normal_equations(const ObsList& obs, const std::vector<bool>& mask,
                                  const Params& p, const FreeSet& fitted, bool robust_loss);
 /// Gaussian priors on the mount terms (FineOptions::term_prior_deg): the
@@ -506,10 +497,12 @@ void add_prior(NormalEquations& ne, const Params& p, const FreeSet& fitted, cons
 Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H);
 
 /// Least squares over the masked sightings (Cauchy loss when `robust_loss`):
-/// Levenberg–Marquardt on the normal equations accumulated over the
-/// sightings in one pass per iteration (normal_equations(); memory does not
-/// grow with their number), the rotation on the tangent of Ceres'
-/// quaternion manifold (kTangentToRotation) and the packed block free. With `optimize` false only the covariance at `p` is computed.
+/// minimize() (levenberg_marquardt.hpp, default SolverOptions) on the
+/// normal equations accumulated over the sightings in one pass per
+/// iteration (normal_equations(); memory does not grow with their number),
+/// the rotation on the tangent of Ceres' quaternion manifold
+/// (kTangentToRotation, plus()) and the packed block free. With `optimize`
+/// false only the covariance at `p` is computed.
 /// Returns the solver's status; `cov` (if given) receives the covariance of
 /// free_parameters(fitted) in internal units, or is emptied when singular.
 /// When the latency or the lever arm moved, the directions are refreshed.

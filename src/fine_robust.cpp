@@ -86,7 +86,7 @@ Params cold_start(ObsList& obs, const FineOptions& opt, Fit& f) {
 
 void add_iterations(SolverStatus& total, const SolverStatus& s) {
   total.iterations += s.iterations;
-  total.converged = total.converged && s.converged;
+  if (total.converged() && !s.converged()) total.termination = s.termination;
   if (!s.message.empty()) total.message = s.message;
 }
 
@@ -108,7 +108,7 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
     } else {
       if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
       whitened = false;
-      SolverStatus s{true, 0, ""};
+      SolverStatus s{Termination::convergence, 0, ""};
       if (ml) {
         s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true, &f.prior);
         add_iterations(f.status, s);
@@ -168,16 +168,16 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
     f.p = cold_start(obs, opt, f);
   }
   f.inlier.assign(n, true);
-  f.status = {true, 0, ""};
+  f.status = {Termination::convergence, 0, ""};
   const Fit::FirstRound* first = nullptr;
-  if (reuse_first_round && warm && warm->first_round && warm->first_round->status.converged &&
+  if (reuse_first_round && warm && warm->first_round && warm->first_round->status.converged() &&
       warm->fitted == fitted && warm->first_round->scale.theta == f.scale.theta &&
       warm->prior.sigma == f.prior.sigma)
     first = &*warm->first_round;
   const bool whitened =
       robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f, first);
   SolverStatus total = f.status;
-  if (!ml) total = {true, 0, "closed-form weighted SVD (no iterations)"};
+  if (!ml) total = {Termination::convergence, 0, "closed-form weighted SVD (no iterations)"};
   if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
   const SolverStatus last =
       solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml, &f.prior);

@@ -50,7 +50,7 @@ TEST(Coarse, RecoversOffsetsExactlyFromExactReadings) {
     EXPECT_NEAR(r.delta_roll_deg, rad_to_deg(e.gamma_rad) - t.ins.roll_deg, 1e-9 * kArcsec);
     EXPECT_NEAR(r.elevation_index_deg, rad_to_deg(t.mount[MountTerm::IE]), 1e-9 * kArcsec);
     EXPECT_LE(r.status.iterations, 10);
-    EXPECT_TRUE(r.status.converged);
+    EXPECT_TRUE(r.status.converged());
   }
 }
 

@@ -278,7 +278,7 @@ TEST(Fine, ParametersAreKeyedByBlockAndName) {
   EXPECT_EQ(r.parameters.index("IE"), 3);
   EXPECT_FALSE(r.parameters.index("CA").has_value());
   EXPECT_FALSE(r.parameters.find("CA")->fitted);
-  EXPECT_TRUE(r.status.converged);
+  EXPECT_TRUE(r.status.converged());
   EXPECT_GT(r.status.iterations, 0);
 }
 

@@ -75,7 +75,7 @@ TEST(FineScale, NormalEquationSolverMatchesCeresPerSightingBlocks) {
     Params mine = p;
     Eigen::MatrixXd cov;
     const SolverStatus st = solve(obs, all, fitted, robust, mine, &cov);
-    ASSERT_TRUE(st.converged) << st.message;
+    ASSERT_TRUE(st.converged()) << st.message;
 
     // Ceres, tolerances far tighter than the fit's.
     Params ref = p;
@@ -109,6 +109,28 @@ TEST(FineScale, NormalEquationSolverMatchesCeresPerSightingBlocks) {
     for (int a = 0; a < 4; ++a)
       for (int b = 0; b < 4; ++b)
         EXPECT_NEAR(cov(a, b), C(a, b), 1e-7 * std::sqrt(C(a, a) * C(b, b))) << a << "," << b;
+  }
+}
+
+TEST(FineScale, TheRotationUpdateIsCeresQuaternionManifoldPlus) {
+  // plus() writes EigenQuaternionManifold::Plus out (and normalises): the
+  // tangent δ is half the rotation angle, applied on the left.
+  std::mt19937_64 rng(31);
+  const ceres::EigenQuaternionManifold manifold;
+  FreeSet fitted;
+  for (int trial = 0; trial < 200; ++trial) {
+    Params p;
+    p.set_R(euler_to_matrix(test::random_euler(rng, 180.0)));
+    Eigen::VectorXd delta(3);
+    const double scale = trial % 2 ? 1e-6 : 0.5;
+    for (int c = 0; c < 3; ++c) delta[c] = test::uniform(rng, -scale, scale);
+    std::array<double, 4> ref{};
+    ASSERT_TRUE(manifold.Plus(p.q.data(), delta.data(), ref.data()));
+    const Params mine = plus(p, delta, fitted);
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(mine.q[c], ref[c], 4e-16) << trial;
+    // Twice δ is the rotation angle (kTangentToRotation).
+    const Eigen::AngleAxisd turn(mine.R() * p.R().transpose());
+    EXPECT_NEAR(turn.angle(), kTangentToRotation * delta.norm(), 1e-12);
   }
 }
 
@@ -419,10 +441,10 @@ TEST(FineScale, ARefitTakesItsCandidatesFirstRound) {
   other.fitted.terms[static_cast<int>(MountTerm::TF)] = true;
   EXPECT_LT(run_fit(obs, opt, with_ie, true, &other, true, true).status.iterations, 1000);
   other = marked;  // nor one that did not converge: the refit's own may
-  other.first_round->status.converged = false;
+  other.first_round->status.termination = Termination::no_convergence;
   const Fit unconverged = run_fit(obs, opt, with_ie, true, &other, true, true);
   EXPECT_LT(unconverged.status.iterations, 1000);
-  EXPECT_TRUE(unconverged.status.converged);
+  EXPECT_TRUE(unconverged.status.converged());
 }
 
 // The sightings are prepared on a second thread in batches while they are

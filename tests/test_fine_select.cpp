@@ -80,7 +80,7 @@ TEST(FineSelect, LeaveOneOutErrorEqualsRefitsWithoutEachSighting) {
     std::vector<bool> mask(obs.size(), true);
     mask[k] = false;
     Params p = f.p;
-    ASSERT_TRUE(solve(obs, mask, fitted, false, p, nullptr).converged);
+    ASSERT_TRUE(solve(obs, mask, fitted, false, p, nullptr).converged());
     const Eigen::Vector2d r = residual_of(obs[k], p.R(), p.terms);
     brute += (obs[k].W() * r).squaredNorm();
     brute_angle2 += r.squaredNorm();

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "../src/fine_problem.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/sightings.hpp"
 
@@ -240,21 +241,9 @@ TEST(NoisePropagation, TargetAnglesDominate) {
 }
 
 // ---------------------------------------------------------------------------
-// Proposed white-box test, for the lead to enable: the 2×2 residual
-// covariance of one sighting in closed form. It needs a public function that
-// does not exist yet; the smallest one that exposes what prepare() and
-// update_whitening() compute (src/fine_problem.cpp) would be, in fine.hpp:
-//
-//   /// Covariance (rad²) of sighting `s`'s residual in the tangent basis at
-//   /// its measured LOS, rows (azimuth × cos E, elevation), under `noise`,
-//   /// for the calibration `cal` (T_i_t and mount terms) — the Σ whose
-//   /// inverse weights the sighting in fine_calibrate().
-//   Eigen::Matrix2d residual_covariance(const Sighting& s, const NoiseModel& noise,
-//                                       const Calibration& cal = {});
-//
-// Enable by defining it (a thin wrapper over prepare() + the internal
-// residual_covariance()) and changing `#if 0` below to `#if 1`.
-#if 0
+// White-box: the 2×2 residual covariance of one sighting in closed form, as
+// prepare() and update_covariances() compute it (src/fine_problem.cpp): the
+// Σ whose inverse weights the sighting, by noise group.
 namespace {
 Sighting one_sighting(double enc_az, double enc_el) {
   Sighting s;
@@ -263,6 +252,16 @@ Sighting one_sighting(double enc_az, double enc_el) {
   s.encoder = AzElDeg{enc_az, enc_el};
   s.target_n = AzElDeg{enc_az, enc_el};
   return s;
+}
+/// Σ of `s`'s residual at the identity calibration, rows (azimuth × cos E,
+/// elevation), rad², and the part of it in the INS-attitude group.
+Eigen::Matrix2d residual_covariance(const Sighting& s, const NoiseModel& nm,
+                                    Eigen::Matrix2d* ins_part = nullptr) {
+  using namespace tcal::fine_detail;
+  ObsList obs = prepare({s}, nm);
+  update_covariances(obs, Params{}, nm);
+  if (ins_part) *ins_part = obs[0].Q(kInsGroup);
+  return obs[0].Q(kInsGroup) + obs[0].Q(kLosGroup);
 }
 NoiseModel silent() {
   NoiseModel nm;
@@ -309,10 +308,23 @@ TEST(NoisePropagation, ResidualCovarianceClosedForms) {
   {
     NoiseModel nm = silent();
     nm.heading_deg = 0.02;
-    const Eigen::Matrix2d S = residual_covariance(s, nm);
+    Eigen::Matrix2d ins;
+    const Eigen::Matrix2d S = residual_covariance(s, nm, &ins);
     const double v = std::pow(0.02 * kD2R, 2);
     EXPECT_NEAR(S(0, 0), v * cE * cE, 1e-9 * v);
     EXPECT_NEAR(S(1, 1), 0.0, 1e-9 * v);
+    EXPECT_NEAR((S - ins).norm(), 0.0, 1e-12 * v);  // all of it the INS group's
+  }
+  // Pitch at azimuth 70° relative to the vehicle: a tilt about the
+  // vehicle's right axis moves the LOS up by σ_P cos 70° and sideways by
+  // σ_P sin 70° sin E; roll the other way round.
+  {
+    NoiseModel nm = silent();
+    nm.pitch_deg = 0.01;
+    const Eigen::Matrix2d S = residual_covariance(s, nm);
+    const double v = std::pow(0.01 * kD2R, 2);
+    const double sA = std::sin(70.0 * kD2R), cA = std::cos(70.0 * kD2R), sE = std::sin(E * kD2R);
+    EXPECT_NEAR(S(1, 1), v * cA * cA, 1e-9 * v);
+    EXPECT_NEAR(S(0, 0), v * sA * sA * sE * sE, 1e-9 * v);
   }
 }
-#endif

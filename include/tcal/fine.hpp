@@ -28,7 +28,7 @@ namespace tcal {
 enum class FineMethod {
   paper,  ///< eq. 11 on exactly three sightings
   svd,    ///< weighted SVD solution of Wahba's problem
-  ml      ///< maximum likelihood (Ceres) from the SVD start: the default
+  ml      ///< maximum likelihood (Levenberg–Marquardt) from the SVD start: the default
 };
 FineMethod parse_fine_method(const std::string& s);
 const char* to_string(FineMethod m);

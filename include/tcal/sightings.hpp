@@ -113,7 +113,6 @@ class SightingParser {
   /// range throw with the row's line and the field's column.
   Sighting parse(const CsvRow& row) const;
 
-  bool has_encoder() const { return enc_az_.has_value(); }
   bool has_target() const {
     return tgt_az_.has_value() || pos_[3].has_value() || ra_.has_value() || body_.has_value();
   }

@@ -80,7 +80,6 @@ class TurntableLogReader {
   const std::vector<std::string>& header() const { return csv_.header(); }
   const CsvReader& csv() const { return csv_; }
   bool has_tracker() const { return tx_.has_value(); }
-  bool has_locked() const { return locked_.has_value(); }
   std::optional<std::size_t> target_column() const { return target_; }
   /// Next good row; false at the end. `row` holds its fields.
   bool next(CsvRow& row, TurntableSample& sample);

@@ -95,6 +95,8 @@ def test_fine_equals_the_cli(campaign):
         np.testing.assert_allclose(r.residuals[col], floats(res[col]), rtol=0, atol=1e-9)
     assert list(r.residuals["outlier"]) == [x == "1" for x in res["outlier"]]
     assert r.converged and r.used == len(res["id"])
+    assert r.termination == cli["fit"]["status"]["termination"] == "convergence"
+    assert r.solver_message == cli["fit"]["status"]["message"]
     # Written by the package, the residuals CSV is the CLI's byte for byte.
     r.write_residuals(campaign / "py_res.csv")
     assert open(campaign / "py_res.csv").read() == open(campaign / "res.csv").read()

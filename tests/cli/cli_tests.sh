@@ -164,7 +164,7 @@ PY
 
 case_fine_reads_tpoint_data() {
   local mmt="$TESTS/../../shared/external/mmt-2020-07-08/bino_20200708.dat"
-  [ -f "$mmt" ] || { echo "skipped: $mmt absent (../shared/external)"; return 0; }
+  [ -f "$mmt" ] || { echo "skipped: $mmt absent (../shared/external)"; exit 77; }
   expect_exit 0 "$TCAL" fine --format tpoint "$mmt" --terms IE,CA,NPAE,TF --no-robust -o mmt.json
   /usr/bin/python3 - <<'PY' || fail "TPOINT's IE and TF not reproduced"
 import json
@@ -238,7 +238,7 @@ case_target_celestial_matches_astropy() {
   expect_exit 0 "$TCAL" target --at "$T" --from 45,7,300 --body jupiter --pressure 0
   cp out jup.csv
   if ! /usr/bin/python3 -c 'import astropy' 2>/dev/null; then
-    echo "skipped the astropy comparison: /usr/bin/python3 with astropy is absent"; return 0
+    echo "skipped the astropy comparison: /usr/bin/python3 with astropy is absent"; exit 77
   fi
   read -r az el < <(echo "star,$T,45,7,300,0,950,12,0.4,1.5,279.23473479,38.78368896,200.94,286.23,130.23,2000" |
     /usr/bin/python3 "$TESTS/astropy_reference.py")
