@@ -44,6 +44,9 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
                      r.noise_method, r.noise_used.heading_deg, r.noise_used.pitch_deg,
                      r.noise_used.roll_deg, r.noise_used.tracking_deg, r.noise_used.encoder_deg,
                      std::sqrt(r.noise_factor[0]), std::sqrt(r.noise_factor[1]));
+  if (r.noise_positions.factor > 0)
+    rep << fmt::format("  target positions {:.3g} m (given {:.3g} m): {}\n", r.noise_used.position_m,
+                       r.noise_given.position_m, r.noise_positions.note);
   rep << fmt::format("  predicted pointing accuracy of the calibration: {:.6f}° (1σ)\n",
                      r.predicted_pointing_sigma_deg);
   if (r.correlation_lags > 0)

@@ -369,6 +369,16 @@ Calibration fine_calibration_file(const FineResult& r, const FineOptions& o,
       {"given", to_json(r.noise_given)},
       {"variance_factors", {{"ins_attitude", r.noise_factor[0]}, {"line_of_sight", r.noise_factor[1]}}},
       {"redundancy", {{"ins_attitude", r.noise_redundancy[0]}, {"line_of_sight", r.noise_redundancy[1]}}}};
+  if (!r.noise_positions.note.empty()) {
+    auto& ne = cal.extra["noise_estimation"];
+    const PositionNoise& pn = r.noise_positions;
+    if (pn.factor > 0) {
+      ne["variance_factors"]["positions"] = pn.factor;
+      ne["redundancy"]["positions"] = pn.redundancy;
+    }
+    ne["positions"] = {{"apart", pn.factor > 0}, {"note", pn.note}};
+    if (pn.likelihood_ratio > 0) ne["positions"]["likelihood_ratio"] = pn.likelihood_ratio;
+  }
   (void)o;
   if (r.fixed_mount) {
     const TpointAxis t = tpoint_equivalent(cal.T_i_t);

@@ -284,6 +284,9 @@ void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
   out.noise_redundancy = f.noise_redundancy;
   out.noise_used = opt.noise.scaled(std::sqrt(f.scale.theta[kInsGroup]),
                                     std::sqrt(f.scale.theta[kLosGroup]));
+  out.noise_positions = opt.estimate_noise ? f.positions : PositionNoise{};
+  if (f.scale.position > 0)
+    out.noise_used.position_m = opt.noise.position_m * std::sqrt(f.scale.position);
 }
 
 /// The calibration's time and lever-arm blocks from the fit.

@@ -18,10 +18,13 @@
 // own, or a misspecified model whose misfit one group absorbs): at 10⁶
 // sightings 50 steps left the ratio moving by 2 % a step. The root is found
 // instead by a secant method safeguarded by the bracket the floor gives.
+#include <fmt/format.h>
+
 #include <Eigen/Dense>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "fine_problem.hpp"
 
@@ -41,6 +44,7 @@ constexpr double kMinFactor = 1e-10, kMaxFactor = 1e10;
 
 void clamp(NoiseScale& s) {
   for (double& t : s.theta) t = std::clamp(t, kMinFactor, kMaxFactor);
+  if (s.position > 0) s.position = std::clamp(s.position, kMinFactor, kMaxFactor);
 }
 
 /// The inliers of a fit in the basis that diagonalises both group
@@ -66,7 +70,26 @@ struct Design {
   const double* c(std::size_t j) const { return ce.data() + 4 * j; }
 };
 
-Design design_of(const ObsList& obs, const Fit& f) {
+/// The two components of each sighting's covariance the design separates:
+/// `Q_0`, `Q_1` of a sighting, their sum positive definite.
+using Components = void (*)(const Obs& o, const NoiseScale& at, Eigen::Matrix2d& Q0,
+                            Eigen::Matrix2d& Q1);
+/// The groups: INS attitude, line of sight (its positions' share in it).
+void the_groups(const Obs& o, const NoiseScale&, Eigen::Matrix2d& Q0, Eigen::Matrix2d& Q1) {
+  Q0 = o.Q(kInsGroup);
+  Q1 = o.Q(kLosGroup);
+}
+/// The positions apart: everything else at the scale `at`, and the
+/// positions' share at at's LOS factor.
+void position_share(const Obs& o, const NoiseScale& at, Eigen::Matrix2d& Q0,
+                    Eigen::Matrix2d& Q1) {
+  const Eigen::Matrix2d qp = o.Qp();
+  Q0 = at.theta[kInsGroup] * o.Q(kInsGroup) + at.theta[kLosGroup] * (o.Q(kLosGroup) - qp);
+  Q1 = at.theta[kLosGroup] * qp;
+}
+
+Design design_of(const ObsList& obs, const Fit& f, Components components = the_groups,
+                 const NoiseScale& at = {}) {
   Design d;
   // The first inlier's row of each chunk of the sightings.
   std::vector<std::size_t> first((obs.size() + kChunk - 1) / kChunk + 1, 0);
@@ -86,7 +109,8 @@ Design design_of(const ObsList& obs, const Fit& f) {
       if (!f.inlier[k]) continue;
       const Obs& o = obs[k];
       residual_and_jacobian(o, f.p, R, f.fitted, v, J);
-      const Eigen::Matrix2d Q0 = o.Q(0), Q1 = o.Q(1);
+      Eigen::Matrix2d Q0, Q1;
+      components(o, at, Q0, Q1);
       // Q_0 + Q_1 is positive definite wherever the whitening exists.
       const Eigen::Matrix2d L = (Q0 + Q1).llt().matrixL();
       const Eigen::Matrix2d Li = L.inverse();
@@ -295,8 +319,7 @@ NoiseScale common_factor(const ObsList& obs, const Fit& f, const NoiseScale& s, 
     if (f.inlier[k]) chi2 += normalized2(obs[k], R, f.p.terms), ++n;
   const double dof = 2.0 * static_cast<double>(n) - u;
   NoiseScale out = s;
-  if (dof > 0 && chi2 > 0)
-    for (double& t : out.theta) t *= chi2 / dof;
+  if (dof > 0 && chi2 > 0) out.scale_by(chi2 / dof);
   clamp(out);
   return out;
 }
@@ -309,15 +332,131 @@ NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s) {
   std::nth_element(d2.begin(), mid, d2.end());
   const double f = *mid / (2.0 * std::log(2.0));
   if (f > 0 && std::isfinite(f))  // an exact fit (noise-free data) keeps the given scale
-    for (double& t : s.theta) t *= f;
+    s.scale_by(f);
   clamp(s);
   return s;
 }
 
+namespace {
+
+/// The positions' share of the redundancy needed to give them a factor.
+constexpr double kMinPositionRedundancy = 5.0;
+/// The likelihood-ratio statistic (χ²₁ under the given ratio) above which
+/// the positions get their own factor: p = 0.001, so that a noise model
+/// whose position figure is right keeps today's two groups all but once in
+/// a thousand campaigns.
+constexpr double kPositionLr = 10.83;
+
+/// The restricted (REML) log-likelihood of the design's residuals, but for
+/// a constant, at the components' factors (ta, tb): in the basis of
+/// design_of() λ_i = ta e_i + tb (1 − e_i) and
+/// −2ℓ_R = Σ_i (log λ_i + c_i²/λ_i) + log det N, N = Σ_i b_i b_iᵀ/λ_i.
+/// The residuals are those at the fit's parameters for either factors.
+double reml_loglik(const Design& d, double ta, double tb) {
+  const int u = d.u;
+  struct Sum {
+    Eigen::MatrixXd N;
+    double s = 0;
+    Sum& operator+=(const Sum& o) {
+      N += o.N;
+      s += o.s;
+      return *this;
+    }
+  };
+  Sum sum = reduce_chunks(d.n, Sum{Eigen::MatrixXd::Zero(u, u), 0.0},
+                          [&](std::size_t b, std::size_t e, Sum& acc) {
+    for (std::size_t j = b; j < e; ++j) {
+      const float* B = d.b(j);
+      const double* c = d.c(j);
+      for (int i = 0; i < 2; ++i) {
+        const double lambda = ta * c[2 + i] + tb * (1.0 - c[2 + i]);
+        acc.s += std::log(lambda) + c[i] * c[i] / lambda;
+        for (int col = 0; col < u; ++col)
+          for (int row = col; row < u; ++row)
+            acc.N(row, col) += double(B[2 * row + i]) * double(B[2 * col + i]) / lambda;
+      }
+    }
+  });
+  symmetrize_lower(sum.N);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(sum.N);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return -HUGE_VAL;
+  return -0.5 * (sum.s + ldlt.vectorD().array().log().sum());
+}
+
+/// The positions apart from the rest of the noise (NoiseScale::position):
+/// the estimate `e` of the two groups (positions inside the LOS group)
+/// fixes the rest's ratios; the design then separates the positions' share
+/// (vehicle GNSS and target survey, ∝ 1/range) from everything else, which
+/// their range dependence allows, by the same fixed point; the split is
+/// taken when the positions carry kMinPositionRedundancy and the restricted
+/// likelihood rejects the given ratio (kPositionLr). Returns whether `e`
+/// was changed.
+bool positions_apart(const ObsList& obs, const Fit& f, NoiseEstimate& e) {
+  const NoiseScale at = e.scale;
+  const Design d = design_of(obs, f, position_share, at);
+  const double rows = 2.0 * static_cast<double>(d.n);
+  // As much redundancy as the two groups need to be told apart (each
+  // kMinGroupRedundancy): on less, the likelihood ratio of a factor at its
+  // floor is far from χ²₁ (12 sightings of the bundled campaign give 13 for
+  // positions whose figure is right).
+  if (!(rows - d.u >= 2 * kMinGroupRedundancy)) {
+    e.positions.note = fmt::format(
+        "not told apart from the rest of the line of sight: redundancy {:.0f}, {:.0f} needed",
+        rows - d.u, 2 * kMinGroupRedundancy);
+    return false;
+  }
+  NoiseScale s;
+  std::array<double, kNoiseGroups> red{0, 0};
+  if (!solve_ratio(d, s, red) || !(red[1] >= kMinPositionRedundancy)) {
+    e.positions.note = fmt::format(
+        "not told apart from the rest of the line of sight: they carry {:.1f} of the redundancy, "
+        "{:.0f} needed",
+        red[1], kMinPositionRedundancy);
+    return false;
+  }
+  double vpv = 0;  // the common factor's REML estimate, at unit factors
+  for (std::size_t j = 0; j < d.n; ++j) vpv += d.c(j)[0] * d.c(j)[0] + d.c(j)[1] * d.c(j)[1];
+  const double common = vpv / (rows - d.u);
+  const double lr = 2.0 * (reml_loglik(d, s.theta[0], s.theta[1]) -
+                           reml_loglik(d, common, common));
+  e.positions.likelihood_ratio = std::max(lr, 0.0);
+  if (!(lr > kPositionLr)) {
+    e.positions.note = fmt::format(
+        "kept with the line of sight: the data agree with the given ratio (likelihood ratio "
+        "{:.1f}, apart above {:.2f})",
+        e.positions.likelihood_ratio, kPositionLr);
+    return false;
+  }
+  e.scale.theta = {at.theta[kInsGroup] * s.theta[0], at.theta[kLosGroup] * s.theta[0]};
+  e.scale.position = at.theta[kLosGroup] * s.theta[1];
+  clamp(e.scale);
+  e.method += ", positions apart";
+  e.positions.factor = e.scale.position;
+  e.positions.redundancy = red[1];
+  e.positions.note = fmt::format(
+      "apart from the rest of the line of sight: the data reject the given ratio (likelihood "
+      "ratio {:.1f} > {:.2f})",
+      lr, kPositionLr);
+  return true;
+}
+
+bool has_position_noise(const ObsList& obs, const Fit& f) {
+  for (std::size_t k = 0; k < obs.size(); ++k)
+    if (f.inlier[k] && obs[k].Qp().trace() > 0) return true;
+  return false;
+}
+
+}  // namespace
+
 NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   NoiseEstimate e;
   e.scale = f.scale;
-  const Design d = design_of(obs, f);
+  // The two groups are estimated as ever, positions inside the LOS group;
+  // positions_apart() then splits them off where the data ask.
+  NoiseScale base = f.scale;
+  base.position = 0;
+  std::optional<Design> two(design_of(obs, f));
+  const Design& d = *two;
   const int u = d.u;
   const double redundancy = 2.0 * static_cast<double>(d.n) - u;
   if (d.n == 0 || redundancy < kMinRedundancy) {
@@ -328,7 +467,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   // Groups that the noise model leaves empty are not estimated.
   const std::array<double, kNoiseGroups> var = group_variances(obs, f);
   bool both = var[kInsGroup] > 0 && var[kLosGroup] > 0;
-  NoiseScale s = f.scale;
+  NoiseScale s = base;
   std::array<double, kNoiseGroups> red{0, 0};
   bool ok = both;
   // Separable groups: at the given ratios each must carry its share of the
@@ -344,10 +483,14 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     e.method = "variance components";
     e.redundancy = red;
   } else {
-    rescale_whitening(obs, f.scale);  // χ² at the input scale and f.p
-    e.scale = common_factor(obs, f, f.scale, u);
+    rescale_whitening(obs, base);  // χ² at the input scale and f.p
+    e.scale = common_factor(obs, f, base, u);
     e.method = "common factor";
     e.redundancy = {redundancy, redundancy};
+  }
+  if (has_position_noise(obs, f)) {
+    two.reset();  // one design at a time: at 10⁶ sightings each is 80 MB
+    positions_apart(obs, f, e);
   }
   rescale_whitening(obs, e.scale);
   return e;

@@ -425,10 +425,11 @@ namespace {
 /// Σ of the residual under the noise model, by group: each error source
 /// moves the predicted LOS by R·∂u_i (INS attitude, target) or the measured
 /// one by ∂w (encoders), projected on the tangent basis; the tracker adds σ²·I.
-std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const Mat3& R,
-                                                            const Terms& terms,
-                                                            const NoiseModel& nm) {
-  std::array<Eigen::Matrix2d, kNoiseGroups> Q;
+/// Entry kNoiseGroups is the position share of the LOS group (Obs::Qp).
+std::array<Eigen::Matrix2d, kNoiseGroups + 1> group_covariances(const Obs& o, const Mat3& R,
+                                                                const Terms& terms,
+                                                                const NoiseModel& nm) {
+  std::array<Eigen::Matrix2d, kNoiseGroups + 1> Q;
   const Eigen::Matrix<double, 2, 3> E = o.E();
   const Eigen::Matrix<double, 2, 3> ER = E * R;
   Mat3 S;
@@ -440,6 +441,7 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
   const Eigen::Vector2d pr = ER * o.u_i;
   const double st2 = o.sigma_target * o.sigma_target;
   Q[kLosGroup] = (Eigen::Matrix2d::Identity() - pr * pr.transpose()) * st2;
+  Q[kNoiseGroups] = o.near ? Q[kLosGroup] : Eigen::Matrix2d::Zero();
   Q[kLosGroup] += Eigen::Matrix2d::Identity() * std::pow(deg_to_rad(nm.tracking_deg), 2);
   const Eigen::Matrix2d Jw = E * o.measured_derivatives(terms);
   Q[kLosGroup] += Jw * Jw.transpose() * std::pow(deg_to_rad(nm.encoder_deg), 2);
@@ -451,6 +453,7 @@ std::array<Eigen::Matrix2d, kNoiseGroups> group_covariances(const Obs& o, const 
 void whiten(Obs& o, const NoiseScale& scale) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q(g);
+  if (scale.position > 0) S += (scale.position - scale.theta[kLosGroup]) * o.Qp();
   // Cholesky S = L Lᵀ and W = L⁻¹ written out for 2 × 2 (Eigen's general
   // routines cost more than the arithmetic, once a sighting a pass).
   const double l00 = std::sqrt(S(0, 0));
@@ -479,6 +482,7 @@ namespace {
 void set_covariances(Obs& o, const Mat3& R, const Terms& terms, const NoiseModel& nm) {
   const auto Q = group_covariances(o, R, terms, nm);
   for (int g = 0; g < kNoiseGroups; ++g) o.set_Q(g, Q[g]);
+  o.set_Qp(Q[kNoiseGroups]);
 }
 
 }  // namespace

@@ -72,8 +72,20 @@ struct FreeSet {
 enum NoiseGroup { kInsGroup = 0, kLosGroup = 1 };
 inline constexpr int kNoiseGroups = 2;
 /// Variance factors of the groups: Σ_k = Σ_g θ_g Q_{k,g}, Q at the given noise.
+/// The line-of-sight group holds the targets' position error (vehicle GNSS
+/// and target survey, ∝ 1/range) beside the angular ones; when the data
+/// tell the two apart (fine_noise.cpp), the position share Qp_k has its own
+/// factor: Σ_k = θ_INS Q_INS + θ_LOS (Q_LOS − Qp) + θ_pos Qp.
 struct NoiseScale {
   std::array<double, kNoiseGroups> theta{1.0, 1.0};
+  /// θ_pos; 0: none of its own (the positions share θ_LOS).
+  double position = 0;
+  /// Every factor times `c` (the ratios kept).
+  void scale_by(double c) {
+    for (double& t : theta) t *= c;
+    position *= c;
+  }
+  bool operator==(const NoiseScale&) const = default;
 };
 
 /// What a sighting's target direction in i is made of, kept only for the
@@ -146,6 +158,14 @@ struct Obs {
     return q;
   }
   void set_Q(int g, const Eigen::Matrix2d& q) { q_[g] = {q(0, 0), q(1, 0), q(1, 1)}; }
+  /// The share of Q(kLosGroup) that the target's position error makes (a
+  /// target with a range; zero for the others), at the given figures.
+  Eigen::Matrix2d Qp() const {
+    Eigen::Matrix2d q;
+    q << qp_[0], qp_[1], qp_[1], qp_[2];
+    return q;
+  }
+  void set_Qp(const Eigen::Matrix2d& q) { qp_ = {q(0, 0), q(1, 0), q(1, 1)}; }
 
   /// The measured LOS under `terms`, cached for the last terms asked for:
   /// the fit evaluates it for fixed terms far more often than the terms
@@ -167,6 +187,7 @@ struct Obs {
 
  private:
   std::array<std::array<double, 3>, kNoiseGroups> q_{};
+  std::array<double, 3> qp_{};
   static std::uint64_t fingerprint(const Terms& terms);
 };
 
@@ -528,6 +549,7 @@ struct Fit {
   NoiseScale scale;        // the variance factors the fit used
   std::string noise_method = "given";
   std::array<double, kNoiseGroups> noise_redundancy{0.0, 0.0};
+  PositionNoise positions;  // NoiseEstimate::positions
   std::size_t consensus = 0;  // sightings the robust start found consistent
   /// Serial correlation of the residuals in file order (account_for_serial_correlation):
   /// integrated autocorrelation time in sightings (1: none found) and the
@@ -553,6 +575,8 @@ struct NoiseEstimate {
   NoiseScale scale;
   std::string method;  // "variance components", "common factor", "given"
   std::array<double, kNoiseGroups> redundancy{0.0, 0.0};
+  /// The positions apart or not, and why (factor = scale.position).
+  PositionNoise positions;
 };
 /// Estimates the variance factors from the inliers of `f` at its parameters
 /// (the group covariances must be at f.p; the whitening may be stale: it is

@@ -136,9 +136,14 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
       f.scale = e.scale;
       f.noise_method = e.method;
       f.noise_redundancy = e.redundancy;
+      f.positions = e.positions;
       whitened = true;  // estimate_noise() re-whitened at f.p with the new scale
       for (int g = 0; g < kNoiseGroups; ++g)
         scale_moved |= std::abs(std::log(f.scale.theta[g] / before.theta[g])) > 0.01;
+      // The positions' factor appearing, going or moving.
+      scale_moved |= (f.scale.position > 0) != (before.position > 0) ||
+                     (f.scale.position > 0 &&
+                      std::abs(std::log(f.scale.position / before.position)) > 0.01);
     }
     const bool settled = next == f.inlier && (round > 0 || !opt.robust) && !scale_moved;
     f.inlier = next;
@@ -163,6 +168,7 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
     f.scale = warm->scale;
     f.noise_method = warm->noise_method;
     f.noise_redundancy = warm->noise_redundancy;
+    f.positions = warm->positions;
     f.consensus = warm->consensus;
   } else {
     f.p = cold_start(obs, opt, f);
@@ -171,7 +177,7 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
   f.status = {Termination::convergence, 0, ""};
   const Fit::FirstRound* first = nullptr;
   if (reuse_first_round && warm && warm->first_round && warm->first_round->status.converged() &&
-      warm->fitted == fitted && warm->first_round->scale.theta == f.scale.theta &&
+      warm->fitted == fitted && warm->first_round->scale == f.scale &&
       warm->prior.sigma == f.prior.sigma)
     first = &*warm->first_round;
   const bool whitened =

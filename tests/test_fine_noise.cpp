@@ -12,7 +12,9 @@
 
 #include "../src/fine_problem.hpp"
 #include "tcal/angle.hpp"
+#include "tcal/campaign.hpp"
 #include "tcal/fine.hpp"
+#include "tcal/pointing.hpp"
 #include "tcal/simulate.hpp"
 #include "test_support.hpp"
 
@@ -115,4 +117,146 @@ TEST(FineNoise, AGroupWithoutNoiseOfItsOwnReachesTheFloor) {
     EXPECT_NEAR(ratio[kInsGroup], 1.0, 1e-8) << "share " << share;
   }
   EXPECT_NEAR(x.e.scale.theta[kLosGroup], 1.0, 0.1);
+}
+
+// ---------------------------------------------------------------------------
+// The targets' position error (vehicle GNSS and target survey, ∝ 1/range)
+// apart from the rest of the line of sight's: near targets whose positions
+// are surveyed to centimetres, told the default profile's metre.
+
+namespace {
+
+/// Near targets at 300 m – 2 km with a 2.1 m lever arm (the target angles
+/// in the file already account for it), positions drawn with σ `pos_m`.
+CampaignConfig near_config(double pos_m, int n) {
+  CampaignConfig cfg = read_campaign_config(std::nullopt);
+  cfg.targets = {{20, 300, 5}, {110, 700, -8}, {200, 1200, 15}, {290, 2000, -20}};
+  cfg.vehicle_move_m = 30;
+  cfg.truth.lever_arm_i_m = {0.3, 2.0, 0.5};
+  cfg.noise.position_m = pos_m;
+  cfg.sightings = n;
+  return cfg;
+}
+
+/// RMS pointing error of `cal` on the verification drive, degrees.
+double rms_pointing_deg(const Calibration& cal, const SimulatedDrive& v) {
+  double s2 = 0;
+  for (std::size_t k = 0; k < v.sightings.size(); ++k) {
+    const Sighting& s = v.sightings[k];
+    const PointingError e =
+        pointing_error(display(cal, attitude_at(s, cal.latency_s), *s.encoder), v.true_targets[k]);
+    s2 += e.total_deg * e.total_deg;
+  }
+  return std::sqrt(s2 / v.sightings.size());
+}
+
+bool apart(const FineResult& r) {
+  return r.noise_method.find("positions apart") != std::string::npos;
+}
+
+}  // namespace
+
+TEST(FineNoise, PositionsFarBetterThanToldGetTheirOwnFactor) {
+  // RTK positions (2 cm) told as 1 m: one factor for the whole line of
+  // sight would leave them 50× under-weighted beside the tracker.
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const CampaignConfig cfg = near_config(0.02, 60);
+    const Campaign c = simulate_campaign(cfg, 100 + seed);
+    FineOptions opt;  // the default profile: positions 1 m
+    const FineResult r = fine_calibrate(c.calibration.sightings, opt);
+    ASSERT_TRUE(apart(r)) << seed << ": " << r.noise_method;
+    EXPECT_GT(r.noise_used.position_m, 0.005) << seed;
+    EXPECT_LT(r.noise_used.position_m, 0.08) << seed;
+    EXPECT_GT(r.noise_positions.likelihood_ratio, 10.83);
+    EXPECT_NEAR(r.noise_used.position_m, std::sqrt(r.noise_positions.factor), 1e-12);
+    // Weighted as they are, the calibration points as well as the truth.
+    const double truth = rms_pointing_deg(cfg.truth, c.verification);
+    const double mine = rms_pointing_deg(r.calibration, c.verification);
+    EXPECT_LT(mine, 1.2 * truth) << seed;
+  }
+}
+
+TEST(FineNoise, PositionsAsToldKeepTheTwoGroups) {
+  // The same campaigns with the positions' figure right: the likelihood
+  // ratio stays below its 0.1 % point (χ²₁), or the positions carry too
+  // little of the redundancy to be tested; the groups stay as they were.
+  for (double pos : {0.02, 1.0}) {
+    for (unsigned seed : {1u, 2u, 3u}) {
+      const CampaignConfig cfg = near_config(pos, 60);
+      const Campaign c = simulate_campaign(cfg, 200 + seed);
+      FineOptions opt;
+      opt.noise = cfg.noise;
+      const FineResult r = fine_calibrate(c.calibration.sightings, opt);
+      EXPECT_FALSE(apart(r)) << pos << " " << seed << ": " << r.noise_method;
+      EXPECT_EQ(r.noise_positions.factor, 0.0);
+      // Why, in the file: the ratio tested and kept, or too little of the
+      // redundancy in the positions to test it.
+      EXPECT_TRUE(r.noise_positions.note.rfind("kept with the line of sight", 0) == 0 ||
+                  r.noise_positions.note.rfind("not told apart", 0) == 0)
+          << r.noise_positions.note;
+      EXPECT_EQ(r.noise_used.position_m, pos * std::sqrt(r.noise_factor[kLosGroup]));
+    }
+  }
+}
+
+TEST(FineNoise, PositionsWorseThanToldAreWeightedDown) {
+  // Positions of 0.5 m told as surveyed to 2 cm: their misfit is not the
+  // tracker's, and the factor found is theirs (0.5 m within a factor 2).
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const CampaignConfig cfg = near_config(0.5, 60);
+    const Campaign c = simulate_campaign(cfg, 300 + seed);
+    FineOptions opt;
+    opt.noise.position_m = 0.02;
+    const FineResult r = fine_calibrate(c.calibration.sightings, opt);
+    ASSERT_TRUE(apart(r)) << seed << ": " << r.noise_method;
+    EXPECT_GT(r.noise_used.position_m, 0.25) << seed;
+    EXPECT_LT(r.noise_used.position_m, 1.0) << seed;
+    // As well as a fit told the true figures (and not estimating them).
+    FineOptions told = opt;
+    told.noise = cfg.noise;
+    told.estimate_noise = false;
+    const double best =
+        rms_pointing_deg(fine_calibrate(c.calibration.sightings, told).calibration, c.verification);
+    const double mine = rms_pointing_deg(r.calibration, c.verification);
+    EXPECT_LT(mine, 1.1 * best) << seed;
+  }
+}
+
+TEST(FineNoise, ThePositionsFactorSolvesTheRemlEquations) {
+  // White-box, undiagonalised: with the positions apart, Σ_k = C_rest + C_pos
+  // (C_rest = θ_INS Q_INS + θ_LOS (Q_LOS − Qp), C_pos = θ_pos Qp), each
+  // component's Σ vᵀP C P v equals its redundancy share.
+  const CampaignConfig cfg = near_config(0.02, 200);
+  const Campaign c = simulate_campaign(cfg, 401);
+  ObsList obs = prepare(c.calibration.sightings, NoiseModel{});
+  const Estimated x = estimate(obs, FreeSet{});
+  ASSERT_GT(x.e.scale.position, 0.0) << x.e.method;
+  const NoiseScale& s = x.e.scale;
+  const int u = x.fit.fitted.count();
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
+  std::array<Eigen::MatrixXd, 2> M{N, N};
+  std::array<double, 2> num{0, 0}, tr{0, 0};
+  const Mat3 R = x.fit.p.R();
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!x.fit.inlier[k]) continue;
+    Eigen::Vector2d v;
+    JacobianRows J;
+    residual_and_jacobian(obs[k], x.fit.p, R, x.fit.fitted, v, J);
+    const Eigen::Matrix2d qp = obs[k].Qp();
+    const std::array<Eigen::Matrix2d, 2> C{
+        s.theta[kInsGroup] * obs[k].Q(kInsGroup) + s.theta[kLosGroup] * (obs[k].Q(kLosGroup) - qp),
+        s.position * qp};
+    const Eigen::Matrix2d P = (C[0] + C[1]).inverse();
+    N += J.transpose() * P * J;
+    for (int g = 0; g < 2; ++g) {
+      num[g] += v.dot(P * C[g] * P * v);
+      tr[g] += (P * C[g]).trace();
+      M[g] += J.transpose() * P * C[g] * P * J;
+    }
+  }
+  const Eigen::MatrixXd Ninv = N.inverse();
+  for (int g = 0; g < 2; ++g) EXPECT_NEAR(num[g] / (tr[g] - (Ninv * M[g]).trace()), 1.0, 1e-6) << g;
+  EXPECT_NEAR(x.e.positions.redundancy, tr[1] - (Ninv * M[1]).trace(), 1e-6 * tr[1]);
+  // 2 cm found, 1 m told.
+  EXPECT_NEAR(std::sqrt(s.position), 0.02, 0.01);
 }

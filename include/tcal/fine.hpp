@@ -121,6 +121,22 @@ struct SightingResidual {
   bool outlier = false;
 };
 
+/// The targets' position error estimated apart from the rest of the line of
+/// sight's, which the fit does when the sightings have targets at a range
+/// (positions) and the data reject the given ratio (docs/fine-calibration.md).
+struct PositionNoise {
+  /// The positions' variance factor (of position_m²; the noise used has the
+  /// given position_m times its root) when apart; 0 when they share the
+  /// line of sight's.
+  double factor = 0;
+  double redundancy = 0;  ///< their share of the redundancy, when apart
+  /// The likelihood-ratio statistic against the given ratio (χ²₁; apart
+  /// above 10.83, p = 0.001), when it was computed.
+  double likelihood_ratio = 0;
+  /// Why they are or are not apart; empty without targets at a range.
+  std::string note;
+};
+
 struct FineResult {
   Calibration calibration;  ///< kind fine, `T_i_t` and the mount terms
   FineMethod method = FineMethod::ml;
@@ -173,6 +189,9 @@ struct FineResult {
   std::string noise_method = "given";
   std::array<double, 2> noise_factor{1.0, 1.0};      ///< variance factors: INS, LOS
   std::array<double, 2> noise_redundancy{0.0, 0.0};  ///< their redundancies
+  /// The targets' position error (vehicle GNSS and target survey, ∝ 1/range)
+  /// apart from the rest of the line of sight's.
+  PositionNoise noise_positions;
   /// Serial correlation of the residuals in file order: the integrated
   /// autocorrelation time in sightings (1 when none was found) over
   /// `correlation_lags` lags. Above 1 the covariance accounts for it (a
