@@ -296,6 +296,12 @@ bool InsLogReader::next_here(InsSample& out) {
     const std::optional<std::int64_t> latest = screen_.latest();
     switch (screen_.pop(t, p)) {
       case TimeVerdict::keep:
+        if (ahead_of_its_kind(p.sample)) {
+          ++summary_.corrupt["time stamp far from its neighbours"];
+          continue;
+        }
+        if (p.sample.attitude) last_attitude_ns_ = std::max(last_attitude_ns_.value_or(t), t);
+        if (p.sample.position) last_position_ns_ = std::max(last_position_ns_.value_or(t), t);
         out = p.sample;
         return true;
       case TimeVerdict::outlier:
@@ -311,6 +317,28 @@ bool InsLogReader::next_here(InsSample& out) {
                         format_iso8601_utc(*latest, 3)));
     }
   }
+}
+
+// A sample the screen keeps (within the tolerance of the latest time) but
+// ahead of the latest of its kind, with more than half of the look-ahead's
+// samples of that kind between the two: the log goes on from the latest and
+// this one alone jumped ahead (a $PASHR 0.5 s ahead). Taken, it would leave
+// the samples after it behind it, skipped as out of order (a 0.5 s gap);
+// so it is the outlier. A pair swapped in the log is not (one sample of the
+// look-ahead behind it), nor a gap (the samples after it continue from it).
+bool InsLogReader::ahead_of_its_kind(const InsSample& s) const {
+  auto judge = [&](const std::optional<std::int64_t>& last, bool attitude) {
+    if (!last || s.t_utc_ns <= *last) return false;
+    std::size_t of_kind = 0, between = 0;
+    for (const auto& [t, q] : screen_.waiting()) {
+      if (attitude ? !q.sample.attitude : !q.sample.position) continue;
+      ++of_kind;
+      between += t > *last && t < s.t_utc_ns;
+    }
+    return 2 * between > of_kind;
+  };
+  return (s.attitude && judge(last_attitude_ns_, true)) ||
+         (s.position && judge(last_position_ns_, false));
 }
 
 bool InsLogReader::read_more() {

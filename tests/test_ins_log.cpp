@@ -177,6 +177,59 @@ TEST(InsLog, OneLineFarFromItsNeighboursCostsOnlyItself) {
   }
 }
 
+// One line stamped a little ahead, within the tolerance (a valid $PASHR or
+// INSPVAA 0.5 s ahead of its neighbours): it alone is dropped and counted.
+// (It used to be taken, and the 49 samples after it skipped as out of
+// order: a 0.5 s attitude gap, 26 of 19000 rows lost by
+// bench/bench_corrupt_lines.sh.)
+TEST(InsLog, OneLineAheadWithinTheToleranceCostsOnlyItself) {
+  const std::int64_t t0 = midnight(2027, 1, 1);
+  for (const bool novatel : {false, true}) {
+    std::string text;
+    if (novatel) {
+      for (int k = 0; k < 2001; ++k)
+        text += novatel_line(2200, 1000.0 + 0.01 * k + (k == 700 ? 0.5 : 0.0), 0.5, -0.25,
+                             std::fmod(0.1 * (k + (k == 700 ? 50 : 0)), 360.0));
+    } else {
+      text = pashr_log(2001, 700, 0.5);
+    }
+    const std::int64_t start = novatel ? gps_to_unix_utc_ns(2200, 1000.0) : t0;
+    std::istringstream in(text);
+    InsLogReader reader(in, "a");
+    InsStreamInterpolator interp(reader);
+    std::size_t ok = 0;
+    for (int j = 0; j < 1000; ++j) {
+      const double t = 0.005 + 0.02 * j;
+      const InsQuery q = interp.at(start + ns(t));
+      if (q.status != InsLookup::ok) continue;
+      ++ok;
+      EXPECT_NEAR(azimuth_difference_deg(q.state.attitude.heading_deg, 10.0 * t), 0.0, 6e-3) << t;
+    }
+    EXPECT_EQ(ok, 1000u) << novatel;
+    const InsLog& s = interp.finish();
+    EXPECT_EQ(interp.attitude_samples(), 2000u) << novatel;
+    EXPECT_EQ(s.corrupt.at("time stamp far from its neighbours"), 1u);
+    EXPECT_EQ(s.corrupt_total(), 1u);
+    EXPECT_EQ(s.ignored.count("attitude: repeated or out-of-order time stamp"), 0u);
+    std::istringstream whole(text);
+    EXPECT_EQ(read_ins_log(whole, "a").attitude.size(), 2000u) << novatel;
+  }
+  // Two samples swapped (one 10 ms ahead) are no outlier: both are read
+  // (the whole-log reader sorts them), none counted.
+  std::string text = nmea("GPZDA,000000.00,01,01,2027,00,00");
+  for (int k = 0; k < 400; ++k) {
+    const int j = k == 200 ? 201 : k == 201 ? 200 : k;
+    char body[160];
+    std::snprintf(body, sizeof body, "PASHR,%s,1.00,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1",
+                  hhmmss(0.01 * j).c_str());
+    text += nmea(body);
+  }
+  std::istringstream in(text);
+  const InsLog log = read_ins_log(in, "a");
+  EXPECT_EQ(log.attitude.size(), 400u);
+  EXPECT_EQ(log.corrupt_total(), 0u);
+}
+
 // A run of lines sharing one wrong time (docs/logs.md): up to 5 are each
 // dropped; 6 continue from each other, are taken for a gap, and the return
 // behind them is refused.

@@ -139,6 +139,7 @@ class InsLogReader {
   bool read_more();
   bool next_parsed(Pending& p);
   bool next_here(InsSample& s);
+  bool ahead_of_its_kind(const InsSample& s) const;
   void produce();
   void nmea_line(const std::string& line);
   void nmea_parsed(const nmea::ParseResult& sentence);
@@ -155,6 +156,8 @@ class InsLogReader {
   /// Samples whose time is far from their neighbours' (docs/logs.md "Time
   /// order"): tolerance max(1 s, 100 intervals).
   TimeStampScreen<Pending> screen_{kNsPerS};
+  /// The latest attitude and position times kept (ahead_of_its_kind()).
+  std::optional<std::int64_t> last_attitude_ns_, last_position_ns_;
   std::optional<nmea::UtcDater> dater_;  // NMEA: from the first pass's date
   bool date_from_zda_ = false;           // NMEA: the date source (else RMC)
   std::optional<CsvReader> csv_;

@@ -185,6 +185,9 @@ class TimeStampScreen {
   }
   /// The latest time kept.
   const std::optional<std::int64_t>& latest() const { return latest_; }
+  /// The items waiting, oldest first (after pop(): the look-ahead of the
+  /// item it returned), for a reader's own check of what it keeps.
+  const std::deque<std::pair<std::int64_t, T>>& waiting() const { return pending_; }
   std::int64_t limit_ns() const;
 
  private:
