@@ -478,6 +478,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
   report_priors(out, obs, f);
+  account_for_absorbed_terms(obs, f);
   out.status = f.status;
   out.correlation_time = f.correlation_time;
   out.correlation_lags = f.correlation_lags;

@@ -28,9 +28,11 @@ Eigen::Matrix3d euler_jacobian(const Params& p) {
   return J;
 }
 
-/// RMS over the used sightings of the 1σ pointing error that the fitted
-/// parameters' covariance causes (trace of J C Jᵀ in the tangent plane).
-double predicted_pointing_sigma_rad(const ObsList& obs, const Fit& f) {
+/// RMS over the used sightings of the 1σ pointing error that the
+/// covariance `cov` of the parameters `fitted` causes (trace of J C Jᵀ in
+/// the tangent plane).
+double predicted_pointing_sigma_rad(const ObsList& obs, const Fit& f, const FreeSet& fitted,
+                                    const Eigen::MatrixXd& cov) {
   struct Sum {
     double acc = 0;
     std::size_t cnt = 0;
@@ -46,8 +48,8 @@ double predicted_pointing_sigma_rad(const ObsList& obs, const Fit& f) {
     JacobianRows J;
     for (std::size_t k = b; k < e; ++k) {
       if (!f.inlier[k]) continue;
-      residual_and_jacobian(obs[k], f.p, R, f.fitted, r, J);
-      sum.acc += (J * f.cov * J.transpose()).trace();
+      residual_and_jacobian(obs[k], f.p, R, fitted, r, J);
+      sum.acc += (J * cov * J.transpose()).trace();
       ++sum.cnt;
     }
   });
@@ -143,6 +145,60 @@ void account_for_serial_correlation(const ObsList& obs, Fit& f) {
   for (double v : rho) f.correlation_time += 2.0 * v;
 }
 
+bool account_for_absorbed_terms(const ObsList& obs, Fit& f) {
+  if (!f.cov_ok || f.absorbed == TermMask{}) return false;
+  FreeSet aug = f.fitted;
+  std::vector<double> tolerance;  // rad, the absorbed terms' in table order
+  for (int t = 0; t < kMountTermCount; ++t) {
+    if (!f.absorbed[t] || f.fitted.terms[t]) continue;
+    aug.terms[t] = true;
+    tolerance.push_back(f.prior.sigma[t] > 0 ? f.prior.sigma[t] : deg_to_rad(kTermToleranceDeg));
+  }
+  if (tolerance.empty()) return false;
+  // Places in aug's FreeSet order (rotation, terms in table order, latency,
+  // lever arm) of the fitted parameters and of the absorbed terms.
+  std::vector<int> fit_at, abs_at;
+  for (int c = 0; c < 3; ++c) fit_at.push_back(c);
+  int k = 3;
+  for (int t = 0; t < kMountTermCount; ++t) {
+    if (!aug.terms[t]) continue;
+    (f.fitted.terms[t] ? fit_at : abs_at).push_back(k++);
+  }
+  for (int c = 0; c < (aug.latency ? 1 : 0) + (aug.lever_arm ? 3 : 0); ++c) fit_at.push_back(k++);
+  // The fit held each absorbed term at its seed. Had it been off by δa, the
+  // fitted parameters would have moved by A δa, A = −H_ff⁻¹ H_fa (the alias
+  // matrix, from the information with the absorbed terms free): their error
+  // is the data's plus A δa, whose covariance is A T Aᵀ, T = diag(tol²).
+  NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
+  add_prior(ne, f.p, aug, f.prior);
+  const int n = f.fitted.count(), m = static_cast<int>(abs_at.size());
+  Eigen::MatrixXd Hff(n, n), Hfa(n, m);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) Hff(i, j) = ne.H(fit_at[i], fit_at[j]);
+    for (int j = 0; j < m; ++j) Hfa(i, j) = ne.H(fit_at[i], abs_at[j]);
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(Hff);
+  if (ldlt.info() != Eigen::Success) return false;
+  const Eigen::MatrixXd A = -ldlt.solve(Hfa);
+  if (!A.allFinite()) return false;
+  Eigen::VectorXd T(m);
+  for (int j = 0; j < m; ++j) T[j] = tolerance[j] * tolerance[j];
+  const Eigen::MatrixXd AT = A * T.asDiagonal();
+  f.cov += AT * A.transpose();
+  f.cov = 0.5 * (f.cov + f.cov.transpose());
+  // The fitted parameters and the absorbed terms together, for the pointing:
+  // where the sightings are, J_f A + J_a ≈ 0 and the two compensate.
+  f.pointing_set = aug;
+  f.pointing_cov = Eigen::MatrixXd::Zero(n + m, n + m);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) f.pointing_cov(fit_at[i], fit_at[j]) = f.cov(i, j);
+    for (int j = 0; j < m; ++j)
+      f.pointing_cov(fit_at[i], abs_at[j]) = f.pointing_cov(abs_at[j], fit_at[i]) = AT(i, j);
+  }
+  for (int j = 0; j < m; ++j) f.pointing_cov(abs_at[j], abs_at[j]) = T[j];
+  return true;
+}
+
 void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f) {
   // The time block is reported when the sightings have rates (it was
   // estimated or could not be), the lever arm when it is not zero.
@@ -156,7 +212,9 @@ void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f) {
   }
   const Eigen::Matrix3d Je = euler_jacobian(f.p);
   out.angles_covariance = Je * f.cov.topLeftCorner(3, 3) * Je.transpose();
-  out.predicted_pointing_sigma_deg = rad_to_deg(predicted_pointing_sigma_rad(obs, f));
+  const bool absorbed = f.pointing_cov.size() > 0;
+  out.predicted_pointing_sigma_deg = rad_to_deg(predicted_pointing_sigma_rad(
+      obs, f, absorbed ? f.pointing_set : f.fitted, absorbed ? f.pointing_cov : f.cov));
 }
 
 }  // namespace tcal::fine_detail

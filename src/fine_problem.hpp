@@ -568,6 +568,15 @@ struct Fit {
   std::optional<FirstRound> first_round;
   /// The priors the fit had (term_prior()).
   TermPrior prior;
+  /// Physical terms the selection left out because a fitted parameter
+  /// cannot be told apart from them (it absorbs them): the covariance
+  /// allows for what they could be (account_for_absorbed_terms()).
+  TermMask absorbed{};
+  /// With absorbed terms: the parameters and covariance the predicted
+  /// pointing σ is taken from (the fitted and the absorbed terms); empty:
+  /// `fitted` and `cov`.
+  FreeSet pointing_set;
+  Eigen::MatrixXd pointing_cov;
 };
 
 /// How the noise scale was found (fine_noise.cpp).
@@ -651,6 +660,23 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start, std::vector<st
 /// Newey & West 1987 use a Bartlett kernel instead). Data with no serial
 /// correlation keep the classical covariance (fine_covariance.cpp).
 void account_for_serial_correlation(const ObsList& obs, Fit& f);
+
+/// A mount term's tolerance when nothing else is known of it, 1σ: a
+/// machined turntable's axis errors are arcminutes (3′ covers the simulated
+/// campaigns' 0.02–0.05° and the MMT runs' largest, IE 49″). It stands for an
+/// absorbed term, one the data cannot tell from a fitted parameter.
+inline constexpr double kTermToleranceDeg = 0.05;
+/// Widens the covariance of `f` by what its absorbed terms (Fit::absorbed),
+/// held at their seeds, could be: each a tolerance T (a prior given for the
+/// term, else kTermToleranceDeg) that moves the fitted parameters by the
+/// alias matrix A = −H_ff⁻¹ H_fa, so f.cov += A T Aᵀ instead of taking the
+/// terms as known (issue 31). The increment is added to f.cov, so a track's
+/// serial-correlation sandwich is kept. Sets f.pointing_set/pointing_cov to
+/// the fitted parameters and the absorbed terms together, for the predicted
+/// pointing σ: where the sightings are, a fitted parameter and the term it
+/// absorbs compensate. Returns false (f unchanged) when nothing is absorbed
+/// or there is no covariance.
+bool account_for_absorbed_terms(const ObsList& obs, Fit& f);
 
 /// Fills the uncertainty of `out` from the fit (fine_covariance.cpp).
 void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f);

@@ -533,13 +533,17 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
   const auto [el_lo, el_hi] = elevation_span_deg(obs);
   for (const auto& [t, d] : degenerate) {
     if (f.fitted.terms[t]) continue;
+    f.absorbed[t] = true;
     const char* name = mount_term_name(static_cast<MountTerm>(t));
+    const double tol = f.prior.sigma[t] > 0 ? rad_to_deg(f.prior.sigma[t]) : kTermToleranceDeg;
     warnings.push_back(fmt::format(
         "{} ({}) cannot be told apart from {} on these sightings (correlation {:.3f}): not "
-        "fitted, so {} absorbs it and {}'s σ does not include it; the pointing holds at the "
+        "fitted, so {} absorbs it, and {}'s σ includes what {} could be ({:g}° 1σ, a "
+        "turntable's tolerance; --term-prior {}=DEG to say yours). The pointing holds at the "
         "sightings' elevations ({:.1f}° to {:.1f}°), not beyond. Sightings over a wider range of "
         "elevations separate them (tcal plan --choose picks such stops)",
-        name, kMountTermTable[t].meaning, d.with, d.corr, d.with, d.with, el_lo, el_hi));
+        name, kMountTermTable[t].meaning, d.with, d.corr, d.with, d.with, name, tol, name, el_lo,
+        el_hi));
   }
   return f;
 }

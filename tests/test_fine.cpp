@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "../src/fine_problem.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
@@ -305,4 +306,39 @@ TEST(Fine, ATermLeftOutAsDegenerateIsWarned) {
   const FineResult rw = fine_calibrate(t, a);
   EXPECT_TRUE(rw.terms_fitted[static_cast<int>(MountTerm::CA)]);
   for (const auto& w : rw.warnings) EXPECT_EQ(w.find("cannot be told apart"), std::string::npos) << w;
+}
+
+TEST(Fine, AnAbsorbedTermWidensTheSigmaOfWhatAbsorbsIt) {
+  // The campaign above: CA 0.03° near the horizon, which α (a turn about
+  // the vertical) absorbs one for one (CA / cos E, cos E ≈ 1). α's σ must
+  // carry what CA could be, the term tolerance (kTermToleranceDeg 1σ):
+  // σ_α² ≈ σ_α,data² + tol². Taken as known to be zero, CA made α 0.03°
+  // off at a σ ten times smaller.
+  std::mt19937_64 rng(test::kSeed + 41);
+  Calibration truth;
+  const auto s = one_term_campaign(MountTerm::CA, deg_to_rad(0.03), -2, 5, rng, truth);
+  FineOptions a;
+  a.terms = TermSelection::automatic;
+  const FineResult r = fine_calibrate(s, a);
+  ASSERT_FALSE(r.terms_fitted[static_cast<int>(MountTerm::CA)]);
+  const double tol = fine_detail::kTermToleranceDeg;
+  const double sigma_alpha = rad_to_deg(std::sqrt(r.angles_covariance(0, 0)));  // rad² inside
+  EXPECT_GT(sigma_alpha, 0.9 * tol);
+  EXPECT_LT(sigma_alpha, 1.2 * tol);
+  const double err_alpha = rad_to_deg(matrix_to_euler(r.calibration.T_i_t).alpha_rad -
+                                      matrix_to_euler(truth.T_i_t).alpha_rad);
+  EXPECT_LT(std::abs(err_alpha), 2 * sigma_alpha);
+  // The same terms fixed by hand (nothing selected, nothing absorbed): the
+  // classical σ, far smaller.
+  FineOptions fixed;
+  fixed.terms = TermSelection::list;
+  fixed.term_list = r.terms_fitted;
+  const FineResult plain = fine_calibrate(s, fixed);
+  const double sigma_plain = rad_to_deg(std::sqrt(plain.angles_covariance(0, 0)));
+  EXPECT_LT(sigma_plain, 0.2 * tol);
+  EXPECT_NEAR(sigma_alpha * sigma_alpha, sigma_plain * sigma_plain + tol * tol, 0.15 * tol * tol);
+  // Where the sightings are, α and CA compensate: the predicted pointing σ
+  // stays that of the data (within a few per cent), not the tolerance.
+  EXPECT_LT(r.predicted_pointing_sigma_deg, 1.1 * plain.predicted_pointing_sigma_deg);
+  EXPECT_GE(r.predicted_pointing_sigma_deg, 0.999 * plain.predicted_pointing_sigma_deg);
 }
