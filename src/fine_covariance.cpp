@@ -167,23 +167,44 @@ bool account_for_absorbed_terms(const ObsList& obs, Fit& f) {
   for (int c = 0; c < (aug.latency ? 1 : 0) + (aug.lever_arm ? 3 : 0); ++c) fit_at.push_back(k++);
   // The fit held each absorbed term at its seed. Had it been off by δa, the
   // fitted parameters would have moved by A δa, A = −H_ff⁻¹ H_fa (the alias
-  // matrix, from the information with the absorbed terms free): their error
-  // is the data's plus A δa, whose covariance is A T Aᵀ, T = diag(tol²).
+  // matrix): their error is the data's plus A δa. What δa is, the data and
+  // the term's tolerance say together: with the terms free under it, one
+  // Gauss–Newton step from the fit gives their posterior mean â and
+  // covariance S, and E[δa δaᵀ] = S + â âᵀ (a term the data see as small
+  // adds little; one they cannot see adds its tolerance).
+  TermPrior with_tol = f.prior;
+  {
+    int j = 0;
+    for (int t = 0; t < kMountTermCount; ++t)
+      if (aug.terms[t] && !f.fitted.terms[t]) {
+        with_tol.sigma[t] = tolerance[j++];
+        with_tol.mean[t] = f.p.terms[t];
+      }
+  }
   NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
-  add_prior(ne, f.p, aug, f.prior);
+  add_prior(ne, f.p, aug, with_tol);
+  const Eigen::MatrixXd C_aug = covariance_from_information(ne.H);
+  if (C_aug.size() == 0) return false;
+  const Eigen::VectorXd step = -C_aug * ne.g;
   const int n = f.fitted.count(), m = static_cast<int>(abs_at.size());
-  Eigen::MatrixXd Hff(n, n), Hfa(n, m);
+  Eigen::MatrixXd Hff(n, n), Hfa(n, m), T(m, m);
+  Eigen::VectorXd a_hat(m);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) Hff(i, j) = ne.H(fit_at[i], fit_at[j]);
     for (int j = 0; j < m; ++j) Hfa(i, j) = ne.H(fit_at[i], abs_at[j]);
   }
+  for (int i = 0; i < m; ++i) {
+    a_hat[i] = step[abs_at[i]];
+    for (int j = 0; j < m; ++j) T(i, j) = C_aug(abs_at[i], abs_at[j]);
+  }
+  T += a_hat * a_hat.transpose();
+  // H_ff holds the fitted terms' own priors (as the fit had them), not the
+  // absorbed terms' tolerance.
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(Hff);
   if (ldlt.info() != Eigen::Success) return false;
   const Eigen::MatrixXd A = -ldlt.solve(Hfa);
-  if (!A.allFinite()) return false;
-  Eigen::VectorXd T(m);
-  for (int j = 0; j < m; ++j) T[j] = tolerance[j] * tolerance[j];
-  const Eigen::MatrixXd AT = A * T.asDiagonal();
+  if (!A.allFinite() || !T.allFinite()) return false;
+  const Eigen::MatrixXd AT = A * T;
   f.cov += AT * A.transpose();
   f.cov = 0.5 * (f.cov + f.cov.transpose());
   // The fitted parameters and the absorbed terms together, for the pointing:
@@ -195,7 +216,8 @@ bool account_for_absorbed_terms(const ObsList& obs, Fit& f) {
     for (int j = 0; j < m; ++j)
       f.pointing_cov(fit_at[i], abs_at[j]) = f.pointing_cov(abs_at[j], fit_at[i]) = AT(i, j);
   }
-  for (int j = 0; j < m; ++j) f.pointing_cov(abs_at[j], abs_at[j]) = T[j];
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) f.pointing_cov(abs_at[i], abs_at[j]) = T(i, j);
   return true;
 }
 

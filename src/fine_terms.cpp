@@ -527,13 +527,18 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
     bic = bic_of(f, opt, n_obs);
   }
   if (opt.estimate_noise) f = review_physical(obs, opt, std::move(f), supported, log, review);
+  // Every physical term the sightings can carry but the selection left
+  // out is held at its seed; the covariance allows for what it could be
+  // (account_for_absorbed_terms()).
+  for (int t = 0; t < kMountTermCount; ++t)
+    f.absorbed[t] = supported[t] && !f.fitted.terms[t] &&
+                    kMountTermTable[t].family == TermFamily::physical;
   // Every physical term left out because a fitted parameter stands for it
   // is said (issue 31): that parameter absorbs the term, which holds the
   // pointing where the sightings are and nowhere else.
   const auto [el_lo, el_hi] = elevation_span_deg(obs);
   for (const auto& [t, d] : degenerate) {
     if (f.fitted.terms[t]) continue;
-    f.absorbed[t] = true;
     const char* name = mount_term_name(static_cast<MountTerm>(t));
     const double tol = f.prior.sigma[t] > 0 ? rad_to_deg(f.prior.sigma[t]) : kTermToleranceDeg;
     warnings.push_back(fmt::format(

@@ -338,7 +338,8 @@ TEST(Fine, AnAbsorbedTermWidensTheSigmaOfWhatAbsorbsIt) {
   EXPECT_LT(sigma_plain, 0.2 * tol);
   EXPECT_NEAR(sigma_alpha * sigma_alpha, sigma_plain * sigma_plain + tol * tol, 0.15 * tol * tol);
   // Where the sightings are, α and CA compensate: the predicted pointing σ
-  // stays that of the data (within a few per cent), not the tolerance.
-  EXPECT_LT(r.predicted_pointing_sigma_deg, 1.1 * plain.predicted_pointing_sigma_deg);
+  // stays of the data's order (the other terms left out add what the data
+  // say they could be), far below the tolerance α now carries.
+  EXPECT_LT(r.predicted_pointing_sigma_deg, 0.1 * tol);
   EXPECT_GE(r.predicted_pointing_sigma_deg, 0.999 * plain.predicted_pointing_sigma_deg);
 }
