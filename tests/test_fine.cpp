@@ -343,3 +343,40 @@ TEST(Fine, AnAbsorbedTermWidensTheSigmaOfWhatAbsorbsIt) {
   EXPECT_LT(r.predicted_pointing_sigma_deg, 0.1 * tol);
   EXPECT_GE(r.predicted_pointing_sigma_deg, 0.999 * plain.predicted_pointing_sigma_deg);
 }
+
+TEST(Fine, TheSigmaOfATermLeftOutIsWhatTheDataAndItsToleranceSay) {
+  // Elevations 5–80°, IE only in the truth: the other physical terms are
+  // left out as insignificant. The σ allow for what they could be given
+  // the data and the tolerance: about the σ of a fit with them free under
+  // the tolerance prior (the second moment S + â âᵀ exceeds that fit's S
+  // by â², of S's order), above the σ that takes them as zero.
+  std::mt19937_64 rng(test::kSeed + 43);
+  Calibration truth;
+  const auto s = one_term_campaign(MountTerm::IE, deg_to_rad(0.03), 5, 80, rng, truth);
+  FineOptions a;
+  a.terms = TermSelection::automatic;
+  const FineResult r = fine_calibrate(s, a);
+  ASSERT_FALSE(r.terms_fitted[static_cast<int>(MountTerm::CA)]);
+  FineOptions fixed;
+  fixed.terms = TermSelection::list;
+  fixed.term_list = r.terms_fitted;
+  const FineResult plain = fine_calibrate(s, fixed);
+  FineOptions free = fixed;
+  for (int t = 0; t < kMountTermCount; ++t) {
+    const MountTerm m = static_cast<MountTerm>(t);
+    if (kMountTermTable[t].family != TermFamily::physical || r.terms_fitted[t] ||
+        !fine_detail::term_supported(fine_detail::prepare(s, NoiseModel{}), m))
+      continue;
+    free.term_list[t] = true;
+    free.term_prior_deg[t] = fine_detail::kTermToleranceDeg;
+  }
+  const FineResult wide = fine_calibrate(s, free);
+  for (int k = 0; k < 3; ++k) {
+    const double mine = std::sqrt(r.angles_covariance(k, k));
+    const double base = std::sqrt(plain.angles_covariance(k, k));
+    const double aug = std::sqrt(wide.angles_covariance(k, k));
+    EXPECT_GE(mine, base) << k;
+    EXPECT_GT(mine, 0.9 * aug) << k;
+    EXPECT_LT(mine, 1.6 * aug) << k << ": " << mine << " vs " << aug << " base " << base;
+  }
+}
