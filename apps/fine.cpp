@@ -47,8 +47,14 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
   if (r.noise_positions.factor > 0)
     rep << fmt::format("  target positions {:.3g} m (given {:.3g} m): {}\n", r.noise_used.position_m,
                        r.noise_given.position_m, r.noise_positions.note);
-  rep << fmt::format("  predicted pointing accuracy of the calibration: {:.6f}° (1σ)\n",
-                     r.predicted_pointing_sigma_deg);
+  const auto& ea = r.pointing_elevations_deg;
+  const auto& aa = r.pointing_azimuths_deg;
+  rep << fmt::format(
+      "  predicted pointing accuracy of the calibration: {:.6f}° (1σ) where the sightings are: "
+      "encoder elevations {:.1f}° to {:.1f}°, {}; not predicted elsewhere\n",
+      r.predicted_pointing_sigma_deg, ea[0], ea[1],
+      aa[0] == 0.0 && aa[1] == 360.0 ? std::string("all azimuths")
+                                     : fmt::format("azimuths {:.1f}° to {:.1f}° clockwise", aa[0], aa[1]));
   if (r.correlation_lags > 0)
     rep << fmt::format("  successive sightings share their errors: correlation time {:.1f} sightings "
                        "({} lags), accounted for in the uncertainty\n",

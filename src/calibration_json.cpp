@@ -329,7 +329,12 @@ ordered_json uncertainty_json(const FineResult& r) {
            {{"alpha", rad_to_deg(sig[0])}, {"beta", rad_to_deg(sig[1])}, {"gamma", rad_to_deg(sig[2])}}},
           {"angles_covariance_deg2", matrix_json(r.angles_covariance, d2)},
           {"rotation_covariance_deg2", matrix_json(r.rotation_covariance(), d2)},
-          {"predicted_pointing_sigma_deg", r.predicted_pointing_sigma_deg}};
+          {"predicted_pointing_sigma_deg", r.predicted_pointing_sigma_deg},
+          {"predicted_pointing_domain",
+           {{"elevation_deg", {r.pointing_elevations_deg[0], r.pointing_elevations_deg[1]}},
+            {"azimuth_deg", {r.pointing_azimuths_deg[0], r.pointing_azimuths_deg[1]}},
+            {"note", "encoder angles of the used sightings (azimuth arc clockwise); the "
+                     "prediction says nothing outside them"}}}};
 }
 
 }  // namespace

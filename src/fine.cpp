@@ -285,8 +285,17 @@ void report_noise(FineResult& out, const FineOptions& opt, const Fit& f) {
   out.noise_used = opt.noise.scaled(std::sqrt(f.scale.theta[kInsGroup]),
                                     std::sqrt(f.scale.theta[kLosGroup]));
   out.noise_positions = opt.estimate_noise ? f.positions : PositionNoise{};
-  if (f.scale.position > 0)
+  if (f.scale.position > 0) {
     out.noise_used.position_m = opt.noise.position_m * std::sqrt(f.scale.position);
+    const double times = std::sqrt(f.scale.position);
+    constexpr double kFarOff = 10.0;  // a factor no survey or GNSS mode explains
+    if (times > kFarOff || times < 1.0 / kFarOff)
+      out.warnings.push_back(fmt::format(
+          "the target positions' error is estimated at {:.3g} m, {:.3g}× the {:.3g} m given: the "
+          "sightings weight them so; check the target survey and the vehicle GNSS mode, and give "
+          "the figure (--sigma-position) if it is known",
+          out.noise_used.position_m, times, opt.noise.position_m));
+  }
 }
 
 /// The calibration's time and lever-arm blocks from the fit.

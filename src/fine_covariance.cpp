@@ -234,6 +234,27 @@ void fill_uncertainty(FineResult& out, const ObsList& obs, const Fit& f) {
   }
   const Eigen::Matrix3d Je = euler_jacobian(f.p);
   out.angles_covariance = Je * f.cov.topLeftCorner(3, 3) * Je.transpose();
+  // The domain of the prediction: the used sightings' encoder angles.
+  std::vector<double> az;
+  double el_lo = 90, el_hi = -90;
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    if (!f.inlier[k]) continue;
+    el_lo = std::min(el_lo, rad_to_deg(obs[k].el));
+    el_hi = std::max(el_hi, rad_to_deg(obs[k].el));
+    az.push_back(wrap_0_360_deg(rad_to_deg(obs[k].az)));
+  }
+  if (!az.empty()) {
+    out.pointing_elevations_deg = {el_lo, el_hi};
+    std::sort(az.begin(), az.end());
+    // The arc they cover is the circle less its largest empty gap.
+    double gap = az.front() + 360.0 - az.back();
+    std::size_t after = 0;  // the first azimuth after the largest gap
+    for (std::size_t k = 1; k < az.size(); ++k)
+      if (az[k] - az[k - 1] > gap) gap = az[k] - az[k - 1], after = k;
+    constexpr double kFullCircleGapDeg = 30.0;
+    if (gap > kFullCircleGapDeg)
+      out.pointing_azimuths_deg = {az[after], az[after == 0 ? az.size() - 1 : after - 1]};
+  }
   const bool absorbed = f.pointing_cov.size() > 0;
   out.predicted_pointing_sigma_deg = rad_to_deg(predicted_pointing_sigma_rad(
       obs, f, absorbed ? f.pointing_set : f.fitted, absorbed ? f.pointing_cov : f.cov));

@@ -79,6 +79,14 @@ void the_groups(const Obs& o, const NoiseScale&, Eigen::Matrix2d& Q0, Eigen::Mat
   Q0 = o.Q(kInsGroup);
   Q1 = o.Q(kLosGroup);
 }
+/// The groups with the positions' share at the ratio `at.position` to the
+/// rest of the line of sight's (after positions_apart(): the two groups
+/// re-estimated with the positions' factor held).
+void groups_with_positions(const Obs& o, const NoiseScale& at, Eigen::Matrix2d& Q0,
+                           Eigen::Matrix2d& Q1) {
+  Q0 = o.Q(kInsGroup);
+  Q1 = o.Q(kLosGroup) + (at.position - 1.0) * o.Qp();
+}
 /// The positions apart: everything else at the scale `at`, and the
 /// positions' share at at's LOS factor.
 void position_share(const Obs& o, const NoiseScale& at, Eigen::Matrix2d& Q0,
@@ -391,52 +399,60 @@ double reml_loglik(const Design& d, double ta, double tb) {
 /// taken when the positions carry kMinPositionRedundancy and the restricted
 /// likelihood rejects the given ratio (kPositionLr). Returns whether `e`
 /// was changed.
-bool positions_apart(const ObsList& obs, const Fit& f, NoiseEstimate& e) {
+bool positions_apart(const ObsList& obs, const Fit& f, NoiseEstimate& e, bool test) {
   const NoiseScale at = e.scale;
-  const Design d = design_of(obs, f, position_share, at);
-  const double rows = 2.0 * static_cast<double>(d.n);
+  const std::size_t n = static_cast<std::size_t>(
+      std::count(f.inlier.begin(), f.inlier.end(), true));
+  const double rows = 2.0 * static_cast<double>(n), u = f.fitted.count();
   // As much redundancy as the two groups need to be told apart (each
   // kMinGroupRedundancy): on less, the likelihood ratio of a factor at its
   // floor is far from χ²₁ (12 sightings of the bundled campaign give 13 for
   // positions whose figure is right).
-  if (!(rows - d.u >= 2 * kMinGroupRedundancy)) {
+  if (!(rows - u >= 2 * kMinGroupRedundancy)) {
     e.positions.note = fmt::format(
         "not told apart from the rest of the line of sight: redundancy {:.0f}, {:.0f} needed",
-        rows - d.u, 2 * kMinGroupRedundancy);
+        rows - u, 2 * kMinGroupRedundancy);
     return false;
   }
+  const Design d = design_of(obs, f, position_share, at);
   NoiseScale s;
   std::array<double, kNoiseGroups> red{0, 0};
-  if (!solve_ratio(d, s, red) || !(red[1] >= kMinPositionRedundancy)) {
+  if (!solve_ratio(d, s, red)) {
+    e.positions.note =
+        "not told apart from the rest of the line of sight: their factor has no estimate";
+    return false;
+  }
+  if (!(red[1] >= kMinPositionRedundancy)) {
     e.positions.note = fmt::format(
         "not told apart from the rest of the line of sight: they carry {:.1f} of the redundancy, "
         "{:.0f} needed",
         red[1], kMinPositionRedundancy);
     return false;
   }
-  double vpv = 0;  // the common factor's REML estimate, at unit factors
-  for (std::size_t j = 0; j < d.n; ++j) vpv += d.c(j)[0] * d.c(j)[0] + d.c(j)[1] * d.c(j)[1];
-  const double common = vpv / (rows - d.u);
-  const double lr = 2.0 * (reml_loglik(d, s.theta[0], s.theta[1]) -
-                           reml_loglik(d, common, common));
-  e.positions.likelihood_ratio = std::max(lr, 0.0);
-  if (!(lr > kPositionLr)) {
+  if (test) {
+    double vpv = 0;  // the common factor's REML estimate, at unit factors
+    for (std::size_t j = 0; j < d.n; ++j) vpv += d.c(j)[0] * d.c(j)[0] + d.c(j)[1] * d.c(j)[1];
+    const double common = vpv / (rows - u);
+    const double l1 = reml_loglik(d, s.theta[0], s.theta[1]), l0 = reml_loglik(d, common, common);
+    const double lr = std::isfinite(l1) && std::isfinite(l0) ? 2.0 * (l1 - l0) : 0.0;
+    e.positions.likelihood_ratio = std::max(lr, 0.0);
+    if (!(lr > kPositionLr)) {
+      e.positions.note = fmt::format(
+          "kept with the line of sight: the data agree with the given ratio (likelihood ratio "
+          "{:.1f}, apart above {:.2f})",
+          e.positions.likelihood_ratio, kPositionLr);
+      return false;
+    }
     e.positions.note = fmt::format(
-        "kept with the line of sight: the data agree with the given ratio (likelihood ratio "
-        "{:.1f}, apart above {:.2f})",
-        e.positions.likelihood_ratio, kPositionLr);
-    return false;
+        "apart from the rest of the line of sight: the data reject the given ratio (likelihood "
+        "ratio {:.1f} > {:.2f})",
+        lr, kPositionLr);
   }
   e.scale.theta = {at.theta[kInsGroup] * s.theta[0], at.theta[kLosGroup] * s.theta[0]};
   e.scale.position = at.theta[kLosGroup] * s.theta[1];
   clamp(e.scale);
-  e.method += ", positions apart";
   e.positions.factor = e.scale.position;
   e.positions.redundancy = red[1];
-  e.positions.note = fmt::format(
-      "apart from the rest of the line of sight: the data reject the given ratio (likelihood "
-      "ratio {:.1f} > {:.2f})",
-      lr, kPositionLr);
   return true;
 }
 
@@ -448,28 +464,28 @@ bool has_position_noise(const ObsList& obs, const Fit& f) {
 
 }  // namespace
 
-NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
-  NoiseEstimate e;
-  e.scale = f.scale;
-  // The two groups are estimated as ever, positions inside the LOS group;
-  // positions_apart() then splits them off where the data ask.
-  NoiseScale base = f.scale;
+namespace {
+
+/// The two groups' factors (INS attitude; line of sight) at the positions'
+/// ratio `rho` to the rest of the line of sight (1: as given, inside it):
+/// REML when each group carries kMinGroupRedundancy at the given ratios,
+/// else one common factor. `e.scale` (its position factor rho θ_LOS, or
+/// none at rho = 1) is the input scale; `e` gets the estimate.
+void two_groups(ObsList& obs, const Fit& f, double rho, NoiseEstimate& e) {
+  NoiseScale base = e.scale;
   base.position = 0;
-  std::optional<Design> two(design_of(obs, f));
-  const Design& d = *two;
+  const Design d = rho == 1.0 ? design_of(obs, f) : [&] {
+    NoiseScale at;
+    at.position = rho;
+    return design_of(obs, f, groups_with_positions, at);
+  }();
   const int u = d.u;
   const double redundancy = 2.0 * static_cast<double>(d.n) - u;
-  if (d.n == 0 || redundancy < kMinRedundancy) {
-    if (d.n > 0) e.method = "given (too little redundancy to estimate the noise)";
-    rescale_whitening(obs, e.scale);
-    return e;
-  }
   // Groups that the noise model leaves empty are not estimated.
   const std::array<double, kNoiseGroups> var = group_variances(obs, f);
-  bool both = var[kInsGroup] > 0 && var[kLosGroup] > 0;
+  bool ok = var[kInsGroup] > 0 && var[kLosGroup] > 0;
   NoiseScale s = base;
   std::array<double, kNoiseGroups> red{0, 0};
-  bool ok = both;
   // Separable groups: at the given ratios each must carry its share of the
   // redundancy. Later a group may legitimately shrink towards nil (a
   // perfect INS on a fixed mount), and its share with it.
@@ -483,14 +499,61 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     e.method = "variance components";
     e.redundancy = red;
   } else {
+    if (rho != 1.0) base.position = rho * base.theta[kLosGroup];
     rescale_whitening(obs, base);  // χ² at the input scale and f.p
     e.scale = common_factor(obs, f, base, u);
     e.method = "common factor";
     e.redundancy = {redundancy, redundancy};
   }
-  if (has_position_noise(obs, f)) {
-    two.reset();  // one design at a time: at 10⁶ sightings each is 80 MB
-    positions_apart(obs, f, e);
+  if (rho != 1.0) e.scale.position = rho * e.scale.theta[kLosGroup];
+}
+
+}  // namespace
+
+NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
+  NoiseEstimate e;
+  e.scale = f.scale;
+  const std::size_t n = static_cast<std::size_t>(
+      std::count(f.inlier.begin(), f.inlier.end(), true));
+  const double redundancy = 2.0 * static_cast<double>(n) - f.fitted.count();
+  if (n == 0 || redundancy < kMinRedundancy) {
+    if (n > 0) e.method = "given (too little redundancy to estimate the noise)";
+    e.positions = f.positions;  // the scale kept is the fit's, its positions' factor with it
+    rescale_whitening(obs, e.scale);
+    return e;
+  }
+  // With targets at a range, the positions are first held against
+  // everything else at the fit's ratios (positions_apart(), which tests
+  // the given ratio); when they separate, the two groups are re-estimated
+  // with the positions' factor held, the positions' with theirs, in turn,
+  // to the joint fixed point (the three components' REML). Starting from
+  // the positions keeps a misfit of their figure out of the two groups'
+  // first estimate. Otherwise the two groups as ever, positions inside the
+  // line of sight's at the given ratio.
+  e.scale.position = 0;
+  if (has_position_noise(obs, f) && positions_apart(obs, f, e, true)) {
+    const PositionNoise decided = e.positions;
+    constexpr int kMaxAlternations = 20;
+    constexpr double kSettled = 1e-6;  // relative change of every factor
+    for (int k = 0; k < kMaxAlternations; ++k) {
+      const NoiseScale before = e.scale;
+      two_groups(obs, f, e.scale.position / e.scale.theta[kLosGroup], e);
+      const NoiseScale at_groups = e.scale;
+      if (!positions_apart(obs, f, e, false)) {
+        // The positions' share no longer separates: the last factors stand.
+        e.scale = at_groups;
+        break;
+      }
+      const auto moved = [&](double x, double y) { return std::abs(x / y - 1.0) > kSettled; };
+      if (!moved(e.scale.theta[0], before.theta[0]) && !moved(e.scale.theta[1], before.theta[1]) &&
+          !moved(e.scale.position, before.position))
+        break;
+    }
+    e.positions = decided;
+    e.positions.factor = e.scale.position;
+    e.method += ", positions apart";
+  } else {
+    two_groups(obs, f, 1.0, e);
   }
   rescale_whitening(obs, e.scale);
   return e;

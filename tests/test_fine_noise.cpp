@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
@@ -169,6 +170,10 @@ TEST(FineNoise, PositionsFarBetterThanToldGetTheirOwnFactor) {
     EXPECT_LT(r.noise_used.position_m, 0.08) << seed;
     EXPECT_GT(r.noise_positions.likelihood_ratio, 10.83);
     EXPECT_NEAR(r.noise_used.position_m, std::sqrt(r.noise_positions.factor), 1e-12);
+    // 50× off: said.
+    EXPECT_TRUE(std::any_of(r.warnings.begin(), r.warnings.end(), [](const std::string& w) {
+      return w.rfind("the target positions' error is estimated at", 0) == 0;
+    })) << seed;
     // Weighted as they are, the calibration points as well as the truth.
     const double truth = rms_pointing_deg(cfg.truth, c.verification);
     const double mine = rms_pointing_deg(r.calibration, c.verification);
@@ -223,40 +228,56 @@ TEST(FineNoise, PositionsWorseThanToldAreWeightedDown) {
 }
 
 TEST(FineNoise, ThePositionsFactorSolvesTheRemlEquations) {
-  // White-box, undiagonalised: with the positions apart, Σ_k = C_rest + C_pos
-  // (C_rest = θ_INS Q_INS + θ_LOS (Q_LOS − Qp), C_pos = θ_pos Qp), each
-  // component's Σ vᵀP C P v equals its redundancy share.
-  const CampaignConfig cfg = near_config(0.02, 200);
-  const Campaign c = simulate_campaign(cfg, 401);
-  ObsList obs = prepare(c.calibration.sightings, NoiseModel{});
-  const Estimated x = estimate(obs, FreeSet{});
-  ASSERT_GT(x.e.scale.position, 0.0) << x.e.method;
-  const NoiseScale& s = x.e.scale;
-  const int u = x.fit.fitted.count();
-  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
-  std::array<Eigen::MatrixXd, 2> M{N, N};
-  std::array<double, 2> num{0, 0}, tr{0, 0};
-  const Mat3 R = x.fit.p.R();
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    if (!x.fit.inlier[k]) continue;
-    Eigen::Vector2d v;
-    JacobianRows J;
-    residual_and_jacobian(obs[k], x.fit.p, R, x.fit.fitted, v, J);
-    const Eigen::Matrix2d qp = obs[k].Qp();
-    const std::array<Eigen::Matrix2d, 2> C{
-        s.theta[kInsGroup] * obs[k].Q(kInsGroup) + s.theta[kLosGroup] * (obs[k].Q(kLosGroup) - qp),
-        s.position * qp};
-    const Eigen::Matrix2d P = (C[0] + C[1]).inverse();
-    N += J.transpose() * P * J;
-    for (int g = 0; g < 2; ++g) {
-      num[g] += v.dot(P * C[g] * P * v);
-      tr[g] += (P * C[g]).trace();
-      M[g] += J.transpose() * P * C[g] * P * J;
+  // White-box, undiagonalised: with the positions apart, Σ_k = Σ_g C_g with
+  // C_INS = θ_INS Q_INS, C_LOS = θ_LOS (Q_LOS − Qp), C_pos = θ_pos Qp, and
+  // each component's Σ vᵀP C P v equals its redundancy share (three
+  // components' REML: the two stages alternate to it). Positions 0.5 m
+  // told 1 cm, and RTK 2 cm told 1 m.
+  for (const auto& [truth_m, told_m] : {std::pair{0.5, 0.01}, std::pair{0.02, 1.0}}) {
+    const CampaignConfig cfg = near_config(truth_m, 200);
+    const Campaign c = simulate_campaign(cfg, 401);
+    NoiseModel told;
+    told.position_m = told_m;
+    ObsList obs = prepare(c.calibration.sightings, told);
+    const Estimated x = estimate(obs, FreeSet{});
+    ASSERT_GT(x.e.scale.position, 0.0) << x.e.method;
+    const NoiseScale& s = x.e.scale;
+    const int u = x.fit.fitted.count();
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(u, u);
+    std::array<Eigen::MatrixXd, 3> M{N, N, N};
+    std::array<double, 3> num{0, 0, 0}, tr{0, 0, 0};
+    const Mat3 R = x.fit.p.R();
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      if (!x.fit.inlier[k]) continue;
+      Eigen::Vector2d v;
+      JacobianRows J;
+      residual_and_jacobian(obs[k], x.fit.p, R, x.fit.fitted, v, J);
+      const Eigen::Matrix2d qp = obs[k].Qp();
+      const std::array<Eigen::Matrix2d, 3> C{s.theta[kInsGroup] * obs[k].Q(kInsGroup),
+                                             s.theta[kLosGroup] * (obs[k].Q(kLosGroup) - qp),
+                                             s.position * qp};
+      const Eigen::Matrix2d P = (C[0] + C[1] + C[2]).inverse();
+      N += J.transpose() * P * J;
+      for (int g = 0; g < 3; ++g) {
+        num[g] += v.dot(P * C[g] * P * v);
+        tr[g] += (P * C[g]).trace();
+        M[g] += J.transpose() * P * C[g] * P * J;
+      }
+    }
+    const Eigen::MatrixXd Ninv = N.inverse();
+    // The alternation stops at 20 rounds or a 1e-6 change: where the
+    // positions dominate, the INS and the rest of the line of sight are
+    // barely determined and it creeps (the 0.5 m case), so their equations
+    // hold to a few per cent, the positions' to 1e-3.
+    for (int g = 0; g < 3; ++g)
+      EXPECT_NEAR(num[g] / (tr[g] - (Ninv * M[g]).trace()), 1.0, g == 2 ? 1e-3 : 0.05)
+          << truth_m << " " << g;
+    EXPECT_NEAR(x.e.positions.redundancy, tr[2] - (Ninv * M[2]).trace(), 0.1 * tr[2]);
+    EXPECT_NEAR(std::sqrt(s.position) * told_m, truth_m, 0.3 * truth_m);
+    // RTK positions told 1 m: the other figures, right, are found so.
+    if (truth_m < told_m) {
+      EXPECT_NEAR(s.theta[kInsGroup], 1.0, 0.3);
+      EXPECT_NEAR(s.theta[kLosGroup], 1.0, 0.3);
     }
   }
-  const Eigen::MatrixXd Ninv = N.inverse();
-  for (int g = 0; g < 2; ++g) EXPECT_NEAR(num[g] / (tr[g] - (Ninv * M[g]).trace()), 1.0, 1e-6) << g;
-  EXPECT_NEAR(x.e.positions.redundancy, tr[1] - (Ninv * M[1]).trace(), 1e-6 * tr[1]);
-  // 2 cm found, 1 m told.
-  EXPECT_NEAR(std::sqrt(s.position), 0.02, 0.01);
 }

@@ -164,6 +164,13 @@ struct FineResult {
   /// RMS over the used sightings of the 1σ pointing error the calibration's
   /// own uncertainty causes (sensor noise not included).
   double predicted_pointing_sigma_deg = 0.0;
+  /// Where that prediction holds: the encoder elevations of the used
+  /// sightings (lowest, highest) and the arc of encoder azimuths they cover
+  /// (from, to, clockwise; 0 and 360 when no gap between them exceeds 30°).
+  /// Outside, the terms the data could not separate may point differently,
+  /// and the prediction says nothing there.
+  std::array<double, 2> pointing_elevations_deg{0.0, 0.0};
+  std::array<double, 2> pointing_azimuths_deg{0.0, 360.0};
   /// Eq. 11 only: ‖RᵀR − I‖ of the raw eq. 11 matrix (written out as its
   /// nearest rotation).
   std::optional<double> eq11_orthogonality_error;

@@ -109,7 +109,7 @@ class LevenbergMarquardtStrategy {
   double damping() const { return mu_; }
 
  private:
-  const SolverOptions& options_;
+  SolverOptions options_;  // a copy: a strategy may outlive the options it was made with
   double mu_;
   double nu_ = 2.0;
 };

@@ -1571,6 +1571,45 @@ assert 'IE' not in j['fit']['term_priors'], j['fit']['term_priors']" || fail "te
   expect_err "--term-prior: CA is not fitted (terms listed without it)"
 }
 
+case_fine_positions_apart() {
+  # Near targets surveyed to 2 cm, the fit told the default profile's 1 m:
+  # the file gives the positions their own factor and says why; the
+  # summary and a warning say it too (issue 24). Told the right figure,
+  # they stay with the line of sight, and the file says why.
+  /usr/bin/python3 - "$EXAMPLES/config.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))
+c.update(sightings=60, vehicle_move_m=30,
+         targets=[{"az_deg": 20, "range_m": 300, "dh_m": 5}, {"az_deg": 110, "range_m": 700, "dh_m": -8},
+                  {"az_deg": 200, "range_m": 1200, "dh_m": 15}, {"az_deg": 290, "range_m": 2000, "dh_m": -20}])
+c.setdefault("noise", {})["position_m"] = 0.02
+json.dump(c, open("near.json", "w"))
+PY
+  expect_exit 0 "$TCAL" simulate --config near.json -o near
+  expect_exit 0 "$TCAL" fine near/sightings.csv -o p.json
+  # With -o the report is on standard output.
+  grep -qF "target positions " out || fail "summary lacks the positions' line"
+  grep -qF "warning: the target positions' error is estimated at" out || fail "no warning"
+  /usr/bin/python3 -c "
+import json
+j = json.load(open('p.json'))
+ne = j['noise_estimation']
+assert ne['method'].endswith(', positions apart'), ne['method']
+assert ne['positions']['apart'] is True and ne['positions']['likelihood_ratio'] > 10.83, ne
+assert ne['positions']['note'].startswith('apart from the rest of the line of sight'), ne
+f = ne['variance_factors']['positions']
+assert 0.005 < j['noise_model']['position_m'] < 0.08, j['noise_model']
+assert abs(j['noise_model']['position_m'] - f ** 0.5) < 1e-9, (j['noise_model'], f)
+assert ne['redundancy']['positions'] > 5, ne['redundancy']" || fail "positions apart in the file"
+  expect_exit 0 "$TCAL" fine near/sightings.csv --sigma-position 0.02 -o q.json
+  /usr/bin/python3 -c "
+import json
+ne = json.load(open('q.json'))['noise_estimation']
+assert ne['positions']['apart'] is False, ne
+assert 'positions' not in ne['variance_factors'], ne
+assert ne['positions']['note'].startswith(('kept with', 'not told apart')), ne" || fail "positions kept in the file"
+}
+
 case_fine_review_skips_tracks() {
   # Leave-one-out is not honest on a track (neighbours share their errors):
   # on 3000 sightings of a drive the review must not run, and the default
