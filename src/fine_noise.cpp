@@ -522,38 +522,43 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     rescale_whitening(obs, e.scale);
     return e;
   }
-  // With targets at a range, the positions are first held against
-  // everything else at the fit's ratios (positions_apart(), which tests
-  // the given ratio); when they separate, the two groups are re-estimated
-  // with the positions' factor held, the positions' with theirs, in turn,
-  // to the joint fixed point (the three components' REML). Starting from
-  // the positions keeps a misfit of their figure out of the two groups'
-  // first estimate. Otherwise the two groups as ever, positions inside the
-  // line of sight's at the given ratio.
+  // The two groups as ever, positions inside the line of sight's at the
+  // given ratio; with targets at a range, positions_apart() then tests the
+  // given ratio of the positions to the rest. When the data reject it, the
+  // two groups' estimate carried the positions' misfit: the positions are
+  // held against everything else at the fit's own ratios instead, and the
+  // two groups (with the positions' factor held) and the positions (with
+  // theirs) are re-estimated in turn, to the joint fixed point of the
+  // three components' REML.
   e.scale.position = 0;
+  two_groups(obs, f, 1.0, e);
   if (has_position_noise(obs, f) && positions_apart(obs, f, e, true)) {
     const PositionNoise decided = e.positions;
-    constexpr int kMaxAlternations = 20;
-    constexpr double kSettled = 1e-6;  // relative change of every factor
-    for (int k = 0; k < kMaxAlternations; ++k) {
-      const NoiseScale before = e.scale;
-      two_groups(obs, f, e.scale.position / e.scale.theta[kLosGroup], e);
-      const NoiseScale at_groups = e.scale;
-      if (!positions_apart(obs, f, e, false)) {
-        // The positions' share no longer separates: the last factors stand.
-        e.scale = at_groups;
-        break;
+    NoiseEstimate g = e;
+    g.scale = f.scale;
+    g.scale.position = 0;
+    if (positions_apart(obs, f, g, false)) {
+      constexpr int kMaxAlternations = 20;
+      constexpr double kSettled = 1e-6;  // relative change of every factor
+      for (int k = 0; k < kMaxAlternations; ++k) {
+        const NoiseScale before = g.scale;
+        two_groups(obs, f, g.scale.position / g.scale.theta[kLosGroup], g);
+        const NoiseScale at_groups = g.scale;
+        if (!positions_apart(obs, f, g, false)) {
+          g.scale = at_groups;  // the positions' share no longer separates: the last stands
+          break;
+        }
+        const auto moved = [](double x, double y) { return std::abs(x / y - 1.0) > kSettled; };
+        if (!moved(g.scale.theta[0], before.theta[0]) &&
+            !moved(g.scale.theta[1], before.theta[1]) && !moved(g.scale.position, before.position))
+          break;
       }
-      const auto moved = [&](double x, double y) { return std::abs(x / y - 1.0) > kSettled; };
-      if (!moved(e.scale.theta[0], before.theta[0]) && !moved(e.scale.theta[1], before.theta[1]) &&
-          !moved(e.scale.position, before.position))
-        break;
+      e = g;
     }
     e.positions = decided;
     e.positions.factor = e.scale.position;
+    e.positions.redundancy = g.positions.redundancy;
     e.method += ", positions apart";
-  } else {
-    two_groups(obs, f, 1.0, e);
   }
   rescale_whitening(obs, e.scale);
   return e;
