@@ -534,10 +534,17 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   two_groups(obs, f, 1.0, e);
   if (has_position_noise(obs, f) && positions_apart(obs, f, e, true)) {
     const PositionNoise decided = e.positions;
+    // Each round is two passes over the inliers' design. On many sightings
+    // the robust rounds, which start from the last scale, carry it on
+    // instead: there the early rounds, before the selection has found the
+    // terms, split the positions off for the terms' misfit (10⁶ sightings
+    // of the bundled campaign: 8 of 12 estimates, none at the end), and
+    // the restart would double the fit's time.
+    constexpr std::size_t kManyInliers = 20000;
     NoiseEstimate g = e;
     g.scale = f.scale;
     g.scale.position = 0;
-    if (positions_apart(obs, f, g, false)) {
+    if (n <= kManyInliers && positions_apart(obs, f, g, false)) {
       constexpr int kMaxAlternations = 20;
       constexpr double kSettled = 1e-6;  // relative change of every factor
       for (int k = 0; k < kMaxAlternations; ++k) {
@@ -555,9 +562,10 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
       }
       e = g;
     }
+    const double redundancy_apart = e.positions.redundancy;
     e.positions = decided;
     e.positions.factor = e.scale.position;
-    e.positions.redundancy = g.positions.redundancy;
+    e.positions.redundancy = redundancy_apart;
     e.method += ", positions apart";
   }
   rescale_whitening(obs, e.scale);
