@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
@@ -110,7 +111,8 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
     if (screen_.empty()) return false;
     std::int64_t t = 0;
     const TimeVerdict v = screen_.pop(t, p);
-    if (v == TimeVerdict::outlier) {
+    if (v == TimeVerdict::outlier || (v == TimeVerdict::keep && out_of_place(t))) {
+      if (v == TimeVerdict::keep) screen_.retract();
       count("time stamp far from its neighbours", cell(p.row, *time_));
       continue;
     }
@@ -129,11 +131,42 @@ bool TurntableLogReader::next(CsvRow& row, TurntableSample& s) {
       latest_ = t;
       latest_line_ = p.row.line;
     }
+    prev2_ = prev_;
     prev_ = t;
+    ++kept_;
     std::swap(row, p.row);
     std::swap(s, p.sample);
     return true;
   }
+}
+
+// A row within the tolerance but out of place among rows that are in
+// order (docs/logs.md "Time order"): the two rows kept before it and the
+// look-ahead after it ascend, and it does not fit among them. Ahead: more
+// than half of the look-ahead lies between the latest row kept and it (a
+// row stamped 1.5 s late among 50 Hz rows, the log going on behind it).
+// Behind: it is before both rows kept before it while the look-ahead goes
+// on from them (a row 1.5 s early). The first row is judged by the rows
+// after it alone, the last one not at all. A pair swapped fits (behind only one
+// row, or ahead of only one), and a chunk reordered or reversed has rows
+// around it out of order: taken as they are.
+bool TurntableLogReader::out_of_place(std::int64_t t) const {
+  if (kept_ == 1 || (kept_ >= 2 && prev2_ > prev_)) return false;
+  const auto& next = screen_.waiting();
+  const std::size_t n = std::min(next.size(), TimeStampScreen<Pending>::kLookahead);
+  std::int64_t before = kept_ ? prev_ : std::numeric_limits<std::int64_t>::min();
+  std::size_t between = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::int64_t ta = next[k].first;
+    if (ta < before) return false;
+    before = ta;
+    between += (kept_ == 0 || ta > latest_) && ta < t;
+  }
+  // The first row: ahead of the rows after it (nothing before it).
+  if (kept_ == 0 || t > latest_) return 2 * between > n;
+  // Behind the two rows before it (not the last row: nothing after it
+  // says the rows are in order there).
+  return n > 0 && t < prev2_;
 }
 
 bool TurntableLogReader::next_parsed(CsvRow& row, TurntableSample& s) {

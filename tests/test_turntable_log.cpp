@@ -139,6 +139,84 @@ TEST(TurntableLog, RowFarFromItsNeighboursCostsOnlyItself) {
   std::size_t n = 0;
   while (r.next(row, s)) ++n;
   EXPECT_EQ(n, 900u);
+  EXPECT_EQ(r.corrupt_total(), 0u) << r.first_problem();
+}
+
+// Rows at 100 Hz as tt_log(), in order, row `bad` moved by `shift_ns`.
+std::string tt_log_shifted(int n, int bad, std::int64_t shift_ns) {
+  std::string text = "time_utc,encoder_az_deg,encoder_el_deg\n";
+  for (int k = 0; k < n; ++k) {
+    const std::int64_t t = *parse_iso8601_utc("2027-01-01T00:00:00.005Z") + k * 10'000'000LL +
+                           (k == bad ? shift_ns : 0);
+    text += format_iso8601_utc(t, 3) + "," + std::to_string(k % 360) + ",5\n";
+  }
+  return text;
+}
+
+// bench/bench_corrupt_lines.sh case 7c: one row stamped 1.503 s late (or
+// early), within the 2 s that rows may be out of order, among rows in
+// order, is out of place with both the rows before and after it: dropped
+// alone and counted as a time stamp far from its neighbours, like a row a
+// day late. (It used to be written at its wrong time, with that instant's
+// attitude, counted nowhere.) The first row late the same; the last row
+// early is taken (nothing after it shows the rows in order there).
+TEST(TurntableLog, RowOutOfPlaceWithinTheToleranceCostsOnlyItself) {
+  for (const auto& [bad, shift_ns] : std::vector<std::pair<int, std::int64_t>>{
+           {400, 1'503'000'000}, {400, -1'503'000'000}, {0, 1'503'000'000},
+           {400, 300'000'000}}) {
+    std::istringstream in(tt_log_shifted(900, bad, shift_ns));
+    TurntableLogReader r(in, "tt.csv");
+    CsvRow row;
+    TurntableSample s;
+    std::size_t n = 0;
+    std::int64_t prev = 0;
+    while (r.next(row, s)) {
+      EXPECT_TRUE(n == 0 || s.t_utc_ns > prev) << bad << " " << shift_ns << " row " << row.line;
+      prev = s.t_utc_ns;
+      ++n;
+    }
+    EXPECT_EQ(n, 899u) << bad << " " << shift_ns;
+    EXPECT_EQ(r.corrupt_total(), 1u);
+    EXPECT_EQ(r.first_problem(),
+              std::to_string(bad + 2) + ":1: time stamp far from its neighbours");
+  }
+}
+
+// Rows genuinely reordered within the tolerance are taken as they are (as
+// documented), none counted: a pair swapped, a chunk of 10 rows written
+// after the 10 that follow it, 20 rows in descending order, and a row of
+// a gap resumed.
+TEST(TurntableLog, ReorderedChunksWithinTheToleranceAreTaken) {
+  std::vector<int> swapped = in_order(900);
+  std::swap(swapped[400], swapped[401]);
+  std::vector<int> moved = in_order(900);
+  std::rotate(moved.begin() + 400, moved.begin() + 410, moved.begin() + 420);
+  std::vector<int> reversed = in_order(900);
+  std::reverse(reversed.begin() + 400, reversed.begin() + 420);
+  for (const auto* order : {&swapped, &moved, &reversed}) {
+    std::istringstream in(tt_log(*order));
+    TurntableLogReader r(in, "tt.csv");
+    CsvRow row;
+    TurntableSample s;
+    std::vector<std::int64_t> times;
+    while (r.next(row, s)) times.push_back(s.t_utc_ns);
+    EXPECT_EQ(times.size(), 900u);
+    EXPECT_EQ(r.corrupt_total(), 0u) << r.first_problem();
+  }
+  // Rows resuming 1.5 s after the last: a gap, not an outlier.
+  std::string text = "time_utc,encoder_az_deg,encoder_el_deg\n";
+  for (int k = 0; k < 400; ++k)
+    text += format_iso8601_utc(*parse_iso8601_utc("2027-01-01T00:00:00.005Z") +
+                                   k * 10'000'000LL + (k >= 200 ? 1'500'000'000LL : 0),
+                               3) +
+            ",1,5\n";
+  std::istringstream in(text);
+  TurntableLogReader r(in, "tt.csv");
+  CsvRow row;
+  TurntableSample s;
+  std::size_t n = 0;
+  while (r.next(row, s)) ++n;
+  EXPECT_EQ(n, 400u);
   EXPECT_EQ(r.corrupt_total(), 0u);
 }
 

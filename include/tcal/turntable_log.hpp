@@ -65,8 +65,11 @@ struct TurntableSample {
 /// kind; header errors throw. Time order (docs/logs.md "Time order"): a row
 /// whose time_utc is far from its neighbours' (judge_time_stamp(),
 /// tolerance max(kOrderToleranceS, 100 × the median interval)) is skipped
-/// and counted as corrupt ("time stamp far from its neighbours"); rows out
-/// of order by less are passed on as they come; a log that runs backwards
+/// and counted as corrupt ("time stamp far from its neighbours"), and so is
+/// a row within the tolerance that is out of place among rows in order
+/// (ahead of the rows after it, or behind the two before it, while those
+/// ascend: one row stamped 1.5 s late); other rows out of order by less
+/// (a swapped pair, a chunk reordered) are passed on as they come; a log that runs backwards
 /// beyond the tolerance (reversed, or spliced out of order: confirmed by
 /// the rows after) throws tcal::InputError naming the line, and the first
 /// line that went back. Memory stays constant (a look-ahead of
@@ -98,7 +101,9 @@ class TurntableLogReader {
   void count(const std::string& kind, const std::string& where);
   TimeStampScreen<Pending> screen_{static_cast<std::int64_t>(kOrderToleranceS * 1e9)};
   Pending spare_;  // the row being read; the caller's buffers come back to it
-  std::int64_t latest_ = 0, prev_ = 0;
+  bool out_of_place(std::int64_t t) const;
+  std::int64_t latest_ = 0, prev_ = 0, prev2_ = 0;  // latest kept; the last two kept
+  std::size_t kept_ = 0;
   std::size_t latest_line_ = 0, first_back_line_ = 0;
   CsvReader csv_;
   std::optional<std::size_t> time_, az_, el_, tx_, ty_, locked_, target_;

@@ -170,6 +170,7 @@ class TimeStampScreen {
     }
     const TimeVerdict v = judge_time_stamp(latest_, t, next.data(), n, limit);
     if (v == TimeVerdict::keep) {
+      undo_ = Undo{latest_, n_intervals_, intervals_[n_intervals_ % intervals_.size()], limit_};
       if (latest_ && t > *latest_) {
         intervals_[n_intervals_++ % intervals_.size()] = t - *latest_;
         // The median of the window, every 16th interval (and for the first
@@ -182,6 +183,18 @@ class TimeStampScreen {
       if (!latest_ || t > *latest_) latest_ = t;
     }
     return v;
+  }
+  /// Undoes what the last pop() that returned keep did to the screen (its
+  /// latest time and its intervals), for an item the reader's own check
+  /// then dropped (an outlier of its kind): the stamps after it are judged
+  /// as if it had never been kept. Only right once, directly after that pop().
+  void retract() {
+    latest_ = undo_.latest;
+    if (n_intervals_ != undo_.n_intervals) {
+      n_intervals_ = undo_.n_intervals;
+      intervals_[n_intervals_ % intervals_.size()] = undo_.slot;
+      limit_ = undo_.limit;
+    }
   }
   /// The latest time kept.
   const std::optional<std::int64_t>& latest() const { return latest_; }
@@ -197,6 +210,11 @@ class TimeStampScreen {
   std::array<std::int64_t, 15> intervals_{};
   std::size_t n_intervals_ = 0;
   std::int64_t limit_ = 0;  // time_screen_limit() of the window, refreshed
+  struct Undo {
+    std::optional<std::int64_t> latest;
+    std::size_t n_intervals = 0;
+    std::int64_t slot = 0, limit = 0;
+  } undo_;  // the state before the last keep (retract())
 };
 
 
