@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <condition_variable>
 #include <exception>
@@ -285,7 +286,7 @@ bool InsLogReader::next_parsed(Pending& out) {
   return true;
 }
 
-bool InsLogReader::next_here(InsSample& out) {
+bool InsLogReader::next_timed(InsSample& out) {
   // The time screen of docs/logs.md "Time order", over all samples in file
   // order (attitude and position of NMEA interleave in time).
   Pending p;
@@ -297,6 +298,7 @@ bool InsLogReader::next_here(InsSample& out) {
     switch (screen_.pop(t, p)) {
       case TimeVerdict::keep:
         if (ahead_of_its_kind(p.sample)) {
+          screen_.retract();
           ++summary_.corrupt["time stamp far from its neighbours"];
           continue;
         }
@@ -317,6 +319,128 @@ bool InsLogReader::next_here(InsSample& out) {
                         format_iso8601_utc(*latest, 3)));
     }
   }
+}
+
+namespace {
+
+// WGS84 geodetic → ECEF (closed form), metres.
+Eigen::Vector3d ecef(double lat_deg, double lon_deg, double h_m) {
+  constexpr double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2.0 - f);
+  const double lat = deg_to_rad(lat_deg), lon = deg_to_rad(lon_deg);
+  const double s = std::sin(lat), c = std::cos(lat);
+  const double n = a / std::sqrt(1.0 - e2 * s * s);
+  return {(n + h_m) * c * std::cos(lon), (n + h_m) * c * std::sin(lon), (n * (1.0 - e2) + h_m) * s};
+}
+
+// Whether fix `k` is off the path of fixes `r1`, `r2` (ins_log.hpp,
+// kPositionSpeedBoundMps): beyond the speed bound from each of them, and
+// beyond noise and bounded acceleration from the line through them. A fix
+// without a height is compared on the ellipsoid (all three at h = 0).
+template <class Fix>
+bool off_path(const Fix& k, const Fix& r1, const Fix& r2) {
+  const bool h = k.height_known && r1.height_known && r2.height_known;
+  const Eigen::Vector3d &pk = h ? k.ecef : k.ecef_h0, &p1 = h ? r1.ecef : r1.ecef_h0,
+                        &p2 = h ? r2.ecef : r2.ecef_h0;
+  const double d1 = ns_to_s(k.t_ns - r1.t_ns), d2 = ns_to_s(k.t_ns - r2.t_ns);
+  const double d12 = ns_to_s(r2.t_ns - r1.t_ns);
+  const double far = 2.0 * kPositionNoiseM;
+  if ((pk - p1).norm() <= kPositionSpeedBoundMps * std::abs(d1) + far ||
+      (pk - p2).norm() <= kPositionSpeedBoundMps * std::abs(d2) + far)
+    return false;
+  // The line through r1, r2 at k's time: weights w1 + w2 = 1 (beyond 1 in
+  // magnitude when extrapolated, and so is the noise of the line there).
+  const double w2 = d1 / d12, w1 = 1.0 - w2;
+  const Eigen::Vector3d line = w1 * p1 + w2 * p2;
+  const double bound = kPositionNoiseM * (1.0 + std::abs(w1) + std::abs(w2)) +
+                       0.5 * kPositionAccelBoundMps2 * std::abs(d1 * d2);
+  return (pk - line).norm() > bound;
+}
+
+}  // namespace
+
+bool InsLogReader::next_here(InsSample& out) {
+  // The position screen (docs/logs.md "Positions far from their
+  // neighbours") after the time screen: the samples wait in file order
+  // while the first fix among them waits for kPositionLookahead fixes after
+  // it (or the end of the log; at most kMaxWaiting samples, constant memory).
+  constexpr std::size_t kMaxWaiting = 4096;
+  while (true) {
+    if (!screened_.empty() && screened_.front().judged) {
+      out = std::move(screened_.front().sample);
+      screened_.pop_front();
+      return true;
+    }
+    if (!timed_done_ && (screened_.empty() || (unjudged_ <= kPositionLookahead &&
+                                               screened_.size() < kMaxWaiting))) {
+      Screened q;
+      if (next_timed(q.sample)) {
+        q.judged = !q.sample.position;
+        unjudged_ += !q.judged;
+        if (const auto& p = q.sample.position)
+          q.fix = {q.sample.t_utc_ns, ecef(p->lat_deg, p->lon_deg, p->h_m),
+                   ecef(p->lat_deg, p->lon_deg, 0.0), q.sample.height_known};
+        screened_.push_back(std::move(q));
+        continue;
+      }
+      timed_done_ = true;
+    }
+    if (screened_.empty()) return false;
+    judge_front_fix();
+  }
+}
+
+// The first waiting sample is a fix not judged yet: judged against the fix
+// kept before it and the fixes after it, by time first (one fix ahead of
+// the fixes around it: the fix look-ahead of ahead_of_its_kind(), which the
+// shared 8-sample look-ahead cannot give a 10 Hz GGA among 100 Hz $PASHR),
+// then by position.
+void InsLogReader::judge_front_fix() {
+  Screened& q = screened_.front();
+  const InsSample& s = q.sample;
+  const Fix k = q.fix;
+  std::array<const Fix*, kPositionLookahead> after{};  // the next fixes
+  std::size_t n_after = 0;
+  for (std::size_t i = 1; i < screened_.size() && n_after < kPositionLookahead; ++i)
+    if (screened_[i].sample.position) after[n_after++] = &screened_[i].fix;
+  --unjudged_;
+  q.judged = true;
+  // A fix 'ahead' is a wrong time stamp: the whole sample goes. A fix off
+  // the path takes only its position (an INSPVA's attitude stays).
+  auto drop = [&](bool position_only) {
+    ++summary_.corrupt[position_only ? "position far from its neighbours"
+                                     : "time stamp far from its neighbours"];
+    if (position_only && s.attitude)
+      q.sample.position.reset();
+    else
+      screened_.pop_front();
+  };
+  if (kept_fix_) {
+    const std::int64_t last = kept_fix_->t_ns;
+    // Not later than the fix before: passed on (InsStreamInterpolator
+    // skips and counts it as out of order), never a reference.
+    if (k.t_ns <= last) return;
+    std::size_t behind = 0;
+    for (std::size_t j = 0; j < n_after; ++j)
+      behind += after[j]->t_ns > last && after[j]->t_ns <= k.t_ns;
+    if (2 * behind > n_after) return drop(false);
+  }
+  // Position: against the pairs (fix before, each fix after); the first fix
+  // against the fixes after it, the last one against the two before it.
+  std::size_t pairs = 0, off = 0;
+  auto judge = [&](const Fix& r1, const Fix& r2) {
+    if (r1.t_ns == r2.t_ns || r1.t_ns == k.t_ns || r2.t_ns == k.t_ns) return;
+    ++pairs;
+    off += off_path(k, r1, r2);
+  };
+  if (kept_fix_) {
+    for (std::size_t j = 0; j < n_after; ++j) judge(*kept_fix_, *after[j]);
+    if (n_after == 0 && kept_fix_before_) judge(*kept_fix_before_, *kept_fix_);
+  } else {
+    for (std::size_t j = 1; j < n_after; ++j) judge(*after[0], *after[j]);
+  }
+  if (2 * off > pairs) return drop(true);
+  kept_fix_before_ = kept_fix_;
+  kept_fix_ = k;
 }
 
 // A sample the screen keeps (within the tolerance of the latest time) but

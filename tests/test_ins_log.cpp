@@ -250,6 +250,201 @@ TEST(InsLog, RunOfWrongTimes) {
   }
 }
 
+// --- Positions far from their neighbours (docs/logs.md) --------------------
+// A path in a local ENU frame (m) at t s, put on a sphere about 43.88° N,
+// 125.35° E, 200 m: the test's own smooth map (no tcal code), so the
+// positions it writes are a smooth path.
+using Path = Eigen::Vector3d (*)(double);
+GeodeticPosition on_sphere(const Eigen::Vector3d& enu) {
+  constexpr double R = 6371000.0, lat0 = 43.88, lon0 = 125.35;
+  return {lat0 + rad_to_deg(enu.y() / R), lon0 + rad_to_deg(enu.x() / (R * std::cos(deg_to_rad(lat0)))),
+          200.0 + enu.z()};
+}
+// A car at 20 m/s to the north-east.
+Eigen::Vector3d road(double t) { return Eigen::Vector3d(14.142, 14.142, 0.0) * t; }
+// An aircraft at 300 m/s in a level 3 g turn (29.4 m/s², radius 3061 m),
+// climbing at 10 m/s.
+Eigen::Vector3d aircraft(double t) {
+  const double v = 300.0, a = 29.4, r = v * v / a, w = v / r;
+  return {r * std::sin(w * t), r * (1.0 - std::cos(w * t)), 10.0 * t};
+}
+// Metres between two positions (the same local sphere).
+double metres(const GeodeticPosition& a, const GeodeticPosition& b) {
+  constexpr double R = 6371000.0;
+  const double dn = deg_to_rad(a.lat_deg - b.lat_deg) * R,
+               de = deg_to_rad(a.lon_deg - b.lon_deg) * R * std::cos(deg_to_rad(a.lat_deg));
+  return std::sqrt(dn * dn + de * de + (a.h_m - b.h_m) * (a.h_m - b.h_m));
+}
+std::string dm(double deg, int deg_digits) {
+  const double a = std::abs(deg);
+  const int d = static_cast<int>(a);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%0*d%09.6f", deg_digits, d, (a - d) * 60.0);
+  return buf;
+}
+struct Fault {
+  int fix = -1;             ///< which fix (-1: none)
+  double shift_s = 0.0;     ///< its time stamp moved by
+  double north_m = 0.0;     ///< its position moved north by
+};
+// $PASHR at 100 Hz and a GGA every `gga_every` samples on `path`, from
+// 2027-01-01T00:00:00 for `seconds`; the faults' fixes changed (a
+// well-formed sentence, checksum recomputed).
+std::string nav_log(Path path, double seconds, int gga_every, std::vector<Fault> faults = {}) {
+  std::string text = nmea("GPZDA,000000.00,01,01,2027,00,00");
+  const int n = static_cast<int>(std::lround(seconds * 100));
+  for (int k = 0; k <= n; ++k) {
+    const double t = 0.01 * k;
+    char body[200];
+    std::snprintf(body, sizeof body, "PASHR,%s,45.00,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1",
+                  hhmmss(t).c_str());
+    text += nmea(body);
+    if (k % gga_every) continue;
+    double shift = 0, north = 0;
+    for (const Fault& f : faults)
+      if (f.fix == k / gga_every) shift = f.shift_s, north = f.north_m;
+    const GeodeticPosition p = on_sphere(path(t) + Eigen::Vector3d(0, north, 0));
+    std::snprintf(body, sizeof body, "GPGGA,%s,%s,N,%s,E,4,12,0.8,%.3f,M,0.0,M,,",
+                  hhmmss(t + shift).c_str(), dm(p.lat_deg, 2).c_str(), dm(p.lon_deg, 3).c_str(),
+                  p.h_m);
+    text += nmea(body);
+  }
+  return text;
+}
+// What the stream interpolator gives at 50 Hz rows: the largest distance
+// from the path, how many rows had a position, and the counts.
+struct PositionRun {
+  double worst_m = 0.0;
+  std::size_t rows = 0, fixes = 0;
+  InsLog summary;
+};
+PositionRun run_positions(const std::string& text, Path path, double seconds,
+                          std::int64_t t0, double row_offset_s = 0.005) {
+  std::istringstream in(text);
+  InsLogReader reader(in, "a");
+  InsStreamInterpolator interp(reader, 0.1, 1.5);
+  PositionRun r;
+  for (int j = 0; 0.02 * j + row_offset_s < seconds; ++j) {
+    const double t = 0.02 * j + row_offset_s;
+    const InsQuery q = interp.at(t0 + ns(t));
+    if (q.status != InsLookup::ok || !q.state.position) continue;
+    ++r.rows;
+    r.worst_m = std::max(r.worst_m, metres(*q.state.position, on_sphere(path(t))));
+  }
+  r.summary = interp.finish();
+  r.fixes = interp.position_samples();
+  return r;
+}
+std::string counts(const InsLog& log) {
+  std::string t;
+  for (const auto& [k, v] : log.corrupt) t += "corrupt " + k + ": " + std::to_string(v) + "; ";
+  for (const auto& [k, v] : log.ignored) t += "not used " + k + ": " + std::to_string(v) + "; ";
+  return t;
+}
+
+// Issue 25 / bench/bench_corrupt_lines.sh case 6: one GGA 100 km off (a
+// valid checksum, the right time) is dropped alone and counted; the rows
+// around it get the path's positions. (It used to be taken: 10 rows up to
+// 96.5 km off, nothing counted.) Two and four such fixes in a row, one
+// 500 m off, and the first and the last fix of the log, the same.
+TEST(InsLog, OnePositionFarFromItsNeighboursCostsOnlyItself) {
+  const std::int64_t t0 = midnight(2027, 1, 1);
+  const int n_fixes = 301;  // 30 s at 10 Hz
+  // The faults, and the rows with a position (50 Hz from 0.005 s: without
+  // the first or the last fix, the 5 rows beyond the others have none).
+  const std::vector<std::pair<std::vector<Fault>, std::size_t>> cases = {
+      {{{150, 0, 100e3}}, 1500},
+      {{{150, 0, 100e3}, {151, 0, 100e3}}, 1500},
+      {{{0, 0, 100e3}}, 1495},
+      {{{n_fixes - 1, 0, -100e3}}, 1495},
+      {{{150, 0, 500.0}}, 1500},
+      {{{150, 0, 100e3}, {151, 0, 100e3}, {152, 0, 100e3}, {153, 0, 100e3}}, 1500}};
+  for (const auto& [faults, rows] : cases) {
+    const PositionRun r = run_positions(nav_log(road, 30.0, 10, faults), road, 30.0, t0);
+    const std::string what = counts(r.summary) + " fix " + std::to_string(faults[0].fix);
+    EXPECT_LT(r.worst_m, 0.01) << what;  // the rows' positions: the path's (to 6-decimal minutes)
+    EXPECT_EQ(r.rows, rows) << what;
+    EXPECT_EQ(r.fixes, static_cast<std::size_t>(n_fixes) - faults.size()) << what;
+    EXPECT_EQ(r.summary.corrupt.at("position far from its neighbours"), faults.size()) << what;
+    EXPECT_EQ(r.summary.corrupt_total(), faults.size()) << what;
+  }
+  // The whole-log reader: the same screen.
+  std::istringstream in(nav_log(road, 30.0, 10, {{150, 0, 100e3}}));
+  const InsLog log = read_ins_log(in, "a");
+  EXPECT_EQ(log.position.size(), static_cast<std::size_t>(n_fixes) - 1u);
+  EXPECT_EQ(log.attitude.size(), 3001u);
+}
+
+// Genuinely fast but smooth motion keeps every fix: an aircraft at 300 m/s
+// in a 3 g climbing turn, with fixes at 10 Hz and at 1 Hz (300 m apart,
+// twice the speed bound), the first and the last fix included; one fix
+// 2 km off its path there is still dropped.
+TEST(InsLog, FastSmoothMotionKeepsEveryFix) {
+  const std::int64_t t0 = midnight(2027, 1, 1);
+  for (const int every : {10, 100}) {
+    const int n_fixes = 6000 / every + 1;  // 60 s
+    const PositionRun r = run_positions(nav_log(aircraft, 60.0, every), aircraft, 60.0, t0);
+    EXPECT_EQ(r.fixes, static_cast<std::size_t>(n_fixes)) << counts(r.summary);
+    EXPECT_EQ(r.summary.corrupt_total(), 0u) << counts(r.summary);
+    EXPECT_EQ(r.rows, 3000u);
+    // Linear between fixes on a 3061 m circle: ≤ a Δt²/8 = 3.7 m at 1 Hz.
+    EXPECT_LT(r.worst_m, every == 10 ? 0.05 : 3.7) << every;
+    const PositionRun bad =
+        run_positions(nav_log(aircraft, 60.0, every, {{n_fixes / 2, 0, 2000.0}}), aircraft, 60.0, t0);
+    EXPECT_EQ(bad.fixes, static_cast<std::size_t>(n_fixes) - 1u) << counts(bad.summary);
+    EXPECT_EQ(bad.summary.corrupt.at("position far from its neighbours"), 1u);
+  }
+}
+
+// bench case 6c: one GGA stamped 0.5 s ahead (10 Hz GGA among 100 Hz
+// $PASHR, within the 1 s tolerance) is dropped alone, as a time stamp far
+// from its neighbours, by the fixes' own look-ahead; the 5 fixes after it
+// are kept. (They used to be skipped as out of order, and 35 rows got
+// positions interpolated towards the misplaced fix.) A pair of fixes
+// swapped is no outlier.
+TEST(InsLog, OneFixAheadWithinTheToleranceCostsOnlyItself) {
+  const std::int64_t t0 = midnight(2027, 1, 1);
+  const PositionRun r = run_positions(nav_log(road, 30.0, 10, {{150, 0.5, 0}}), road, 30.0, t0);
+  EXPECT_LT(r.worst_m, 0.01) << counts(r.summary);
+  EXPECT_EQ(r.rows, 1500u);
+  EXPECT_EQ(r.fixes, 300u) << counts(r.summary);
+  EXPECT_EQ(r.summary.corrupt.at("time stamp far from its neighbours"), 1u);
+  EXPECT_EQ(r.summary.corrupt_total(), 1u);
+  EXPECT_EQ(r.summary.ignored.count("position: repeated or out-of-order time stamp"), 0u)
+      << counts(r.summary);
+  // Fix 150 stamped as 151 and 151 as 150 (positions with their times).
+  const PositionRun swapped =
+      run_positions(nav_log(road, 30.0, 10, {{150, 0.1, 0}, {151, -0.1, 0}}), road, 30.0, t0);
+  EXPECT_EQ(swapped.summary.corrupt_total(), 0u) << counts(swapped.summary);
+}
+
+// NovAtel INSPVAA: one record whose position is 100 km off loses its
+// position only (its attitude and time are those of its neighbours).
+TEST(InsLog, NovatelPositionFarFromItsNeighbours) {
+  std::string text;
+  for (int k = 0; k <= 3000; ++k) {
+    const double t = 0.01 * k;
+    const GeodeticPosition p = on_sphere(road(t) + Eigen::Vector3d(0, k == 1500 ? 100e3 : 0, 0));
+    char body[400];
+    std::snprintf(body, sizeof body,
+                  "INSPVAA,COM1,0,31.0,FINESTEERING,2200,%.3f,02040000,5615,1541;2200,%.9f,%.9f,"
+                  "%.9f,%.3f,0.1,0.2,0.0,0.5,-0.25,45.0,INS_SOLUTION_GOOD",
+                  1000.0 + t, 1000.0 + t, p.lat_deg, p.lon_deg, p.h_m);
+    char crc[16];
+    std::snprintf(crc, sizeof crc, "*%08x", novatel::crc32(body));
+    text += std::string("#") + body + crc + "\r\n";
+  }
+  const PositionRun r = run_positions(text, road, 30.0, gps_to_unix_utc_ns(2200, 1000.0));
+  EXPECT_LT(r.worst_m, 0.01) << counts(r.summary);
+  EXPECT_EQ(r.rows, 1500u);
+  EXPECT_EQ(r.fixes, 3000u);
+  EXPECT_EQ(r.summary.corrupt.at("position far from its neighbours"), 1u);
+  std::istringstream in(text);
+  const InsLog log = read_ins_log(in, "a");
+  EXPECT_EQ(log.attitude.size(), 3001u);
+  EXPECT_EQ(log.position.size(), 3000u);
+}
+
 // A genuine gap is not an outlier: the samples after it continue from it.
 TEST(InsLog, GapIsNotAnOutlier) {
   std::string text;

@@ -119,7 +119,11 @@ class InsLogReader {
   /// The next sample in file order; false at the end. A sample whose time
   /// stamp is far from its neighbours' (judge_time_stamp(), tolerance
   /// max(1 s, 100 × the median interval)) is left out and counted (corrupt:
-  /// "time stamp far from its neighbours"). Throws tcal::InputError for an
+  /// "time stamp far from its neighbours"), and so is a fix ahead of the
+  /// fixes around it (judged by the next kPositionLookahead fixes); a fix
+  /// off its neighbours' path (kPositionSpeedBoundMps) loses its position
+  /// (corrupt: "position far from its neighbours"; a NovAtel or CSV sample
+  /// keeps its attitude). Throws tcal::InputError for an
   /// NMEA log without a date, and when the log runs backwards (confirmed by
   /// the samples after: not in time order), naming the time (and the line,
   /// NovAtel and CSV); and what the background thread threw.
@@ -136,9 +140,23 @@ class InsLogReader {
     InsSample sample;
     std::size_t line = 0;  ///< its line, 0 when not known (NMEA)
   };
+  /// A fix as the position screen compares them (ECEF, and on the ellipsoid).
+  struct Fix {
+    std::int64_t t_ns = 0;
+    Eigen::Vector3d ecef = Eigen::Vector3d::Zero(), ecef_h0 = Eigen::Vector3d::Zero();
+    bool height_known = true;
+  };
+  /// A sample after the time screen, waiting for the position screen.
+  struct Screened {
+    InsSample sample;
+    bool judged = true;  ///< false for a fix the position screen has not judged yet
+    Fix fix;             ///< of sample.position, when it has one
+  };
   bool read_more();
   bool next_parsed(Pending& p);
+  bool next_timed(InsSample& s);
   bool next_here(InsSample& s);
+  void judge_front_fix();
   bool ahead_of_its_kind(const InsSample& s) const;
   void produce();
   void nmea_line(const std::string& line);
@@ -158,6 +176,14 @@ class InsLogReader {
   TimeStampScreen<Pending> screen_{kNsPerS};
   /// The latest attitude and position times kept (ahead_of_its_kind()).
   std::optional<std::int64_t> last_attitude_ns_, last_position_ns_;
+  /// The position screen (docs/logs.md "Positions far from their
+  /// neighbours"): the samples the time screen kept, in file order, held
+  /// until the first fix among them has kPositionLookahead fixes after it.
+  std::deque<Screened> screened_;
+  std::size_t unjudged_ = 0;  ///< fixes in screened_ not judged yet
+  bool timed_done_ = false;
+  /// The last two fixes the position screen kept (the latest last).
+  std::optional<Fix> kept_fix_, kept_fix_before_;
   std::optional<nmea::UtcDater> dater_;  // NMEA: from the first pass's date
   bool date_from_zda_ = false;           // NMEA: the date source (else RMC)
   std::optional<CsvReader> csv_;
@@ -169,6 +195,27 @@ class InsLogReader {
   std::vector<InsSample> batch_;
   std::size_t batch_pos_ = 0;
 };
+
+/// The position screen of InsLogReader (docs/logs.md "Positions far from
+/// their neighbours"). A fix is judged against the fix kept before it and
+/// the next kPositionLookahead fixes: it is the outlier when, for more than
+/// half of the pairs (the fix before, one after), it is farther from both
+/// than kPositionSpeedBoundMps × the time between plus twice
+/// kPositionNoiseM, and farther from the line through the two than their
+/// noise (kPositionNoiseM for each, weighted by how far the line is
+/// extrapolated) plus what an acceleration of kPositionAccelBoundMps2 can
+/// bend a path from a straight line, ½ a |(t − t₁)(t − t₂)|. Smooth motion
+/// at any speed stays within the second bound, so only a jump off the path
+/// beyond what a vehicle can drive is dropped.
+/// 150 m/s (540 km/h): three times a fast road vehicle's 50 m/s.
+inline constexpr double kPositionSpeedBoundMps = 150.0;
+/// 30 m: beyond a GNSS fix's error (metres standalone, tens of metres at
+/// worst with multipath) and an RTK float-to-fixed jump.
+inline constexpr double kPositionNoiseM = 30.0;
+/// 50 m/s² (≈ 5 g): a road vehicle brakes or turns at below 10 m/s², an
+/// aircraft manoeuvres at 2–4 g.
+inline constexpr double kPositionAccelBoundMps2 = 50.0;
+inline constexpr std::size_t kPositionLookahead = 8;
 
 /// The error read_ins_log() throws for a log without a usable attitude.
 InputError no_attitude(const InsLog& log);

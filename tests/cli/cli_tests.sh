@@ -1309,6 +1309,57 @@ case_sightings_one_bad_line_costs_only_itself() {
   expect_err "time span 2027-01-01T00:00:00.500Z to 2027-01-01T00:00:18.480Z"
 }
 
+# bench/bench_corrupt_lines.sh cases 6, 6c, 7c in one drive: a GGA 100 km
+# off its path and a GGA stamped 0.5 s ahead (10 Hz among 100 Hz $PASHR),
+# and a turntable row 1.503 s late among 50 Hz rows: each dropped alone and
+# counted in the summary; every row's position is the path's.
+case_sightings_position_and_row_out_of_place() {
+  /usr/bin/python3 - <<'PY'
+def nmea(body):
+    x = 0
+    for c in body.encode(): x ^= c
+    return "$%s*%02X\r\n" % (body, x)
+def hms(t):
+    h, m = int(t // 3600), int(t // 60) % 60
+    return "%02d%02d%05.2f" % (h, m, t - 3600 * h - 60 * m)
+def iso(t):
+    return "2027-01-01T%02d:%02d:%06.3fZ" % (int(t // 3600), int(t // 60) % 60, t % 60)
+def lat(t):  # 43.88 N + 20 m/s north (1 deg = 111 km here: the log's own path)
+    return 43.88 + 20.0 * t / 111000.0
+def dm(deg):
+    d = int(deg)
+    return "%02d%09.6f" % (d, (deg - d) * 60)
+with open("ins.nmea", "w") as f:
+    f.write(nmea("GPZDA,000000.00,01,01,2027,00,00"))
+    for k in range(2001):
+        t = 0.01 * k
+        f.write(nmea("PASHR,%s,45.00,T,+0.50,-0.25,+0.00,0.010,0.010,0.050,2,1" % hms(t)))
+        if k % 10: continue
+        j = k // 10
+        la = lat(t) + (0.9 if j == 50 else 0.0)  # 100 km north
+        f.write(nmea("GPGGA,%s,%s,N,12521.000000,E,4,12,0.8,200.000,M,0.0,M,," %
+                     (hms(t + (0.5 if j == 120 else 0.0)), dm(la))))
+with open("tt.csv", "w") as f:
+    f.write("time_utc,encoder_az_deg,encoder_el_deg,locked,target_az_deg,target_el_deg\n")
+    for j in range(900):
+        t = 0.5 + 0.02 * j
+        f.write("%s,1,5,1,0,0\n" % iso(t + (1.503 if j == 300 else 0.0)))
+PY
+  expect_exit 0 "$TCAL" sightings --ins ins.nmea --turntable tt.csv -o s.csv
+  expect_err "corrupt lines: 1 position far from its neighbours, 1 time stamp far from its neighbours"
+  expect_err "900 rows read, 899 locked, 899 written"
+  expect_err "corrupt rows: 1 time stamp far from its neighbours (first at 302:1"
+  grep -q "out-of-order" err && fail "no fix skipped as out of order"
+  [ "$(grep -c . s.csv)" -eq 900 ] || fail "899 sightings expected"
+  # The path: latitude 43.88 + 20 m/s x t / 111 km; the worst row in metres.
+  local worst
+  worst=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) h[$i] = i; next }
+    { split($h["time_utc"], a, ":"); t = a[3] + 0
+      d = ($h["vehicle_lat_deg"] - 43.88 - 20 * t / 111000) * 111000; if (d < 0) d = -d; if (d > m) m = d }
+    END { printf "%.6f", m }' s.csv)
+  near "$worst" 0 0.01
+}
+
 case_sightings_refuses_logs_out_of_time_order() {
   drive_logs_issue25
   expect_exit 2 "$TCAL" sightings --ins ins.nmea --turntable rev.csv -o r.csv
