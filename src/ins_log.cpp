@@ -370,8 +370,8 @@ bool InsLogReader::next_here(InsSample& out) {
       screened_.pop_front();
       return true;
     }
-    if (!timed_done_ && (screened_.empty() || (unjudged_ <= kPositionLookahead &&
-                                               screened_.size() < kMaxWaiting))) {
+    if (!timed_done_ && (screened_.empty() ||
+                         (unjudged_ <= kPositionLookahead && screened_.size() < kMaxWaiting))) {
       Screened q;
       if (next_timed(q.sample)) {
         q.judged = !q.sample.position;

@@ -257,11 +257,13 @@ TEST(InsLog, RunOfWrongTimes) {
 using Path = Eigen::Vector3d (*)(double);
 GeodeticPosition on_sphere(const Eigen::Vector3d& enu) {
   constexpr double R = 6371000.0, lat0 = 43.88, lon0 = 125.35;
-  return {lat0 + rad_to_deg(enu.y() / R), lon0 + rad_to_deg(enu.x() / (R * std::cos(deg_to_rad(lat0)))),
-          200.0 + enu.z()};
+  return {lat0 + rad_to_deg(enu.y() / R),
+          lon0 + rad_to_deg(enu.x() / (R * std::cos(deg_to_rad(lat0)))), 200.0 + enu.z()};
 }
 // A car at 20 m/s to the north-east.
-Eigen::Vector3d road(double t) { return Eigen::Vector3d(14.142, 14.142, 0.0) * t; }
+Eigen::Vector3d road(double t) {
+  return Eigen::Vector3d(14.142, 14.142, 0.0) * t;
+}
 // An aircraft at 300 m/s in a level 3 g turn (29.4 m/s², radius 3061 m),
 // climbing at 10 m/s.
 Eigen::Vector3d aircraft(double t) {
@@ -283,9 +285,9 @@ std::string dm(double deg, int deg_digits) {
   return buf;
 }
 struct Fault {
-  int fix = -1;             ///< which fix (-1: none)
-  double shift_s = 0.0;     ///< its time stamp moved by
-  double north_m = 0.0;     ///< its position moved north by
+  int fix = -1;          ///< which fix (-1: none)
+  double shift_s = 0.0;  ///< its time stamp moved by
+  double north_m = 0.0;  ///< its position moved north by
 };
 // $PASHR at 100 Hz and a GGA every `gga_every` samples on `path`, from
 // 2027-01-01T00:00:00 for `seconds`; the faults' fixes changed (a
@@ -318,8 +320,8 @@ struct PositionRun {
   std::size_t rows = 0, fixes = 0;
   InsLog summary;
 };
-PositionRun run_positions(const std::string& text, Path path, double seconds,
-                          std::int64_t t0, double row_offset_s = 0.005) {
+PositionRun run_positions(const std::string& text, Path path, double seconds, std::int64_t t0,
+                          double row_offset_s = 0.005) {
   std::istringstream in(text);
   InsLogReader reader(in, "a");
   InsStreamInterpolator interp(reader, 0.1, 1.5);
@@ -389,8 +391,8 @@ TEST(InsLog, FastSmoothMotionKeepsEveryFix) {
     EXPECT_EQ(r.rows, 3000u);
     // Linear between fixes on a 3061 m circle: ≤ a Δt²/8 = 3.7 m at 1 Hz.
     EXPECT_LT(r.worst_m, every == 10 ? 0.05 : 3.7) << every;
-    const PositionRun bad =
-        run_positions(nav_log(aircraft, 60.0, every, {{n_fixes / 2, 0, 2000.0}}), aircraft, 60.0, t0);
+    const PositionRun bad = run_positions(
+        nav_log(aircraft, 60.0, every, {{n_fixes / 2, 0, 2000.0}}), aircraft, 60.0, t0);
     EXPECT_EQ(bad.fixes, static_cast<std::size_t>(n_fixes) - 1u) << counts(bad.summary);
     EXPECT_EQ(bad.summary.corrupt.at("position far from its neighbours"), 1u);
   }
