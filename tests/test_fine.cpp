@@ -380,3 +380,38 @@ TEST(Fine, TheSigmaOfATermLeftOutIsWhatTheDataAndItsToleranceSay) {
     EXPECT_LT(mine, 1.6 * aug) << k << ": " << mine << " vs " << aug << " base " << base;
   }
 }
+
+TEST(Fine, ThePredictedPointingSaysWhereItHolds) {
+  // Sightings at encoder azimuths 350°…80° (across north) and elevations
+  // 3°…40°: the domain is that arc, clockwise, and those elevations; around
+  // the whole horizon it is every azimuth.
+  std::mt19937_64 rng(test::kSeed + 44);
+  const Calibration truth = random_truth(rng);
+  const auto domain_of = [&](double az_lo, double az_span) {
+    std::vector<TruePose> poses;
+    for (int k = 0; k < 60; ++k)
+      poses.push_back({{0, 0, 0}, {std::fmod(az_lo + az_span * k / 59.0 + 360.0, 360.0),
+                                   3.0 + 37.0 * ((k * 7) % 60) / 59.0}});
+    const auto s = simulate(truth, poses, NoiseModel{}, rng);
+    double lo = 90, hi = -90;
+    for (const Sighting& x : s) lo = std::min(lo, x.encoder->el_deg), hi = std::max(hi, x.encoder->el_deg);
+    // Across north: the arc starts at the lowest encoder azimuth west of
+    // north and ends at the highest east of it.
+    double from = 360, to = 0;
+    for (const Sighting& x : s) {
+      const double az = std::fmod(x.encoder->az_deg + 360.0, 360.0);
+      if (az >= 180) from = std::min(from, az);
+      else to = std::max(to, az);
+    }
+    const FineResult r = fine_calibrate(s, FineOptions{});
+    EXPECT_DOUBLE_EQ(r.pointing_elevations_deg[0], lo);
+    EXPECT_DOUBLE_EQ(r.pointing_elevations_deg[1], hi);
+    return std::array<double, 4>{r.pointing_azimuths_deg[0], r.pointing_azimuths_deg[1], from, to};
+  };
+  const auto arc = domain_of(350.0, 90.0);
+  EXPECT_NEAR(arc[0], arc[2], 1e-9);
+  EXPECT_NEAR(arc[1], arc[3], 1e-9);
+  const auto all = domain_of(0.0, 354.0);
+  EXPECT_EQ(all[0], 0.0);
+  EXPECT_EQ(all[1], 360.0);
+}
