@@ -12,6 +12,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
+#include "tcal/pointing.hpp"
 #include "tcal/sha256.hpp"
 #include "tcal/tpoint.hpp"
 
@@ -47,14 +48,10 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
   if (r.noise_positions.factor > 0)
     rep << fmt::format("  target positions {:.3g} m (given {:.3g} m): {}\n", r.noise_used.position_m,
                        r.noise_given.position_m, r.noise_positions.note);
-  const auto& ea = r.pointing_elevations_deg;
-  const auto& aa = r.pointing_azimuths_deg;
-  rep << fmt::format(
-      "  predicted pointing accuracy of the calibration: {:.6f}° (1σ) where the sightings are: "
-      "encoder elevations {:.1f}° to {:.1f}°, {}; not predicted elsewhere\n",
-      r.predicted_pointing_sigma_deg, ea[0], ea[1],
-      aa[0] == 0.0 && aa[1] == 360.0 ? std::string("all azimuths")
-                                     : fmt::format("azimuths {:.1f}° to {:.1f}° clockwise", aa[0], aa[1]));
+  rep << fmt::format("  predicted pointing accuracy of the calibration: {:.6f}° (1σ) {}\n",
+                     r.predicted_pointing_sigma_deg,
+                     pointing_domain_text(r.pointing_elevations_deg[0], r.pointing_elevations_deg[1],
+                                          r.pointing_azimuths_deg[0], r.pointing_azimuths_deg[1]));
   if (r.correlation_lags > 0)
     rep << fmt::format("  successive sightings share their errors: correlation time {:.1f} sightings "
                        "({} lags), accounted for in the uncertainty\n",

@@ -147,14 +147,17 @@ void account_for_serial_correlation(const ObsList& obs, Fit& f) {
 
 bool account_for_absorbed_terms(const ObsList& obs, Fit& f) {
   if (!f.cov_ok || f.absorbed == TermMask{}) return false;
+  // The absorbed terms free, each under its tolerance, centred on the value
+  // the fit held it at (its seed).
   FreeSet aug = f.fitted;
-  std::vector<double> tolerance;  // rad, the absorbed terms' in table order
+  TermPrior with_tol = f.prior;
   for (int t = 0; t < kMountTermCount; ++t) {
     if (!f.absorbed[t] || f.fitted.terms[t]) continue;
     aug.terms[t] = true;
-    tolerance.push_back(f.prior.sigma[t] > 0 ? f.prior.sigma[t] : deg_to_rad(kTermToleranceDeg));
+    if (!(with_tol.sigma[t] > 0)) with_tol.sigma[t] = deg_to_rad(kTermToleranceDeg);
+    with_tol.mean[t] = f.p.terms[t];
   }
-  if (tolerance.empty()) return false;
+  if (aug == f.fitted) return false;
   // Places in aug's FreeSet order (rotation, terms in table order, latency,
   // lever arm) of the fitted parameters and of the absorbed terms.
   std::vector<int> fit_at, abs_at;
@@ -172,15 +175,6 @@ bool account_for_absorbed_terms(const ObsList& obs, Fit& f) {
   // Gauss–Newton step from the fit gives their posterior mean â and
   // covariance S, and E[δa δaᵀ] = S + â âᵀ (a term the data see as small
   // adds little; one they cannot see adds its tolerance).
-  TermPrior with_tol = f.prior;
-  {
-    int j = 0;
-    for (int t = 0; t < kMountTermCount; ++t)
-      if (aug.terms[t] && !f.fitted.terms[t]) {
-        with_tol.sigma[t] = tolerance[j++];
-        with_tol.mean[t] = f.p.terms[t];
-      }
-  }
   NormalEquations ne = normal_equations(obs, f.inlier, f.p, aug, false);
   add_prior(ne, f.p, aug, with_tol);
   const Eigen::MatrixXd C_aug = covariance_from_information(ne.H);

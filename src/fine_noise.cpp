@@ -392,17 +392,16 @@ double reml_loglik(const Design& d, double ta, double tb) {
 }
 
 /// The positions apart from the rest of the noise (NoiseScale::position):
-/// the estimate `e` of the two groups (positions inside the LOS group)
-/// fixes the rest's ratios; the design then separates the positions' share
-/// (vehicle GNSS and target survey, ∝ 1/range) from everything else, which
-/// their range dependence allows, by the same fixed point; the split is
-/// taken when the positions carry kMinPositionRedundancy and the restricted
-/// likelihood rejects the given ratio (kPositionLr). Returns whether `e`
-/// was changed.
-bool positions_apart(const ObsList& obs, const Fit& f, NoiseEstimate& e, bool test) {
+/// `e.scale` fixes the rest's ratios; the design of the fit's `n` inliers
+/// then separates the positions' share (vehicle GNSS and target survey,
+/// ∝ 1/range) from everything else, which their range dependence allows,
+/// by the same fixed point. The split needs kMinPositionRedundancy in the
+/// positions and, with `test`, a restricted likelihood that rejects the
+/// given ratio (kPositionLr); `e.positions.note` says which. Returns
+/// whether `e.scale` was changed.
+bool positions_apart(const ObsList& obs, const Fit& f, std::size_t n, NoiseEstimate& e,
+                     bool test) {
   const NoiseScale at = e.scale;
-  const std::size_t n = static_cast<std::size_t>(
-      std::count(f.inlier.begin(), f.inlier.end(), true));
   const double rows = 2.0 * static_cast<double>(n), u = f.fitted.count();
   // As much redundancy as the two groups need to be told apart (each
   // kMinGroupRedundancy): on less, the likelihood ratio of a factor at its
@@ -461,10 +460,6 @@ bool has_position_noise(const ObsList& obs, const Fit& f) {
     if (f.inlier[k] && obs[k].Qp().trace() > 0) return true;
   return false;
 }
-
-}  // namespace
-
-namespace {
 
 /// The two groups' factors (INS attitude; line of sight) at the positions'
 /// ratio `rho` to the rest of the line of sight (1: as given, inside it):
@@ -532,7 +527,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   // three components' REML.
   e.scale.position = 0;
   two_groups(obs, f, 1.0, e);
-  if (has_position_noise(obs, f) && positions_apart(obs, f, e, true)) {
+  if (has_position_noise(obs, f) && positions_apart(obs, f, n, e, true)) {
     const PositionNoise decided = e.positions;
     // Each round is two passes over the inliers' design. On many sightings
     // the robust rounds, which start from the last scale, carry it on
@@ -544,14 +539,14 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     NoiseEstimate g = e;
     g.scale = f.scale;
     g.scale.position = 0;
-    if (n <= kManyInliers && positions_apart(obs, f, g, false)) {
+    if (n <= kManyInliers && positions_apart(obs, f, n, g, false)) {
       constexpr int kMaxAlternations = 20;
       constexpr double kSettled = 1e-6;  // relative change of every factor
       for (int k = 0; k < kMaxAlternations; ++k) {
         const NoiseScale before = g.scale;
         two_groups(obs, f, g.scale.position / g.scale.theta[kLosGroup], g);
         const NoiseScale at_groups = g.scale;
-        if (!positions_apart(obs, f, g, false)) {
+        if (!positions_apart(obs, f, n, g, false)) {
           g.scale = at_groups;  // the positions' share no longer separates: the last stands
           break;
         }

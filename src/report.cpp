@@ -17,6 +17,7 @@
 #include "tcal/utc_time.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/mount_model.hpp"
+#include "tcal/pointing.hpp"
 #include "tcal/rotation.hpp"
 #include "tcal/version.hpp"
 
@@ -549,23 +550,18 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     if (const auto p = b.number(*unc, "predicted_pointing_sigma_deg")) {
       std::string where;
       if (const json* dom = b.object(*unc, "predicted_pointing_domain")) {
-        const json* el = dom->contains("elevation_deg") ? &(*dom)["elevation_deg"] : nullptr;
-        const json* az = dom->contains("azimuth_deg") ? &(*dom)["azimuth_deg"] : nullptr;
-        const auto pair = [](const json* a) {
-          return a && a->is_array() && a->size() == 2 && (*a)[0].is_number() &&
-                 (*a)[1].is_number() && std::isfinite((*a)[0].get<double>()) &&
-                 std::isfinite((*a)[1].get<double>());
+        // Left out, not refused, when it is not two finite numbers each.
+        const auto pair = [&](const char* key) -> const json* {
+          const json* a = dom->contains(key) ? &(*dom)[key] : nullptr;
+          const bool ok = a && a->is_array() && a->size() == 2 && (*a)[0].is_number() &&
+                          (*a)[1].is_number() && std::isfinite((*a)[0].get<double>()) &&
+                          std::isfinite((*a)[1].get<double>());
+          return ok ? a : nullptr;
         };
-        if (pair(el) && pair(az)) {
-          const double a0 = (*az)[0].get<double>(), a1 = (*az)[1].get<double>();
-          where = fmt::format(
-              " where the sightings are: encoder elevations {:.1f}° to {:.1f}°, {}; not "
-              "predicted elsewhere",
-              (*el)[0].get<double>(), (*el)[1].get<double>(),
-              a0 == 0.0 && a1 == 360.0
-                  ? std::string("all azimuths")
-                  : fmt::format("azimuths {:.1f}° to {:.1f}° clockwise", a0, a1));
-        }
+        const json *el = pair("elevation_deg"), *az = pair("azimuth_deg");
+        if (el && az)
+          where = " " + pointing_domain_text((*el)[0].get<double>(), (*el)[1].get<double>(),
+                                             (*az)[0].get<double>(), (*az)[1].get<double>());
       }
       body += fmt::format(
           "<p>Predicted pointing error of the calibration (1σ): <b>{}°</b> ({}){}.</p>\n", deg(*p),

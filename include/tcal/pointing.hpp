@@ -8,6 +8,8 @@
 /// `display(cal, att, guide(cal, att, x)) == x` to ≈1e-10° (mount terms
 /// included), except at the zenith/nadir where the azimuth is undefined.
 
+#include <string>
+
 #include "tcal/calibration.hpp"
 #include "tcal/direction.hpp"
 
@@ -31,5 +33,12 @@ struct PointingError {
   double total_deg = 0.0;  ///< great-circle angle between the two directions
 };
 PointingError pointing_error(const AzElDeg& shown, const AzElDeg& truth);
+
+/// Where a predicted pointing accuracy holds, as the summary and the report
+/// say it: "where the sightings are: encoder elevations LO° to HI°, all
+/// azimuths|azimuths FROM° to TO° clockwise; not predicted elsewhere" (the
+/// arc 0 to 360 is every azimuth; FineResult::pointing_azimuths_deg).
+std::string pointing_domain_text(double el_lo_deg, double el_hi_deg, double az_from_deg,
+                                 double az_to_deg);
 
 }  // namespace tcal
