@@ -152,7 +152,8 @@ Eigen::MatrixXd eq11_covariance(const ObsList& obs, const Params& p, unsigned se
 }
 
 /// Eq. 11 on exactly three sightings, written out as its nearest rotation.
-FineResult paper_method(ObsList& obs, const FineOptions& opt, FineResult out) {
+FineResult paper_method(FineProblem& prob, const FineOptions& opt, FineResult out) {
+  const ObsList& obs = prob.sightings();
   if (obs.size() != 3)
     throw ModelError(fmt::format("--method paper (eq. 11) takes exactly three sightings, got {}",
                                  obs.size()));
@@ -168,10 +169,10 @@ FineResult paper_method(ObsList& obs, const FineOptions& opt, FineResult out) {
   f.p = start_params(opt);
   f.p.set_R(nearest_rotation(M));
   f.inlier.assign(3, true);
-  update_whitening(obs, f.p, opt.noise, f.scale);
+  prob.whiten(f.p, f.scale);
   out.calibration.T_i_t = f.p.R();
   out.calibration.mount.term_rad = f.p.terms;
-  fill_residuals(out, obs, f);
+  fill_residuals(out, prob, f);
   out.dof = 3;
   out.robust = false;
   out.status = {Termination::convergence, 0, "closed form (eq. 11), no iterations"};
@@ -224,15 +225,16 @@ FreeSet initial_free_set(const ObsList& obs, const FineOptions& opt, bool ml) {
 /// degenerate direction (CA against the azimuth index at the horizon, say).
 /// An undetermined latency is dropped (it was not asked for); anything
 /// else is refused.
-void check_request(ObsList& obs, const FineOptions& opt, FreeSet& free,
+void check_request(FineProblem& prob, const FineOptions& opt, FreeSet& free,
                    std::vector<std::string>& warnings) {
   if (free.extra() == 0) return;
+  const ObsList& obs = prob.sightings();
   Params start = start_params(opt);
-  update_whitening(obs, start, opt.noise, NoiseScale{});
+  prob.whiten(start, NoiseScale{});
   std::vector<std::size_t> all(obs.size());
   std::iota(all.begin(), all.end(), 0);
   start.set_R(weighted_svd_rotation(obs, all, start.terms));
-  update_whitening(obs, start, opt.noise, NoiseScale{});
+  prob.whiten(start, NoiseScale{});
   if (free.latency) {
     FreeSet with = free;
     with.terms = {};
@@ -453,7 +455,8 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   const std::unique_ptr<FineSightings::Impl> in = std::move(sightings.impl_);
   in->finish();
   const FineOptions& opt = in->opt;
-  ObsList& obs = in->obs;
+  FineProblem prob(std::move(in->obs), opt.noise);
+  const ObsList& obs = prob.sightings();
   FineResult out;
   out.method = opt.method;
   out.robust = opt.robust;
@@ -464,7 +467,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
   check_geometry(obs, in->span, out.warnings);
   if (opt.method == FineMethod::paper) {
     // Eq. 11 estimates neither block: the given latency and lever arm stay.
-    FineResult r = paper_method(obs, opt, std::move(out));
+    FineResult r = paper_method(prob, opt, std::move(out));
     r.calibration.latency_s = opt.latency_s.value_or(0.0);
     r.calibration.lever_arm_i_m = opt.lever_arm_i_m;
     return r;
@@ -478,11 +481,11 @@ FineResult fine_calibrate(FineSightings&& sightings) {
         "{} parameters cannot be estimated from {} numbers ({} sightings): fit fewer terms or "
         "add sightings",
         u, 2 * obs.size(), obs.size()));
-  check_request(obs, opt, requested, out.warnings);
-  Fit f = run_fit(obs, opt, requested, ml);
+  check_request(prob, opt, requested, out.warnings);
+  Fit f = run_fit(prob, opt, requested, ml);
   std::vector<std::string> selection_warnings;
   if (opt.terms == TermSelection::automatic && ml)
-    f = select_terms(obs, opt, std::move(f), out.term_selection_log, selection_warnings,
+    f = select_terms(prob, opt, std::move(f), out.term_selection_log, selection_warnings,
                      out.model_review);
   refuse_hopeless(obs, f, !opt.estimate_noise);
   out.terms_fitted = f.fitted.terms;
@@ -502,7 +505,7 @@ FineResult fine_calibrate(FineSightings&& sightings) {
     out.held_out_rms_deg = rad_to_deg(leave_one_out(obs, f, opt.outlier_chi2).rms_rad());
   }
   report_time_and_lever(out, opt, f);
-  fill_residuals(out, obs, f, true);  // the last use of the sightings
+  fill_residuals(out, prob, f, true);  // the last use of the sightings
   out.dof = static_cast<int>(2 * out.used) - f.fitted.count();
   fit_warnings(out);
   out.warnings.insert(out.warnings.end(), selection_warnings.begin(), selection_warnings.end());

@@ -466,7 +466,8 @@ bool has_position_noise(const ObsList& obs, const Fit& f) {
 /// REML when each group carries kMinGroupRedundancy at the given ratios,
 /// else one common factor. `e.scale` (its position factor rho θ_LOS, or
 /// none at rho = 1) is the input scale; `e` gets the estimate.
-void two_groups(ObsList& obs, const Fit& f, double rho, NoiseEstimate& e) {
+void two_groups(FineProblem& prob, const Fit& f, double rho, NoiseEstimate& e) {
+  const ObsList& obs = prob.sightings();
   NoiseScale base = e.scale;
   base.position = 0;
   const Design d = rho == 1.0 ? design_of(obs, f) : [&] {
@@ -495,7 +496,7 @@ void two_groups(ObsList& obs, const Fit& f, double rho, NoiseEstimate& e) {
     e.redundancy = red;
   } else {
     if (rho != 1.0) base.position = rho * base.theta[kLosGroup];
-    rescale_whitening(obs, base);  // χ² at the input scale and f.p
+    prob.rescale(base);  // χ² at the input scale and f.p
     e.scale = common_factor(obs, f, base, u);
     e.method = "common factor";
     e.redundancy = {redundancy, redundancy};
@@ -505,7 +506,9 @@ void two_groups(ObsList& obs, const Fit& f, double rho, NoiseEstimate& e) {
 
 }  // namespace
 
-NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
+NoiseEstimate estimate_noise(FineProblem& prob, const Fit& f) {
+  prob.set_covariances(f.p);
+  const ObsList& obs = prob.sightings();
   NoiseEstimate e;
   e.scale = f.scale;
   const std::size_t n = static_cast<std::size_t>(
@@ -514,7 +517,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   if (n == 0 || redundancy < kMinRedundancy) {
     if (n > 0) e.method = "given (too little redundancy to estimate the noise)";
     e.positions = f.positions;  // the scale kept is the fit's, its positions' factor with it
-    rescale_whitening(obs, e.scale);
+    prob.rescale(e.scale);
     return e;
   }
   // The two groups as ever, positions inside the line of sight's at the
@@ -526,7 +529,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
   // theirs) are re-estimated in turn, to the joint fixed point of the
   // three components' REML.
   e.scale.position = 0;
-  two_groups(obs, f, 1.0, e);
+  two_groups(prob, f, 1.0, e);
   if (has_position_noise(obs, f) && positions_apart(obs, f, n, e, true)) {
     const PositionNoise decided = e.positions;
     // Each round is two passes over the inliers' design. On many sightings
@@ -544,7 +547,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
       constexpr double kSettled = 1e-6;  // relative change of every factor
       for (int k = 0; k < kMaxAlternations; ++k) {
         const NoiseScale before = g.scale;
-        two_groups(obs, f, g.scale.position / g.scale.theta[kLosGroup], g);
+        two_groups(prob, f, g.scale.position / g.scale.theta[kLosGroup], g);
         const NoiseScale at_groups = g.scale;
         if (!positions_apart(obs, f, n, g, false)) {
           g.scale = at_groups;  // the positions' share no longer separates: the last stands
@@ -563,7 +566,7 @@ NoiseEstimate estimate_noise(ObsList& obs, const Fit& f) {
     e.positions.redundancy = redundancy_apart;
     e.method += ", positions apart";
   }
-  rescale_whitening(obs, e.scale);
+  prob.rescale(e.scale);
   return e;
 }
 

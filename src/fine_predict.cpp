@@ -21,6 +21,7 @@ namespace {
 
 using fine_detail::FreeSet;
 using fine_detail::Obs;
+using fine_detail::FineProblem;
 using fine_detail::ObsList;
 using fine_detail::Params;
 
@@ -50,12 +51,13 @@ Linearised linearise(const std::vector<Sighting>& planned, const Calibration& tr
   return l;
 }
 
-ObsList prepared(const std::vector<Sighting>& s, const NoiseModel& nm, const Params& p,
-                 const PlanOptions& opt, const char* what) {
+/// The sightings `s` prepared and whitened at `p` under the given noise.
+FineProblem prepared(const std::vector<Sighting>& s, const NoiseModel& nm, const Params& p,
+                     const PlanOptions& opt, const char* what) {
   if (s.empty()) throw InputError(std::string("plan: no ") + what + " sightings");
-  ObsList obs = fine_detail::prepare(s, nm, p.latency_s, opt.lever_arm_i_m);
-  fine_detail::update_whitening(obs, p, nm, fine_detail::NoiseScale{});
-  return obs;
+  FineProblem prob(fine_detail::prepare(s, nm, p.latency_s, opt.lever_arm_i_m), nm);
+  prob.whiten(p, fine_detail::NoiseScale{});
+  return prob;
 }
 
 /// Whitened Jacobian A_k (2 × u) of each sighting.
@@ -117,8 +119,11 @@ PlanPrediction predict_calibration(const std::vector<Sighting>& planned,
                                    const Calibration& truth, const NoiseModel& noise,
                                    const PlanOptions& options) {
   const Linearised l = linearise(planned, truth, options);
-  const ObsList obs = prepared(planned, noise, l.p, options, "planned");
-  const ObsList ver = prepared(verification, noise, l.p, options, "verification");
+  const FineProblem planned_problem = prepared(planned, noise, l.p, options, "planned");
+  const FineProblem verification_problem =
+      prepared(verification, noise, l.p, options, "verification");
+  const ObsList& obs = planned_problem.sightings();
+  const ObsList& ver = verification_problem.sightings();
   const int u = l.fitted.count();
   Eigen::MatrixXd F = Eigen::MatrixXd::Zero(u, u);
   for (const auto& a : whitened_jacobians(obs, l)) F += a.transpose() * a;
@@ -175,8 +180,11 @@ PlanChoice choose_stops(const std::vector<Sighting>& candidates,
   if (n == 0 || n > candidates.size())
     throw InputError(fmt::format("--choose: {} stops from {} candidates", n, candidates.size()));
   const Linearised l = linearise(candidates, truth, options);
-  const ObsList obs = prepared(candidates, noise, l.p, options, "candidate");
-  const ObsList ver = prepared(verification, noise, l.p, options, "verification");
+  const FineProblem candidate_problem = prepared(candidates, noise, l.p, options, "candidate");
+  const FineProblem verification_problem =
+      prepared(verification, noise, l.p, options, "verification");
+  const ObsList& obs = candidate_problem.sightings();
+  const ObsList& ver = verification_problem.sightings();
   const int u = l.fitted.count();
   const std::vector<Eigen::MatrixXd> A = whitened_jacobians(obs, l);
   const Eigen::MatrixXd M = verification_metric(ver, l);

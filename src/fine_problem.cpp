@@ -337,14 +337,6 @@ ObsList prepare(const std::vector<Sighting>& sightings, const NoiseModel& nm, do
   return obs;
 }
 
-void refresh_directions(ObsList& obs, const Params& p) {
-  const Vec3 L(p.lever_i_m[0], p.lever_i_m[1], p.lever_i_m[2]);
-  for (auto& o : obs)
-    if (o.src)
-      set_direction(o, attitude_of(*o.src, p.latency_s), o.src->v_n, o.src->lever0_i, L,
-                    o.src->sigma_att_rad);
-}
-
 Params start_params(const FineOptions& opt) {
   Params p;
   p.terms = opt.mount_seed.term_rad;
@@ -450,7 +442,7 @@ std::array<Eigen::Matrix2d, kNoiseGroups + 1> group_covariances(const Obs& o, co
   return Q;
 }
 
-void whiten(Obs& o, const NoiseScale& scale) {
+void whiten_one(Obs& o, const NoiseScale& scale) {
   Eigen::Matrix2d S = Eigen::Matrix2d::Zero();
   for (int g = 0; g < kNoiseGroups; ++g) S += scale.theta[g] * o.Q(g);
   if (scale.position > 0) S += (scale.position - scale.theta[kLosGroup]) * o.Qp();
@@ -469,17 +461,9 @@ void whiten(Obs& o, const NoiseScale& scale) {
 
 }  // namespace
 
-// Both run on the two threads of for_each_chunk (each sighting on its own):
-// at 10⁶ sightings every pass over them counts.
-void rescale_whitening(ObsList& obs, const NoiseScale& scale) {
-  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) whiten(obs[k], scale);
-  });
-}
-
 namespace {
 
-void set_covariances(Obs& o, const Mat3& R, const Terms& terms, const NoiseModel& nm) {
+void set_covariances_of(Obs& o, const Mat3& R, const Terms& terms, const NoiseModel& nm) {
   const auto Q = group_covariances(o, R, terms, nm);
   for (int g = 0; g < kNoiseGroups; ++g) o.set_Q(g, Q[g]);
   o.set_Qp(Q[kNoiseGroups]);
@@ -487,22 +471,52 @@ void set_covariances(Obs& o, const Mat3& R, const Terms& terms, const NoiseModel
 
 }  // namespace
 
-void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
-                      const NoiseScale& scale) {
-  const Mat3 R = p.R();
-  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) {
-      set_covariances(obs[k], R, p.terms, nm);
-      whiten(obs[k], scale);
-    }
-  });
+// The passes below run on the two threads of for_each_chunk (each
+// sighting on its own): at 10⁶ sightings every pass over them counts.
+
+void FineProblem::set_directions(const Params& p) {
+  const DirectionKey key{p.latency_s, p.lever_i_m};
+  if (directions_ == key) return;
+  const Vec3 L(p.lever_i_m[0], p.lever_i_m[1], p.lever_i_m[2]);
+  for (auto& o : obs_)
+    if (o.src)
+      set_direction(o, attitude_of(*o.src, p.latency_s), o.src->v_n, o.src->lever0_i, L,
+                    o.src->sigma_att_rad);
+  directions_ = key;
 }
 
-void update_covariances(ObsList& obs, const Params& p, const NoiseModel& nm) {
+void FineProblem::whiten(const Params& p, const NoiseScale& scale) {
+  const CovarianceKey key = covariance_key(p);
+  if (covariances_ == key) return rescale(scale);
   const Mat3 R = p.R();
-  for_each_chunk(obs.size(), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) set_covariances(obs[k], R, p.terms, nm);
+  for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) {
+      set_covariances_of(obs_[k], R, p.terms, nm_);
+      whiten_one(obs_[k], scale);
+    }
   });
+  covariances_ = key;
+  whitening_ = WhiteningKey{key, scale};
+}
+
+void FineProblem::set_covariances(const Params& p) {
+  const CovarianceKey key = covariance_key(p);
+  if (covariances_ == key) return;
+  const Mat3 R = p.R();
+  for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) set_covariances_of(obs_[k], R, p.terms, nm_);
+  });
+  covariances_ = key;
+}
+
+void FineProblem::rescale(const NoiseScale& scale) {
+  // Without covariances there is nothing to whiten: whiten_one() refuses
+  // the zero variance, as it should.
+  if (covariances_ && whitening_ == WhiteningKey{*covariances_, scale}) return;
+  for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) whiten_one(obs_[k], scale);
+  });
+  if (covariances_) whitening_ = WhiteningKey{*covariances_, scale};
 }
 
 namespace {
@@ -774,15 +788,15 @@ class MaskedFit final : public NormalEquationProblem {
 
 }  // namespace
 
-SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+SolverStatus solve(FineProblem& prob, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize,
                    const TermPrior* prior) {
-  MaskedFit problem(obs, mask, fitted, robust_loss, prior, p);
+  MaskedFit problem(prob.sightings(), mask, fitted, robust_loss, prior, p);
   NormalEquations ne = problem.at(p);
   SolverStatus status{Termination::convergence, 0, "covariance only"};
   if (optimize) {
     status = minimize(problem, ne);
-    if (fitted.moves_direction()) refresh_directions(obs, p);
+    if (fitted.moves_direction()) prob.set_directions(p);
   }
   if (cov) *cov = covariance_from_information(ne.H);
   return status;
@@ -803,7 +817,8 @@ Mat3 weighted_svd_rotation(const ObsList& obs, const std::vector<std::size_t>& i
   return s.R;
 }
 
-void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release) {
+void fill_residuals(FineResult& out, FineProblem& prob, const Fit& f, bool release) {
+  const ObsList& obs = prob.sightings();
   out.residuals.clear();
   out.residuals.reserve(obs.size());
   double sum2 = 0;
@@ -811,7 +826,7 @@ void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release) {
   out.used = 0;
   const Mat3 R = f.p.R();
   for (std::size_t k = 0; k < obs.size(); ++k) {
-    Obs& o = obs[k];
+    const Obs& o = obs[k];
     const Eigen::Vector2d r = residual_of(o, R, f.p.terms);
     SightingResidual sr;
     sr.id = obs.id(k);
@@ -827,7 +842,7 @@ void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release) {
       ++out.used;
     }
     out.residuals.push_back(std::move(sr));
-    if (release && (k + 1) % kObsBlock == 0) obs.release_block(k / kObsBlock);
+    if (release && (k + 1) % kObsBlock == 0) prob.release_block(k / kObsBlock);
   }
   out.excluded = obs.size() - out.used;
   out.rms_deg = out.used ? rad_to_deg(std::sqrt(sum2 / out.used)) : 0.0;

@@ -107,7 +107,7 @@ struct Obs {
   // lines: a pass streams 10⁶ records, and the lines it skips need not be
   // fetched.
   /// Target direction in i, T_n_i u_n, at the latency and lever arm of the
-  /// parameters last given to refresh_directions().
+  /// parameters last given to FineProblem::set_directions().
   Vec3 u_i;
   double sin_az = 0, cos_az = 1, sin_el = 0, cos_el = 1;
 
@@ -351,10 +351,6 @@ Eigen::Matrix<T, 3, 1> direction_i(const DirectionSource& d, bool near, const T&
   for (int k = 0; k < 3; ++k) v[k] += T(d.lever0_i[k]) - lever[k];
   return v / v.norm();
 }
-/// Sets u_i and S_att at the latency and lever arm of `p` of every
-/// sighting that keeps a direction source (the others cannot move).
-void refresh_directions(ObsList& obs, const Params& p);
-
 /// Tangent δ of Ceres' EigenQuaternionManifold is half the rotation angle:
 /// q' = [cos|δ|, sin|δ| δ/|δ|] ⊗ q, a rotation of 2δ applied on the left.
 constexpr double kTangentToRotation = 2.0;
@@ -378,16 +374,72 @@ Eigen::Vector2d residual_of(const Obs& o, const Mat3& R, const Terms& terms);
 double normalized2(const Obs& o, const Mat3& R, const Terms& terms);
 /// normalized2() of every sighting, computed on two threads.
 std::vector<double> normalized2_all(const ObsList& obs, const Mat3& R, const Terms& terms);
-/// Recomputes each sighting's group covariances at `p` from the noise model
-/// and its whitening under the variance factors `scale`. `nm` must be the
-/// model the sightings were prepared with: its INS σ are already in S_att.
-void update_whitening(ObsList& obs, const Params& p, const NoiseModel& nm,
-                      const NoiseScale& scale);
-/// The group covariances at `p` only, leaving the whitening as it was (for
-/// estimate_noise(), which whitens at the scale it finds).
-void update_covariances(ObsList& obs, const Params& p, const NoiseModel& nm);
-/// Whitening only, from the stored group covariances (after a new scale).
-void rescale_whitening(ObsList& obs, const NoiseScale& scale);
+/// The fit's problem: the prepared sightings and the state every pass over
+/// them shares, each part under the key it was computed at, so that no
+/// caller tracks by hand whether it is current.
+///  - directions: u_i and S_att at a latency and lever arm (for the
+///    sightings that keep a DirectionSource; the others cannot move);
+///  - covariances: each sighting's group covariances Q_g, Qp at a rotation,
+///    terms and those directions, from the noise model the sightings were
+///    prepared with (its INS σ are already in S_att);
+///  - whitening: W with W Σ Wᵀ = I, Σ = Σ_g θ_g Q_g, at the covariances and
+///    a noise scale.
+/// Each setter streams the sightings only when its key changed: asking for
+/// the state one already has costs nothing, and recomputing it would give
+/// the same numbers bit for bit. The estimators (fine_robust, fine_noise,
+/// fine_terms, fine_covariance) and the planner change the sightings only
+/// through it; passes read them through sightings(), under the state last
+/// set. The whitening may be set at other parameters than those a pass
+/// evaluates (a solve holds it over its iterations; candidates compare
+/// under one): the passes take it as it is.
+class FineProblem {
+ public:
+  /// Takes the sightings prepared with `nm` (prepare()); nothing is
+  /// computed until a setter asks.
+  FineProblem(ObsList obs, NoiseModel nm) : obs_(std::move(obs)), nm_(std::move(nm)) {}
+  const ObsList& sightings() const { return obs_; }
+  std::size_t size() const { return obs_.size(); }
+  const NoiseModel& noise() const { return nm_; }
+
+  /// Directions at the latency and lever arm of `p`.
+  void set_directions(const Params& p);
+  /// Covariances at the rotation and terms of `p` (and the directions as
+  /// they are), whitening under `scale`.
+  void whiten(const Params& p, const NoiseScale& scale);
+  /// Covariances at `p` only; the whitening stays as it was until
+  /// rescale() (estimate_noise() whitens at the scale it finds).
+  void set_covariances(const Params& p);
+  /// Whitening from the covariances as they are, under `scale`.
+  void rescale(const NoiseScale& scale);
+  /// Frees block `b` of the sightings (ObsList::release_block): for the
+  /// fit's last pass, fill_residuals().
+  void release_block(std::size_t b) { obs_.release_block(b); }
+
+ private:
+  struct DirectionKey {
+    double latency_s;
+    std::array<double, 3> lever_i_m;
+    bool operator==(const DirectionKey&) const = default;
+  };
+  struct CovarianceKey {
+    std::array<double, 4> q;
+    Terms terms;
+    std::optional<DirectionKey> directions;  // none: as prepared
+    bool operator==(const CovarianceKey&) const = default;
+  };
+  struct WhiteningKey {
+    CovarianceKey covariances;
+    NoiseScale scale;
+    bool operator==(const WhiteningKey&) const = default;
+  };
+  CovarianceKey covariance_key(const Params& p) const { return {p.q, p.terms, directions_}; }
+
+  ObsList obs_;
+  NoiseModel nm_;
+  std::optional<DirectionKey> directions_;     // none: as prepared
+  std::optional<CovarianceKey> covariances_;   // none: never computed
+  std::optional<WhiteningKey> whitening_;      // none: never computed
+};
 
 /// x ⊞ Δ for the fitted parameters in free_parameters() order: the rotation
 /// by Ceres' EigenQuaternionManifold::Plus (Δ's first three values the
@@ -528,7 +580,7 @@ Eigen::MatrixXd covariance_from_information(const Eigen::MatrixXd& H);
 /// free_parameters(fitted) in internal units, or is emptied when singular.
 /// When the latency or the lever arm moved, the directions are refreshed.
 /// With `prior`, its information is added (the posterior mode and covariance).
-SolverStatus solve(ObsList& obs, const std::vector<bool>& mask, const FreeSet& fitted,
+SolverStatus solve(FineProblem& prob, const std::vector<bool>& mask, const FreeSet& fitted,
                    bool robust_loss, Params& p, Eigen::MatrixXd* cov, bool optimize = true,
                    const TermPrior* prior = nullptr);
 
@@ -587,14 +639,13 @@ struct NoiseEstimate {
   /// The positions apart or not, and why (factor = scale.position).
   PositionNoise positions;
 };
-/// Estimates the variance factors from the inliers of `f` at its parameters
-/// (the group covariances must be at f.p; the whitening may be stale: it is
-/// left at f.p and the estimate)
+/// Estimates the variance factors from the inliers of `f` at its parameters,
+/// the covariances set at f.p and the whitening left at f.p and the estimate
 /// (REML variance components: the fixed point of Förstner's step, found by
 /// a safeguarded secant on the log ratio of the factors; a common factor
 /// when a group's redundancy is too small to tell it from the other; the
 /// given noise when the whole redundancy is).
-NoiseEstimate estimate_noise(ObsList& obs, const Fit& f);
+NoiseEstimate estimate_noise(FineProblem& prob, const Fit& f);
 /// Robust common factor from the median normalised residual (χ²₂'s median
 /// is 2 ln 2), for the start before any sighting is excluded.
 NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
@@ -607,7 +658,7 @@ NoiseScale median_scale(const ObsList& obs, const Params& p, NoiseScale s);
 /// instead of its start, reaching the same minimum to the solver's
 /// tolerance (1e-11) under a whitening a step away (warm's was taken at its
 /// start); the later rounds re-judge every sighting.
-Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
+Fit run_fit(FineProblem& prob, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm = nullptr, bool estimate_scale = true,
             bool reuse_first_round = false);
 
@@ -644,7 +695,7 @@ bool term_supported(const ObsList& obs, MountTerm t);
 /// Forward selection of mount terms by BIC and significance (fine_terms.cpp).
 /// Appends to `warnings` each physical term left out because a fitted
 /// parameter cannot be told apart from it on these sightings.
-Fit select_terms(ObsList& obs, const FineOptions& opt, Fit start, std::vector<std::string>& log,
+Fit select_terms(FineProblem& prob, const FineOptions& opt, Fit start, std::vector<std::string>& log,
                  std::vector<std::string>& warnings, std::optional<ModelReview>& review);
 
 /// Successive sightings of a continuous track share their errors (tracker,
@@ -705,7 +756,7 @@ void check_identifiable(const ObsList& obs, const Params& p, const FreeSet& fitt
 /// that the filled part of the table (80 bytes a row) and the sightings
 /// (270) are never resident together; it must then be the fit's last use of
 /// them.
-void fill_residuals(FineResult& out, ObsList& obs, const Fit& f, bool release = false);
+void fill_residuals(FineResult& out, FineProblem& prob, const Fit& f, bool release = false);
 
 std::vector<std::size_t> indices_of(const std::vector<bool>& mask);
 /// Whether any sighting carries INS rates (the latency shows only through them).

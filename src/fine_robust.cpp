@@ -68,17 +68,18 @@ std::size_t count_inliers(const ObsList& obs, const Params& p, double cut) {
 
 /// The start: weighted SVD over all, then (robust) the least-median
 /// consensus, and with self-calibration the median-based noise scale.
-Params cold_start(ObsList& obs, const FineOptions& opt, Fit& f) {
+Params cold_start(FineProblem& prob, const FineOptions& opt, Fit& f) {
+  const ObsList& obs = prob.sightings();
   Params p = start_params(opt);
-  update_whitening(obs, p, opt.noise, f.scale);
+  prob.whiten(p, f.scale);
   std::vector<std::size_t> all(obs.size());
   std::iota(all.begin(), all.end(), 0);
   p.set_R(weighted_svd_rotation(obs, all, p.terms));
-  update_whitening(obs, p, opt.noise, f.scale);
+  prob.whiten(p, f.scale);
   if (opt.robust) p = consensus_start(obs, p, opt.seed);
   if (opt.robust && opt.estimate_noise) {
     f.scale = median_scale(obs, p, f.scale);
-    update_whitening(obs, p, opt.noise, f.scale);
+    prob.whiten(p, f.scale);
   }
   f.consensus = opt.robust ? count_inliers(obs, p, opt.outlier_chi2) : obs.size();
   return p;
@@ -91,36 +92,32 @@ void add_iterations(SolverStatus& total, const SolverStatus& s) {
 }
 
 /// Rounds of fitting, exclusion and (with `estimate`) noise estimation
-/// until the inlier set and the scale settle. Returns whether the
-/// whitening is that of f.p and f.scale at the end (a pass saved: each
-/// re-whitening streams every sighting).
-bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate, Fit& f,
+/// until the inlier set and the scale settle.
+void robust_rounds(FineProblem& prob, const FineOptions& opt, bool ml, bool estimate, Fit& f,
                    const Fit::FirstRound* first) {
-  const std::size_t n = obs.size();
-  bool whitened = false;  // at f.p and f.scale
+  const std::size_t n = prob.size();
   for (int round = 0; round < 12; ++round) {
     std::vector<bool> next;
     if (round == 0 && first) {
       f.p = first->p;
-      if (f.fitted.moves_direction()) refresh_directions(obs, f.p);  // as the solve leaves them
+      if (f.fitted.moves_direction()) prob.set_directions(f.p);  // as the solve leaves them
       next = first->kept;
       add_iterations(f.status, first->status);  // the fit's effort, reported alike
     } else {
-      if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
-      whitened = false;
+      prob.whiten(f.p, f.scale);
       SolverStatus s{Termination::convergence, 0, ""};
       if (ml) {
-        s = solve(obs, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true, &f.prior);
+        s = solve(prob, f.inlier, f.fitted, opt.robust && round == 0, f.p, nullptr, true, &f.prior);
         add_iterations(f.status, s);
       } else {
-        f.p.set_R(weighted_svd_rotation(obs, indices_of(f.inlier), f.p.terms));
+        f.p.set_R(weighted_svd_rotation(prob.sightings(), indices_of(f.inlier), f.p.terms));
       }
       // Exclusion at the current scale first, then the scale from the
       // sightings kept: estimated with the outliers in, it would swallow them.
       next = f.inlier;
       if (opt.robust) {
         std::size_t kept = 0;
-        const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
+        const std::vector<double> d2 = normalized2_all(prob.sightings(), f.p.R(), f.p.terms);
         for (std::size_t k = 0; k < n; ++k) kept += next[k] = d2[k] < opt.outlier_chi2;
         if (kept < 2) break;  // the noise model is far too tight: keep everyone
       }
@@ -128,16 +125,14 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
     }
     bool scale_moved = false;
     if (estimate) {
-      update_covariances(obs, f.p, opt.noise);  // estimate_noise() whitens
       const NoiseScale before = f.scale;
       std::swap(f.inlier, next);
-      const NoiseEstimate e = estimate_noise(obs, f);
+      const NoiseEstimate e = estimate_noise(prob, f);  // whitens at f.p and its scale
       std::swap(f.inlier, next);
       f.scale = e.scale;
       f.noise_method = e.method;
       f.noise_redundancy = e.redundancy;
       f.positions = e.positions;
-      whitened = true;  // estimate_noise() re-whitened at f.p with the new scale
       for (int g = 0; g < kNoiseGroups; ++g)
         scale_moved |= std::abs(std::log(f.scale.theta[g] / before.theta[g])) > 0.01;
       // The positions' factor appearing, going or moving.
@@ -149,14 +144,13 @@ bool robust_rounds(ObsList& obs, const FineOptions& opt, bool ml, bool estimate,
     f.inlier = next;
     if (settled || (!opt.robust && !estimate)) break;
   }
-  return whitened;
 }
 
 }  // namespace
 
-Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml,
+Fit run_fit(FineProblem& prob, const FineOptions& opt, const FreeSet& fitted, bool ml,
             const Fit* warm, bool estimate_scale, bool reuse_first_round) {
-  const std::size_t n = obs.size();
+  const std::size_t n = prob.size();
   Fit f;
   f.fitted = fitted;
   f.prior = term_prior(opt);
@@ -171,7 +165,7 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
     f.positions = warm->positions;
     f.consensus = warm->consensus;
   } else {
-    f.p = cold_start(obs, opt, f);
+    f.p = cold_start(prob, opt, f);
   }
   f.inlier.assign(n, true);
   f.status = {Termination::convergence, 0, ""};
@@ -180,19 +174,18 @@ Fit run_fit(ObsList& obs, const FineOptions& opt, const FreeSet& fitted, bool ml
       warm->fitted == fitted && warm->first_round->scale == f.scale &&
       warm->prior.sigma == f.prior.sigma)
     first = &*warm->first_round;
-  const bool whitened =
-      robust_rounds(obs, opt, ml, estimate_scale && opt.estimate_noise, f, first);
+  robust_rounds(prob, opt, ml, estimate_scale && opt.estimate_noise, f, first);
   SolverStatus total = f.status;
   if (!ml) total = {Termination::convergence, 0, "closed-form weighted SVD (no iterations)"};
-  if (!whitened) update_whitening(obs, f.p, opt.noise, f.scale);
+  prob.whiten(f.p, f.scale);
   const SolverStatus last =
-      solve(obs, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml, &f.prior);
+      solve(prob, f.inlier, fitted, false, f.p, &f.cov, /*optimize=*/ml, &f.prior);
   if (ml) add_iterations(total, last);
   f.status = total;
   f.cov_ok = f.cov.size() > 0;
-  account_for_serial_correlation(obs, f);
+  account_for_serial_correlation(prob.sightings(), f);
   f.chi2 = f.capped_chi2 = 0;
-  const std::vector<double> d2 = normalized2_all(obs, f.p.R(), f.p.terms);
+  const std::vector<double> d2 = normalized2_all(prob.sightings(), f.p.R(), f.p.terms);
   for (std::size_t k = 0; k < n; ++k) {
     if (f.inlier[k]) f.chi2 += d2[k];
     f.capped_chi2 += opt.robust ? std::min(d2[k], opt.outlier_chi2) : d2[k];

@@ -187,8 +187,9 @@ struct ScoreEquations {
   bool covers(TermFamily family) const { return families[family == TermFamily::harmonic]; }
 };
 
-ScoreEquations score_equations(ObsList& obs, const FineOptions& opt, const Fit& f,
+ScoreEquations score_equations(FineProblem& prob, const Fit& f,
                                const TermMask& supported, bool physical, bool harmonic) {
+  const ObsList& obs = prob.sightings();
   ScoreEquations se;
   se.aug = f.fitted;
   se.families = {physical, harmonic};
@@ -198,7 +199,7 @@ ScoreEquations score_equations(ObsList& obs, const FineOptions& opt, const Fit& 
     for (int t : offered_terms(f, family, supported)) se.aug.terms[t] = any = true;
   }
   if (!any) return se;  // nothing to score: no pass
-  update_whitening(obs, f.p, opt.noise, f.scale);
+  prob.whiten(f.p, f.scale);
   se.ne = normal_equations(obs, f.inlier, f.p, se.aug, false);
   add_prior(se.ne, f.p, se.aug, f.prior);
   return se;
@@ -218,7 +219,7 @@ struct Degenerate {
 };
 using DegenerateTerms = std::map<int, Degenerate>;
 
-Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
+Candidate best_addition(FineProblem& prob, const FineOptions& opt, const Fit& f,
                         double current_bic, double n_obs, TermFamily family,
                         const TermMask& supported, const ScoreEquations& se,
                         std::vector<std::string>& log, DegenerateTerms& degenerate) {
@@ -246,7 +247,7 @@ Candidate best_addition(ObsList& obs, const FineOptions& opt, const Fit& f,
     // value would otherwise cost the robust round many more iterations.
     Fit start = f;
     if (sc.delta.size() == trial.count()) start.p = plus(f.p, sc.delta, trial);
-    Fit x = run_fit(obs, opt, trial, true, &start, /*estimate_scale=*/false);
+    Fit x = run_fit(prob, opt, trial, true, &start, /*estimate_scale=*/false);
     const double b = bic_of(x, opt, n_obs);
     const auto free = free_parameters(trial);
     int pos = 0;
@@ -301,8 +302,9 @@ TermMask given_prior_terms(const FineOptions& opt, const Fit& f, const TermMask&
 /// determine it. Not where leave-one-out is not honest (a track, thousands
 /// of sightings) or has too few numbers a parameter; `review` receives the
 /// evidence when it ran.
-Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask& supported,
+Fit review_physical(FineProblem& prob, const FineOptions& opt, Fit f, const TermMask& supported,
                     std::vector<std::string>& log, std::optional<ModelReview>& review) {
+  const ObsList& obs = prob.sightings();
   FreeSet all = f.fitted;
   for (int t = 0; t < kMountTermCount; ++t)
     if (supported[t] && kMountTermTable[t].family == TermFamily::physical) all.terms[t] = true;
@@ -335,10 +337,10 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
   // judged, and the fit returned, at its own directions.
   const bool moves = all.moves_direction();
   const auto at = [&](const Fit& x, const Fit& whitened_as) {
-    if (moves) refresh_directions(obs, x.p);
-    update_whitening(obs, whitened_as.p, opt.noise, whitened_as.scale);
+    if (moves) prob.set_directions(x.p);
+    prob.whiten(whitened_as.p, whitened_as.scale);
   };
-  Fit g = run_fit(obs, opt, all, true, &f, true);
+  Fit g = run_fit(prob, opt, all, true, &f, true);
   // A term the others reproduce to R > 0.9999 on these sightings (CA and
   // the rotation, IE and TF, all near the horizon) is not a look-alike but
   // a twin: its value would be anything. It is left out and the rest
@@ -359,7 +361,7 @@ Fit review_physical(ObsList& obs, const FineOptions& opt, Fit f, const TermMask&
     }
     if (!(fewer == all)) {
       all = fewer;
-      g = run_fit(obs, opt, all, true, &f, true);
+      g = run_fit(prob, opt, all, true, &f, true);
     }
   }
   try {
@@ -485,8 +487,9 @@ bool term_supported(const ObsList& obs, MountTerm t) {
   return true;
 }
 
-Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::string>& log,
+Fit select_terms(FineProblem& prob, const FineOptions& opt, Fit f, std::vector<std::string>& log,
                  std::vector<std::string>& warnings, std::optional<ModelReview>& review) {
+  const ObsList& obs = prob.sightings();
   // The χ² is capped per sighting at the outlier cut and summed over all
   // sightings, so fits that exclude different sightings compare fairly
   // (unmodelled terms make good sightings look like outliers).
@@ -504,7 +507,7 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
   if (given != TermMask{}) {
     FreeSet with = f.fitted;
     for (int t = 0; t < kMountTermCount; ++t) with.terms[t] = with.terms[t] || given[t];
-    f = run_fit(obs, opt, with, true, &f, true);
+    f = run_fit(prob, opt, with, true, &f, true);
     bic = bic_of(f, opt, n_obs);
   }
   std::optional<ScoreEquations> se;  // at f
@@ -512,9 +515,9 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
   DegenerateTerms degenerate;
   for (TermFamily family : {TermFamily::physical, TermFamily::harmonic}) while (true) {
     if (!se || !se->covers(family))
-      se = score_equations(obs, opt, f, supported, family == TermFamily::physical,
+      se = score_equations(prob, f, supported, family == TermFamily::physical,
                            family == TermFamily::harmonic || added);
-    Candidate c = best_addition(obs, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
+    Candidate c = best_addition(prob, opt, f, bic, n_obs, family, supported, *se, log, degenerate);
     if (c.term < 0) break;
     se.reset();
     added = true;
@@ -522,11 +525,11 @@ Fit select_terms(ObsList& obs, const FineOptions& opt, Fit f, std::vector<std::s
     // accepted, it is estimated again (the residuals shrank). The refit
     // starts as the candidate's fit did, from every sighting at the same
     // scale, so the candidate's first round stands for its own.
-    f = opt.estimate_noise ? run_fit(obs, opt, c.fit.fitted, true, &c.fit, true, true)
+    f = opt.estimate_noise ? run_fit(prob, opt, c.fit.fitted, true, &c.fit, true, true)
                            : std::move(c.fit);
     bic = bic_of(f, opt, n_obs);
   }
-  if (opt.estimate_noise) f = review_physical(obs, opt, std::move(f), supported, log, review);
+  if (opt.estimate_noise) f = review_physical(prob, opt, std::move(f), supported, log, review);
   // Every physical term the sightings can carry but the selection left
   // out is held at its seed; the covariance allows for what it could be
   // (account_for_absorbed_terms()).

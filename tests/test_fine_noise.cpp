@@ -70,12 +70,12 @@ struct Estimated {
   Fit fit;
   NoiseEstimate e;
 };
-Estimated estimate(ObsList& obs, const FreeSet& fitted) {
+Estimated estimate(FineProblem& prob, const FreeSet& fitted) {
   FineOptions opt;
   opt.robust = false;
   Estimated x;
-  x.fit = run_fit(obs, opt, fitted, true, nullptr, /*estimate_scale=*/false);
-  x.e = estimate_noise(obs, x.fit);
+  x.fit = run_fit(prob, opt, fitted, true, nullptr, /*estimate_scale=*/false);
+  x.e = estimate_noise(prob, x.fit);
   return x;
 }
 
@@ -85,8 +85,9 @@ TEST(FineNoise, VarianceComponentsSolveTheRemlEquations) {
   std::mt19937_64 rng(test::kSeed + 91);
   // True factors: INS attitude 0.25, line of sight 4 (σ × 0.5 and × 2).
   const auto s = campaign(3000, NoiseModel{}.scaled(0.5, 2.0), rng);
-  ObsList obs = prepare(s, NoiseModel{});
-  const Estimated x = estimate(obs, FreeSet{});
+  FineProblem prob(prepare(s, NoiseModel{}), NoiseModel{});
+  const ObsList& obs = prob.sightings();
+  const Estimated x = estimate(prob, FreeSet{});
   ASSERT_EQ(x.e.method, "variance components");
   const auto ratio = reml_ratios(obs, x.fit, x.e.scale);
   EXPECT_NEAR(ratio[kInsGroup], 1.0, 1e-8);
@@ -107,8 +108,9 @@ TEST(FineNoise, AGroupWithoutNoiseOfItsOwnReachesTheFloor) {
   NoiseModel truth;
   truth.heading_deg = truth.pitch_deg = truth.roll_deg = 0.0;
   const auto s = campaign(3000, truth, rng);
-  ObsList obs = prepare(s, NoiseModel{});
-  const Estimated x = estimate(obs, FreeSet{});
+  FineProblem prob(prepare(s, NoiseModel{}), NoiseModel{});
+  const ObsList& obs = prob.sightings();
+  const Estimated x = estimate(prob, FreeSet{});
   ASSERT_EQ(x.e.method, "variance components");
   const auto ratio = reml_ratios(obs, x.fit, x.e.scale);
   EXPECT_NEAR(ratio[kLosGroup], 1.0, 1e-8);
@@ -238,8 +240,9 @@ TEST(FineNoise, ThePositionsFactorSolvesTheRemlEquations) {
     const Campaign c = simulate_campaign(cfg, 401);
     NoiseModel told;
     told.position_m = told_m;
-    ObsList obs = prepare(c.calibration.sightings, told);
-    const Estimated x = estimate(obs, FreeSet{});
+    FineProblem prob(prepare(c.calibration.sightings, told), told);
+    const ObsList& obs = prob.sightings();
+    const Estimated x = estimate(prob, FreeSet{});
     ASSERT_GT(x.e.scale.position, 0.0) << x.e.method;
     const NoiseScale& s = x.e.scale;
     const int u = x.fit.fitted.count();

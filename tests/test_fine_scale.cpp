@@ -65,16 +65,17 @@ TEST(FineScale, NormalEquationSolverMatchesCeresPerSightingBlocks) {
   std::mt19937_64 rng(test::kSeed + 71);
   const Calibration truth = random_truth(rng, 0.05);
   const auto s = campaign(3000, truth, rng);
-  ObsList obs = prepare(s, NoiseModel{});
+  FineProblem prob(prepare(s, NoiseModel{}), NoiseModel{});
+  const ObsList& obs = prob.sightings();
   FreeSet fitted;
   fitted.terms[static_cast<int>(MountTerm::IE)] = true;
   Params p;
-  update_whitening(obs, p, NoiseModel{}, NoiseScale{});
+  prob.whiten(p, NoiseScale{});
   const std::vector<bool> all(obs.size(), true);
   for (bool robust : {false, true}) {
     Params mine = p;
     Eigen::MatrixXd cov;
-    const SolverStatus st = solve(obs, all, fitted, robust, mine, &cov);
+    const SolverStatus st = solve(prob, all, fitted, robust, mine, &cov);
     ASSERT_TRUE(st.converged()) << st.message;
 
     // Ceres, tolerances far tighter than the fit's.
@@ -216,7 +217,8 @@ TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
   const Calibration truth = random_truth(rng, 0.0);
   const std::size_t n = 2 * kObsBlock + kObsBlock / 2 + 3;
   const auto s = campaign(static_cast<int>(n), truth, rng);
-  ObsList obs = prepare(s, NoiseModel{});
+  FineProblem prob(prepare(s, NoiseModel{}), NoiseModel{});
+  const ObsList& obs = prob.sightings();
   ASSERT_EQ(obs.size(), n);
   std::size_t seen = 0;
   for (const Obs& o : obs) {
@@ -231,10 +233,10 @@ TEST(FineScale, PreparedSightingsSpanBlocksAndTheResidualTableReleasesThem) {
   f.p.set_R(truth.T_i_t);
   f.inlier.assign(n, true);
   f.inlier[kObsBlock] = false;
-  update_whitening(obs, f.p, NoiseModel{}, NoiseScale{});
+  prob.whiten(f.p, NoiseScale{});
   FineResult kept, released;
-  fill_residuals(kept, obs, f);
-  fill_residuals(released, obs, f, true);
+  fill_residuals(kept, prob, f);
+  fill_residuals(released, prob, f, true);
   ASSERT_EQ(released.residuals.size(), n);
   for (std::size_t k = 0; k < n; ++k) {
     EXPECT_EQ(released.residuals[k].id, s[k].id);
@@ -409,7 +411,7 @@ TEST(FineScale, ARefitTakesItsCandidatesFirstRound) {
   auto s = campaign(3000, truth, rng);
   for (std::size_t k = 0; k < s.size(); k += 97) s[k].target_n->az_deg += 0.5;  // false targets
   FineOptions opt;
-  ObsList obs = prepare(s, opt.noise);
+  FineProblem obs(prepare(s, opt.noise), opt.noise);
   FreeSet none;
   const Fit f0 = run_fit(obs, opt, none, true);
   ASSERT_TRUE(f0.first_round);

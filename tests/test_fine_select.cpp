@@ -68,19 +68,20 @@ TEST(FineSelect, LeaveOneOutErrorEqualsRefitsWithoutEachSighting) {
   FineOptions opt;
   opt.robust = false;
   opt.estimate_noise = false;
-  ObsList obs = prepare(s, opt.noise);
+  FineProblem prob(prepare(s, opt.noise), opt.noise);
+  const ObsList& obs = prob.sightings();
   FreeSet fitted;
   fitted.terms[static_cast<int>(MountTerm::IE)] = true;
   fitted.terms[static_cast<int>(MountTerm::CA)] = true;
-  const Fit f = run_fit(obs, opt, fitted, true);
-  update_whitening(obs, f.p, opt.noise, f.scale);
+  const Fit f = run_fit(prob, opt, fitted, true);
+  prob.whiten(f.p, f.scale);
   const double hat = leave_one_out(obs, f, INFINITY).sum();
   double brute = 0, brute_angle2 = 0;
   for (std::size_t k = 0; k < obs.size(); ++k) {
     std::vector<bool> mask(obs.size(), true);
     mask[k] = false;
     Params p = f.p;
-    ASSERT_TRUE(solve(obs, mask, fitted, false, p, nullptr).converged());
+    ASSERT_TRUE(solve(prob, mask, fitted, false, p, nullptr).converged());
     const Eigen::Vector2d r = residual_of(obs[k], p.R(), p.terms);
     brute += (obs[k].W() * r).squaredNorm();
     brute_angle2 += r.squaredNorm();

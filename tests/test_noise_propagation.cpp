@@ -242,7 +242,7 @@ TEST(NoisePropagation, TargetAnglesDominate) {
 
 // ---------------------------------------------------------------------------
 // White-box: the 2×2 residual covariance of one sighting in closed form, as
-// prepare() and update_covariances() compute it (src/fine_problem.cpp): the
+// prepare() and FineProblem::set_covariances() compute it (src/fine_problem.cpp): the
 // Σ whose inverse weights the sighting, by noise group.
 namespace {
 Sighting one_sighting(double enc_az, double enc_el) {
@@ -258,8 +258,9 @@ Sighting one_sighting(double enc_az, double enc_el) {
 Eigen::Matrix2d residual_covariance(const Sighting& s, const NoiseModel& nm,
                                     Eigen::Matrix2d* ins_part = nullptr) {
   using namespace tcal::fine_detail;
-  ObsList obs = prepare({s}, nm);
-  update_covariances(obs, Params{}, nm);
+  FineProblem prob(prepare({s}, nm), nm);
+  prob.set_covariances(Params{});
+  const ObsList& obs = prob.sightings();
   if (ins_part) *ins_part = obs[0].Q(kInsGroup);
   return obs[0].Q(kInsGroup) + obs[0].Q(kLosGroup);
 }
