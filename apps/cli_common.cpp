@@ -17,6 +17,7 @@
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/number.hpp"
+#include "tcal/options.hpp"
 #include "tcal/sightings.hpp"
 
 namespace tcal::cli {
@@ -103,19 +104,14 @@ void filter_csv(const std::string& input, const std::optional<std::string>& outp
 
 namespace {
 
-std::string bound(double v) {
-  return fmt::format("{:g}", v);
-}
-
 CLI::Validator number_check(double lo, double hi, bool open_low) {
-  const std::string range = fmt::format("{}{}, {}]", open_low ? "(" : "[", bound(lo), bound(hi));
+  const std::string range = NumberRange{lo, hi, open_low}.text();
   return CLI::Validator(
       [=](std::string& text) -> std::string {
         const ParsedNumber p = parse_number(text);
         if (p.status != NumberStatus::ok) return "'" + text + "' " + describe(p.status);
-        if (p.value < lo || p.value > hi || (open_low && p.value == lo))
-          return "'" + text + "' is outside " + range;
-        return {};
+        // The words of every face (options.hpp): "2 is outside [-1, 1]".
+        return range_problem(p.value, NumberRange{lo, hi, open_low});
       },
       "NUMBER in " + range);
 }

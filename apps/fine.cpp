@@ -4,7 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <optional>
+#include <tuple>
 
 #include "cli_common.hpp"
 #include "tcal/angle.hpp"
@@ -12,6 +14,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
+#include "tcal/fine_request.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/sha256.hpp"
 #include "tcal/tpoint.hpp"
@@ -75,107 +78,85 @@ void print_report(std::ostream& rep, const FineResult& r, std::size_t n) {
 }
 
 struct Opts {
-  std::string input, method = "ml", terms = "auto", format = "csv";
-  std::optional<std::string> output, noise_file, coarse_file, residuals, lever_arm;
-  std::vector<std::string> term_priors;
-  double wavelength_um = 4.0;
-  bool no_robust = false, given_noise = false, estimate_lever_arm = false;
-  double refraction_k = 0.0;
-  std::optional<double> latency_s;
-  NoiseModel noise;
-  std::optional<double> s_heading, s_pitch, s_roll, s_track, s_enc, s_target, s_pos;
+  std::string input;
+  std::optional<std::string> output, residuals, lever_arm;
+  bool no_robust = false;
+  FineRequest req;  // checked by fine_setup(), as Python's are
 };
 
+/// A number in the one syntax (number.hpp); its range is fine_setup()'s.
+CLI::Validator a_number() {
+  return finite_in(-std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
+}
+
 void add_fine_options(CLI::App* cmd, Opts* o) {
+  FineRequest& r = o->req;
   cmd->add_option("SIGHTINGS.csv", o->input, "sightings CSV ('-' for standard input)")->required();
   cmd->add_option("-o,--output", o->output,
                   "calibration JSON (default: standard output, report on standard error)");
-  cmd->add_option("--format", o->format,
+  cmd->add_option("--format", r.format,
                   "input format: csv (SPEC section 3) or tpoint (a TPOINT alt-az data file, "
                   "read as sightings of a fixed mount)")
-      ->check(CLI::IsMember({"csv", "tpoint"}))
       ->capture_default_str();
   cmd->add_option("--residuals", o->residuals,
                   "per-sighting residuals CSV (id, line, residuals, normalised, outlier flag)");
-  cmd->add_option("--method", o->method,
+  cmd->add_option("--method", r.method,
                   "ml: maximum likelihood, the most accurate (default); svd: weighted SVD; "
                   "paper: exactly eq. 11 on three sightings")
-      ->check(CLI::IsMember({"ml", "svd", "paper"}))
       ->capture_default_str();
   cmd->add_flag("--no-robust", o->no_robust, "keep every sighting (no outlier exclusion)");
-  cmd->add_flag("--given-noise", o->given_noise,
+  cmd->add_flag("--given-noise", r.given_noise,
                 "take the noise figures as given (default: they fix only the ratios within the "
                 "INS-attitude and line-of-sight groups, whose scales are estimated from the data)");
-  cmd->add_option("--terms", o->terms,
+  cmd->add_option("--terms", r.terms,
                   "mount terms to fit: auto (when the data support them), none, all, or a list "
                   "such as IE,CA,TF,HASA (docs/mount-model.md)")
       ->capture_default_str();
-  cmd->add_option("--term-prior", o->term_priors,
+  cmd->add_option("--term-prior", r.term_prior,
                   "TERM=DEG: a Gaussian prior of σ DEG on a mount term, centred on its seed (0, "
                   "or --coarse's IE); the term is fitted with it, the posterior mode (repeat for "
                   "more terms; TERM=none: no prior)");
-  cmd->add_option("--noise", o->noise_file, "sensor profile JSON overriding the noise figures");
-  cmd->add_option("--coarse", o->coarse_file,
+  cmd->add_option("--noise", r.noise_file, "sensor profile JSON overriding the noise figures");
+  cmd->add_option("--coarse", r.coarse_file,
                   "coarse calibration whose elevation zero seeds the IE term");
-  cmd->add_option("--sigma-heading", o->s_heading, "INS heading 1σ, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-pitch", o->s_pitch, "INS pitch 1σ, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-roll", o->s_roll, "INS roll 1σ, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-tracking", o->s_track, "LOS centring 1σ per axis, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-encoder", o->s_enc, "encoder 1σ, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-target", o->s_target, "target angle 1σ per axis, deg")
-      ->check(finite_in(0, 90));
-  cmd->add_option("--sigma-position", o->s_pos, "position 1σ per axis, m")
-      ->check(finite_in(0, 1e5));
-  add_refraction_option(*cmd, o->refraction_k);
+  for (auto [flag, value, help] :
+       {std::tuple{"--sigma-heading", &r.sigma_heading, "INS heading 1σ, deg (0 to 90)"},
+        std::tuple{"--sigma-pitch", &r.sigma_pitch, "INS pitch 1σ, deg (0 to 90)"},
+        std::tuple{"--sigma-roll", &r.sigma_roll, "INS roll 1σ, deg (0 to 90)"},
+        std::tuple{"--sigma-tracking", &r.sigma_tracking, "LOS centring 1σ per axis, deg (0 to 90)"},
+        std::tuple{"--sigma-encoder", &r.sigma_encoder, "encoder 1σ, deg (0 to 90)"},
+        std::tuple{"--sigma-target", &r.sigma_target, "target angle 1σ per axis, deg (0 to 90)"},
+        std::tuple{"--sigma-position", &r.sigma_position, "position 1σ per axis, m (0 to 1e5)"}})
+    cmd->add_option(flag, *value, help)->check(a_number());
+  cmd->add_option("--refraction-k", r.refraction_k,
+                  "terrestrial refraction coefficient for targets given by positions "
+                  "(0 = off, ~0.13 by day)")
+      ->check(a_number());
   add_lever_arm_option(*cmd, *&o->lever_arm,
                        "none: the sightings' positions are the turntable centre's");
-  cmd->add_flag("--estimate-lever-arm", o->estimate_lever_arm,
+  cmd->add_flag("--estimate-lever-arm", r.estimate_lever_arm,
                 "estimate the lever arm (from --lever-arm or 0) from targets at a finite range "
                 "(target positions); --method ml");
-  cmd->add_option("--latency", o->latency_s,
-                  "INS time minus turntable time, s, fixed (default: estimated when the "
-                  "sightings have INS rate columns, else 0)")
-      ->check(finite_in(-10, 10));
-  add_wavelength_option(*cmd, o->wavelength_um);
+  cmd->add_option("--latency", r.latency,
+                  "INS time minus turntable time, s, fixed, -10 to 10 (default: estimated when "
+                  "the sightings have INS rate columns, else 0)")
+      ->check(a_number());
+  cmd->add_option("--wavelength-um", r.wavelength_um,
+                  "wavelength for the refraction of stars and bodies, micrometres (a "
+                  "wavelength_um cell wins; >= 100 selects ERFA's radio model)")
+      ->check(a_number())
+      ->capture_default_str();
 }
 
-/// The options of the fit, from the flags.
-FineOptions fine_options_from(const Opts* o) {
-  FineOptions fo;
-  fo.method = parse_fine_method(o->method);
-  fo.robust = !o->no_robust && fo.method != FineMethod::paper;
-  fo.estimate_noise = !o->given_noise;
-  parse_term_selection(o->terms, fo.terms, fo.term_list, "--terms");
-  if (fo.method != FineMethod::ml && o->terms != "auto" && o->terms != "none")
-    throw InputError("--terms: mount terms are fitted by --method ml only");
-  if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
-  apply_term_priors(o->term_priors, fo, "--term-prior");
-  if (o->noise_file) fo.noise = read_noise_profile(*o->noise_file, fo.noise);
-  for (auto [flag, member] : {std::pair{&o->s_heading, &NoiseModel::heading_deg},
-                              std::pair{&o->s_pitch, &NoiseModel::pitch_deg},
-                              std::pair{&o->s_roll, &NoiseModel::roll_deg},
-                              std::pair{&o->s_track, &NoiseModel::tracking_deg},
-                              std::pair{&o->s_enc, &NoiseModel::encoder_deg},
-                              std::pair{&o->s_target, &NoiseModel::target_angle_deg},
-                              std::pair{&o->s_pos, &NoiseModel::position_m}}) {
-    if (!*flag) continue;
-    if (!(**flag >= 0) || !std::isfinite(**flag))
-      throw InputError("noise figures must be non-negative numbers");
-    fo.noise.*member = **flag;
+/// The checked setup of the fit, from the flags.
+FineSetup fine_setup_from(const Opts* o) {
+  FineRequest r = o->req;
+  r.robust = !o->no_robust;
+  if (o->lever_arm) {
+    const auto v = parse_numbers(*o->lever_arm, "--lever-arm", 3, "X,Y,Z");
+    r.lever_arm = Eigen::Vector3d(v[0], v[1], v[2]);
   }
-  fo.latency_s = o->latency_s;
-  fo.estimate_lever_arm = o->estimate_lever_arm;
-  fo.lever_arm_i_m = lever_arm_from(o->lever_arm, Eigen::Vector3d::Zero());
-  if (o->coarse_file) {
-    const Calibration co = read_calibration(*o->coarse_file);
-    fo.mount_seed[MountTerm::IE] = co.mount[MountTerm::IE];
-  }
-  return fo;
+  return fine_setup(r, OptionFace::flag);
 }
 
 /// Reads, calibrates, reports and writes.
@@ -183,11 +164,9 @@ int run_fine(const Opts* o) {
   std::vector<NamedOutput> outputs{{"-o", o->output.value_or("-")}};
   if (o->residuals) outputs.push_back({"--residuals", *o->residuals});
   check_distinct_outputs(outputs);
-  const FineOptions fo = fine_options_from(o);
+  const FineSetup setup = fine_setup_from(o);
+  const FineOptions& fo = setup.options;
   HashingInput in(o->input);  // hashed as read: a FIFO or <(...) works
-  SightingRequirements req{true, true, o->refraction_k};
-  req.lever_arm_i_m = fo.lever_arm_i_m;
-  req.wavelength_um = o->wavelength_um;
   // Each row is prepared as it is read: at 10⁶ rows the parsed sightings
   // would double the memory of the fit.
   FineSightings prepared(fo);
@@ -197,10 +176,10 @@ int run_fine(const Opts* o) {
     prepared.add(x);
   };
   std::size_t n = 0;
-  if (o->format == "tpoint") {
+  if (setup.tpoint) {
     n = for_each_tpoint_sighting(in.stream(), in.source(), add);
   } else {
-    n = for_each_sighting(in.stream(), in.source(), req, add);
+    n = for_each_sighting(in.stream(), in.source(), setup.requirements, add);
   }
   warn_dubious_time(dubious);
   const FineResult r = fine_calibrate(std::move(prepared));

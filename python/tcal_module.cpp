@@ -23,6 +23,7 @@
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
+#include "tcal/fine_request.hpp"
 #include "tcal/geodesy.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
@@ -166,12 +167,7 @@ void check_cell(double v, double lo, double hi, const char* name) {
 }
 // Flags (cli_common's finite_in and positive_up_to): "2 is outside [-1, 1]".
 void check_flag(double v, double lo, double hi, const char* name, bool open_low = false) {
-  if (!std::isfinite(v))
-    throw tcal::InputError(
-        fmt::format("{}: {} {}", name, v, tcal::describe(tcal::NumberStatus::not_finite)));
-  if (v < lo || v > hi || (open_low && v == lo))
-    throw tcal::InputError(
-        fmt::format("{}: {:g} is outside {}{:g}, {:g}]", name, v, open_low ? "(" : "[", lo, hi));
+  tcal::checked_in(v, tcal::NumberRange{lo, hi, open_low}, name);
 }
 // --refraction-k and --wavelength-um (add_refraction_option,
 // add_wavelength_option).
@@ -274,70 +270,54 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
                 std::optional<double> latency, double wavelength_um, const std::string& format,
                 unsigned seed, const py::object& term_prior) {
   using tcal::InputError;
-  // The options as `tcal fine` builds them from its flags.
-  tcal::FineOptions fo;
-  fo.method = tcal::parse_fine_method(method);
-  fo.robust = robust && fo.method != tcal::FineMethod::paper;
-  fo.estimate_noise = !given_noise;
-  fo.seed = seed;
-  tcal::parse_term_selection(terms, fo.terms, fo.term_list, "terms");
-  if (fo.method != tcal::FineMethod::ml && terms != "auto" && terms != "none")
-    throw InputError("terms: mount terms are fitted by method ml only");
-  if (fo.method != tcal::FineMethod::ml) fo.terms = tcal::TermSelection::none;
+  // The request `tcal fine` fills from its flags, checked by the same
+  // fine_setup(): one message for a bad value, the option named as Python
+  // names it.
+  tcal::FineRequest r;
+  r.method = method;
+  r.terms = terms;
+  r.format = format;
+  r.robust = robust;
+  r.given_noise = given_noise;
+  r.seed = seed;
   // {"CA": 0.05, "TX": None} or ["CA=0.05", "TX=none"], checked as --term-prior is.
-  std::vector<std::string> priors;
   if (py::isinstance<py::dict>(term_prior)) {
     for (const auto& [k, v] : term_prior.cast<py::dict>()) {
       const std::string name = py::str(k);
       if (v.is_none()) {
-        priors.push_back(name + "=none");
+        r.term_prior.push_back(name + "=none");
       } else if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
-        priors.push_back(fmt::format("{}={}", name, v.cast<double>()));
+        r.term_prior.push_back(fmt::format("{}={}", name, v.cast<double>()));
       } else {
         throw InputError("term_prior: the prior sigma of " + name + " must be a number of degrees or None");
       }
     }
   } else if (!term_prior.is_none()) {
-    priors = term_prior.cast<std::vector<std::string>>();
+    r.term_prior = term_prior.cast<std::vector<std::string>>();
   }
-  tcal::apply_term_priors(priors, fo, "term_prior");
   if (is_path(noise))
-    fo.noise = tcal::read_noise_profile(as_path(noise), fo.noise);
+    r.noise_file = as_path(noise);
   else if (!noise.is_none())
-    fo.noise = tcal::noise_model_from_json(to_json_value(noise, "noise"), "noise", fo.noise);
-  for (auto [value, member, name] :
-       {std::tuple{sigma_heading, &tcal::NoiseModel::heading_deg, "sigma_heading"},
-        std::tuple{sigma_pitch, &tcal::NoiseModel::pitch_deg, "sigma_pitch"},
-        std::tuple{sigma_roll, &tcal::NoiseModel::roll_deg, "sigma_roll"},
-        std::tuple{sigma_tracking, &tcal::NoiseModel::tracking_deg, "sigma_tracking"},
-        std::tuple{sigma_encoder, &tcal::NoiseModel::encoder_deg, "sigma_encoder"},
-        std::tuple{sigma_target, &tcal::NoiseModel::target_angle_deg, "sigma_target"},
-        std::tuple{sigma_position, &tcal::NoiseModel::position_m, "sigma_position"}}) {
-    if (!value) continue;
-    if (!(*value >= 0) || !std::isfinite(*value) ||
-        *value > (name == std::string("sigma_position") ? 1e5 : 90))
-      throw InputError(fmt::format("{}: {} is not a noise figure (0 to {})", name, *value,
-                                   name == std::string("sigma_position") ? "1e5 m" : "90°"));
-    fo.noise.*member = *value;
-  }
+    r.noise = to_json_value(noise, "noise");
+  r.sigma_heading = sigma_heading;
+  r.sigma_pitch = sigma_pitch;
+  r.sigma_roll = sigma_roll;
+  r.sigma_tracking = sigma_tracking;
+  r.sigma_encoder = sigma_encoder;
+  r.sigma_target = sigma_target;
+  r.sigma_position = sigma_position;
   if (is_path(coarse))
-    fo.mount_seed[tcal::MountTerm::IE] =
-        tcal::read_calibration(as_path(coarse)).mount[tcal::MountTerm::IE];
+    r.coarse_file = as_path(coarse);
   else if (!coarse.is_none())
-    fo.mount_seed[tcal::MountTerm::IE] =
-        coarse.cast<const Calibration&>().mount[tcal::MountTerm::IE];
-  if (format != "csv" && format != "tpoint") throw InputError("format: expected csv or tpoint");
-  check_refraction_k(refraction_k);
-  check_wavelength(wavelength_um);
-  tcal::SightingRequirements req{true, true, refraction_k};
-  req.lever_arm_i_m = lever_arm_or(lever_arm, Eigen::Vector3d::Zero());
-  tcal::validate_lever_arm(req.lever_arm_i_m, "lever_arm");
-  fo.lever_arm_i_m = req.lever_arm_i_m;
-  fo.estimate_lever_arm = estimate_lever_arm;
-  if (latency && !(std::isfinite(*latency) && std::abs(*latency) <= 10))
-    throw InputError(fmt::format("latency: {} s is not in [-10, 10]", *latency));
-  fo.latency_s = latency;
-  req.wavelength_um = wavelength_um;
+    r.coarse = coarse.cast<const Calibration&>();
+  if (lever_arm) r.lever_arm = Eigen::Vector3d((*lever_arm)[0], (*lever_arm)[1], (*lever_arm)[2]);
+  r.estimate_lever_arm = estimate_lever_arm;
+  r.latency = latency;
+  r.refraction_k = refraction_k;
+  r.wavelength_um = wavelength_um;
+  const tcal::FineSetup setup = tcal::fine_setup(r, tcal::OptionFace::keyword);
+  const tcal::FineOptions& fo = setup.options;
+  const tcal::SightingRequirements& req = setup.requirements;
   const Input in = read_input(input, req, format);
   FineOutput out;
   {

@@ -27,11 +27,11 @@ namespace tcal {
 
 using namespace fine_detail;
 
-FineMethod parse_fine_method(const std::string& s) {
+FineMethod parse_fine_method(const std::string& s, const std::string& flag) {
   if (s == "paper" || s == "eq11") return FineMethod::paper;
   if (s == "svd") return FineMethod::svd;
   if (s == "ml" || s == "default") return FineMethod::ml;
-  throw InputError("--method: expected paper, svd or ml, got '" + s + "'");
+  throw InputError(flag + ": expected paper, svd or ml, got '" + s + "'");
 }
 
 const char* to_string(FineMethod m) {

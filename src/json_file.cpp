@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "tcal/error.hpp"
+#include "tcal/options.hpp"
 
 namespace tcal {
 
@@ -242,9 +243,8 @@ double JsonChecker::number(const nlohmann::json& j, const std::string& pointer,
   const nlohmann::json& v = j[key];
   if (!v.is_number()) fail(at, "'" + key + "' must be a number");
   const double x = v.get<double>();
-  if (!(x >= lo && x <= hi))
-    fail(at, "'" + key + "': " + bound_text(x) + " is outside [" + bound_text(lo) + ", " +
-                 bound_text(hi) + "]");
+  if (const std::string why = range_problem(x, {lo, hi}); !why.empty())
+    fail(at, "'" + key + "': " + why);
   return x;
 }
 

@@ -28,6 +28,10 @@ std::pair<const char*, double NoiseModel::*> const kFields[] = {
     {"position_m", &NoiseModel::position_m}};
 }
 
+NumberRange noise_figure_range(std::string_view field) {
+  return {0.0, field == "position_m" ? 1e5 : 90.0};
+}
+
 NoiseModel noise_model_from_json(const nlohmann::json& j, const JsonChecker& in,
                                  const std::string& pointer, NoiseModel base) {
   if (!j.is_object()) in.fail(pointer, "a sensor profile must be a JSON object");
@@ -35,9 +39,8 @@ NoiseModel noise_model_from_json(const nlohmann::json& j, const JsonChecker& in,
                  {"format", "comment", "heading_deg", "pitch_deg", "roll_deg", "tracking_deg",
                   "encoder_deg", "target_angle_deg", "position_m"});
   for (const auto& [name, member] : kFields) {
-    // 1σ of angles up to 90°, of positions up to 100 km: beyond is a typo.
-    const double hi = std::string_view(name) == "position_m" ? 1e5 : 90.0;
-    base.*member = in.number(j, pointer, name, base.*member, 0.0, hi);
+    const NumberRange r = noise_figure_range(name);
+    base.*member = in.number(j, pointer, name, base.*member, r.lo, r.hi);
   }
   return base;
 }

@@ -30,7 +30,9 @@ enum class FineMethod {
   svd,    ///< weighted SVD solution of Wahba's problem
   ml      ///< maximum likelihood (Levenberg–Marquardt) from the SVD start: the default
 };
-FineMethod parse_fine_method(const std::string& s);
+/// "ml" (or "default"), "svd", "paper" (or "eq11"); throws
+/// tcal::InputError naming `flag` otherwise.
+FineMethod parse_fine_method(const std::string& s, const std::string& flag = "--method");
 const char* to_string(FineMethod m);
 
 /// Which mount terms the fit estimates (mount_model.hpp): none, every term

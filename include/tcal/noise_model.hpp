@@ -11,6 +11,7 @@
 #include <string>
 
 #include "tcal/json_file.hpp"
+#include "tcal/options.hpp"
 
 namespace tcal {
 
@@ -29,6 +30,11 @@ struct NoiseModel {
   /// estimates.
   NoiseModel scaled(double ins, double los) const;
 };
+
+/// The credible 1σ of the noise figure `field` ("heading_deg", ...,
+/// "position_m"): [0, 90] for angles, [0, 1e5] for positions in metres;
+/// beyond is a typo. Every face checks a figure against it.
+NumberRange noise_figure_range(std::string_view field);
 
 /// Reads a sensor profile: an object with any of the keys `heading_deg`,
 /// `pitch_deg`, `roll_deg`, `tracking_deg`, `encoder_deg`, `target_angle_deg`

@@ -6,6 +6,7 @@ Run by CTest (python.pytest) with PYTHONPATH=build/<preset>/python,
 TCAL_CLI=the tcal executable, TCAL_EXAMPLES=examples/."""
 import csv
 import json
+import re
 import math
 import os
 import subprocess
@@ -301,13 +302,41 @@ def test_values_the_cli_refuses_raise_value_error_with_its_message(tmp_path):
         with pytest.raises(ValueError, match=f"^{kw}: nan is not finite$"):
             tcal.verify(cal, verify_csv, **{kw: math.nan})
     cli = cli_error("verify", "-c", ident, verify_csv, "--refraction-k", "2")
-    assert cli == "--refraction-k: '2' is outside [-1, 1]"
+    assert cli == "--refraction-k: 2 is outside [-1, 1]"
     with pytest.raises(ValueError, match=r"^refraction_k: 2 is outside \[-1, 1\]$"):
         tcal.verify(cal, verify_csv, refraction_k=2)
     with pytest.raises(ValueError, match="^wavelength_um: nan is not finite$"):
         tcal.fine(os.path.join(EXAMPLES, "campaign", "sightings.csv"), wavelength_um=math.nan)
     with pytest.raises(ValueError, match="^refraction_k: nan is not finite$"):
         tcal.target((43.88, 125.35, 220), (43.83, 125.25, 200), refraction_k=math.nan)
+
+
+def test_a_bad_value_gets_one_message_through_cli_config_and_python(campaign, tmp_path):
+    # Issue 30: the flags and the keywords go through one check
+    # (fine_setup), which says what a configuration's noise block says.
+    sightings = campaign / "sightings.csv"
+    config = json.load(open(os.path.join(EXAMPLES, "campaign", "config.json")))
+    for flag, kw, field, bad in (("--sigma-heading", "sigma_heading", "heading_deg", -1),
+                                 ("--sigma-position", "sigma_position", "position_m", 200000),
+                                 ("--sigma-tracking", "sigma_tracking", "tracking_deg", 95)):
+        body = f"{bad:g} is outside [0, {100000 if field == 'position_m' else 90}]"
+        assert cli_error("fine", sightings, flag, bad, "-o", tmp_path / "c.json") == f"{flag}: {body}"
+        assert not (tmp_path / "c.json").exists()
+        with pytest.raises(ValueError, match=f"^{kw}: {re.escape(body)}$"):
+            tcal.fine(str(sightings), **{kw: bad})
+        with pytest.raises(ValueError, match=f"^noise: '{field}': {re.escape(body)}$"):
+            tcal.fine(str(sightings), noise={field: bad})
+        bad_config = dict(config, noise=dict(config["noise"], **{field: bad}))
+        (tmp_path / "bad.json").write_text(json.dumps(bad_config))
+        message = cli_error("simulate", "--config", tmp_path / "bad.json", "-o", tmp_path / "sim")
+        assert re.fullmatch(rf".*bad\.json:\d+:\d+: '{field}': {re.escape(body)}", message), message
+    # Each option's own words, the same from both faces.
+    for flag, kw, bad, body in (("--latency", "latency", 11, "11 is outside [-10, 10]"),
+                                ("--method", "method", "best", "expected paper, svd or ml, got 'best'"),
+                                ("--format", "format", "xls", "expected csv or tpoint, got 'xls'")):
+        assert cli_error("fine", sightings, flag, bad) == f"{flag}: {body}"
+        with pytest.raises(ValueError, match=f"^{kw}: {re.escape(body)}$"):
+            tcal.fine(str(sightings), **{kw: bad})
 
 
 def test_fine_term_prior_equals_the_cli(campaign, tmp_path):

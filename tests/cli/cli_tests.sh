@@ -563,7 +563,7 @@ case_numeric_flags_are_checked() {
   expect_err "--seed: 4294967294 + 3 campaigns passes the largest seed 4294967295"
   # Out of range in the coarse's own terms.
   expect_exit 2 "$TCAL" coarse --level-az0 0 --level-az180 0 --level-az90 0 --ins-pitch 95 --ins-roll 0
-  expect_err "--ins-pitch: '95' is outside [-90, 90]"
+  expect_err "--ins-pitch: 95 is outside [-90, 90]"
   # Good values still pass.
   expect_exit 0 "$TCAL" "${COARSE_ARGS[@]}" --encoder-el 0.5 --fov 2 --level-digit +0.02
   expect_exit 0 "$TCAL" target --from 43.88,125.35,220 --to 43.83,125.25,200 --refraction-k 0.13
@@ -586,7 +586,7 @@ case_celestial_and_lever_flags_are_strict() {
   for bad in "--pressure|nan|'nan' is not finite" "--temperature|inf|'inf' is not finite" \
       "--humidity|0x1|'0x1' is not a number" "--dut1|1e|'1e' is not a number" \
       "--wavelength-um|nan|'nan' is not finite" "--pm-ra|nan|'nan' is not finite" \
-      "--epoch|3001|'3001' is outside [1000, 3000]" "--lever-arm|0x1,0,0|'0x1' is not a number" \
+      "--epoch|3001|3001 is outside [1000, 3000]" "--lever-arm|0x1,0,0|'0x1' is not a number" \
       "--lever-arm|nan,0,0|'nan' is not finite" "--lever-arm|1,2,3,|expected X,Y,Z"; do
     IFS='|' read -r flag value message <<< "$bad"
     expect_exit 2 "$TCAL" "${A[@]}" "$flag" "$value"
