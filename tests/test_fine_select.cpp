@@ -236,3 +236,43 @@ TEST(FineSelect, TheReviewRarelyAddsTermsToAMountWithout) {
   EXPECT_GE(reviewed, 35);
   EXPECT_LE(added, 2);
 }
+
+// The score test (fine_terms.cpp) predicts a candidate's χ² from one
+// Gauss–Newton step of the augmented normal equations; on a model linear
+// near the fit that is the χ² of the fit with the candidate, to far better
+// than the decrease it predicts. Held against those fits for every harmonic
+// the selection scored and did not fit.
+TEST(FineSelect, TheScoreTestPredictsTheChi2OfTheFitWithTheCandidate) {
+  std::mt19937_64 rng(test::kSeed + 250);
+  Calibration truth;
+  truth.T_i_t = euler_to_matrix(test::random_euler(rng, 2.0));
+  truth.mount[MountTerm::IE] = deg_to_rad(0.05);
+  const auto s = sightings(truth, poses(rng, 400, 3, 70), NoiseModel{}, rng);
+  FineOptions opt;
+  opt.robust = false;
+  opt.estimate_noise = false;
+  opt.terms = TermSelection::automatic;
+  const FineResult sel = fine_calibrate(s, opt);
+  for (int t = 0; t < kMountTermCount; ++t)
+    ASSERT_FALSE(sel.terms_fitted[t] && kMountTermTable[t].family == TermFamily::harmonic);
+  int checked = 0;
+  for (const std::string& row : sel.term_selection_log) {
+    if (row.find("(score test)") == std::string::npos || row.find("degenerate") != std::string::npos)
+      continue;
+    const std::string name = row.substr(1, row.find(':') - 1);
+    const auto t = mount_term_from_name(name);
+    ASSERT_TRUE(t) << row;
+    if (kMountTermTable[static_cast<int>(*t)].family != TermFamily::harmonic) continue;
+    const double predicted = std::stod(row.substr(row.find("chi2 ") + 5));
+    const double decrease = sel.chi2 - predicted;
+    if (!(decrease > 1.0)) continue;  // too small to tell a halved decrease
+    FineOptions with = opt;
+    with.terms = TermSelection::list;
+    with.term_list = sel.terms_fitted;
+    with.term_list[static_cast<int>(*t)] = true;
+    const FineResult fit = fine_calibrate(s, with);
+    EXPECT_NEAR(predicted, fit.chi2, 0.02 * decrease + 0.01) << row;
+    ++checked;
+  }
+  EXPECT_GE(checked, 2);
+}
