@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "../src/fine_problem.hpp"
+#include "../src/fine_fit.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/pointing.hpp"

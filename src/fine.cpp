@@ -18,7 +18,7 @@
 #include <sstream>
 #include <thread>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/error.hpp"
 #include "tcal/number.hpp"
 #include "tcal/wahba.hpp"
@@ -323,6 +323,41 @@ void report_time_and_lever(FineResult& out, const FineOptions& opt, const Fit& f
 }
 
 }  // namespace
+
+namespace fine_detail {
+
+void fill_residuals(FineResult& out, FineProblem& prob, const Fit& f, bool release) {
+  const ObsList& obs = prob.sightings();
+  out.residuals.clear();
+  out.residuals.reserve(obs.size());
+  double sum2 = 0;
+  out.chi2 = 0;
+  out.used = 0;
+  const Mat3 R = f.p.R();
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    const Obs& o = obs[k];
+    const Eigen::Vector2d r = residual_of(o, R, f.p.terms);
+    SightingResidual sr;
+    sr.id = obs.id(k);
+    sr.line = o.line;
+    sr.az_deg = rad_to_deg(r[0]);
+    sr.el_deg = rad_to_deg(r[1]);
+    sr.total_deg = rad_to_deg(r.norm());
+    sr.normalized = (o.W() * r).norm();
+    sr.outlier = !f.inlier[k];
+    if (f.inlier[k]) {
+      sum2 += r.squaredNorm();
+      out.chi2 += sr.normalized * sr.normalized;
+      ++out.used;
+    }
+    out.residuals.push_back(std::move(sr));
+    if (release && (k + 1) % kObsBlock == 0) prob.release_block(k / kObsBlock);
+  }
+  out.excluded = obs.size() - out.used;
+  out.rms_deg = out.used ? rad_to_deg(std::sqrt(sum2 / out.used)) : 0.0;
+}
+
+}  // namespace fine_detail
 
 /// The sightings are prepared on a second thread while the caller goes on
 /// reading: parsing a row and preparing it cost about the same, and neither

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 

@@ -26,7 +26,7 @@
 #include <cmath>
 #include <optional>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 
 namespace tcal::fine_detail {
 namespace {

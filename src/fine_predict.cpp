@@ -10,7 +10,7 @@
 #include <cmath>
 #include <limits>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"

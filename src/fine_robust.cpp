@@ -5,7 +5,7 @@
 #include <numeric>
 #include <random>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/angle.hpp"
 
 namespace tcal::fine_detail {

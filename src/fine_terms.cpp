@@ -10,7 +10,7 @@
 #include <string_view>
 #include <tuple>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/error.hpp"
 
 namespace tcal::fine_detail {

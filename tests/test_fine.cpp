@@ -3,7 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "../src/fine_problem.hpp"
+#include "../src/fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"

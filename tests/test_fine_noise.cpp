@@ -11,7 +11,7 @@
 #include <cmath>
 #include <random>
 
-#include "../src/fine_problem.hpp"
+#include "../src/fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/fine.hpp"

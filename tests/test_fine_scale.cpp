@@ -9,7 +9,7 @@
 #include <cmath>
 #include <set>
 
-#include "../src/fine_problem.hpp"
+#include "../src/fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"

@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "../src/fine_problem.hpp"
+#include "../src/fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
