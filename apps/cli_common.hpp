@@ -31,6 +31,8 @@ void register_study(CLI::App& app, Action& action);
 void register_sightings(CLI::App& app, Action& action);
 void register_report(CLI::App& app, Action& action);
 void register_plan(CLI::App& app, Action& action);
+void register_check(CLI::App& app, Action& action);
+void register_compare(CLI::App& app, Action& action);
 
 /// Opens a file for reading; throws InputError.
 std::unique_ptr<std::istream> open_input(const std::string& path);
