@@ -368,6 +368,13 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
     }
     u.noise_source = "noise_model";
   }
+  if (const auto fit = x.find("fit"); fit != x.end() && fit->is_object()) {
+    if (const auto ex = fit->find("excluded_count"); ex != fit->end()) {
+      if (!ex->is_number_integer() || ex->get<long long>() < 0 || ex->get<long long>() > 1e9)
+        fail("excluded_count", "'fit.excluded_count' must be a whole number ≥ 0");
+      u.excluded = static_cast<int>(ex->get<long long>());
+    }
+  }
   if (const auto un = x.find("uncertainty"); un != x.end() && un->is_object()) {
     if (const auto d = un->find("predicted_pointing_domain"); d != un->end()) {
       auto pair = [&](const char* k) -> std::optional<std::array<double, 2>> {
@@ -415,8 +422,34 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
   }
   const std::vector<FreeParameter> fp = fine_detail::free_parameters(ext);
   const int u = static_cast<int>(fp.size());
-  const Eigen::MatrixXd C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
-                                              : internal_covariance(su.names, su.covariance, ext);
+  Eigen::MatrixXd C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
+                                         : internal_covariance(su.names, su.covariance, ext);
+  const Params p = params_of(cal);
+  fine_detail::NoiseScale scale{{su.variance_factors[0], su.variance_factors[1]},
+                                su.position_factor};
+  // The calibration's excluded sightings counted at the threshold in its
+  // factors (CheckOptions::count_excluded): ν → ν + 2m, θ → θ (ν + m c)/(ν + 2m),
+  // the stored covariance (at θ) with them.
+  StoredUncertainty sx = su;
+  const bool common = su.noise_method.rfind("common factor", 0) == 0;
+  if (opt.count_excluded && su.excluded > 0 && su.noise_source == "noise_estimation" &&
+      (common || su.noise_method.rfind("variance components", 0) == 0)) {
+    const double nu = common ? su.redundancy[1]
+                             : su.redundancy[0] + su.redundancy[1] + su.position_redundancy;
+    const double m = su.excluded, c = FineOptions{}.outlier_chi2;
+    if (nu > 0) {
+      out.excluded_scale = (nu + m * c) / (nu + 2 * m);
+      scale.scale_by(out.excluded_scale);
+      C0 *= out.excluded_scale;
+      const double grow = (nu + 2 * m) / nu;
+      for (double& r : sx.redundancy) r *= grow;
+      sx.position_redundancy *= grow;
+      out.notes.push_back(fmt::format(
+          "the calibration excluded {} sighting(s): counted at the exclusion threshold, its "
+          "variance factors and covariance ×{:.3f}",
+          su.excluded, out.excluded_scale));
+    }
+  }
   Eigen::MatrixXd Cx = C0;
   const double tol = deg_to_rad(fine_detail::kTermToleranceDeg);
   for (int i = 3; i < u; ++i)
@@ -424,9 +457,6 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
         id && extra_term[static_cast<std::size_t>(*id)])
       Cx(i, i) = tol * tol;
 
-  const Params p = params_of(cal);
-  const fine_detail::NoiseScale scale{{su.variance_factors[0], su.variance_factors[1]},
-                                      su.position_factor};
   ObsList obs = fine_detail::prepare(sightings, su.noise_given, cal.latency_s, cal.lever_arm_i_m);
   fine_detail::update_whitening(obs, p, su.noise_given, scale);
   const Eigen::Matrix3d R = p.R();
@@ -456,7 +486,7 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
   const Eigen::MatrixXd G0 = (I + C0 * F).partialPivLu().solve(C0);
   out.chi2 = std::max(0.0, e2 - b.dot(G0 * b));
   out.dof = 2 * static_cast<int>(obs.size());
-  out.noise_dof = noise_dof(obs, su, scale);
+  out.noise_dof = noise_dof(obs, sx, scale);
   if (std::isinf(out.noise_dof)) {
     out.statistic = "chi2";
     out.value = out.chi2;
@@ -718,7 +748,8 @@ nlohmann::ordered_json to_json(const CheckResult& r) {
                {"level", r.level},
                {"threshold", r.threshold},
                {"threshold_chi2", r.threshold_chi2},
-               {"noise", r.noise_source}};
+               {"noise", r.noise_source},
+               {"excluded_scale", r.excluded_scale}};
   oj corr = oj::array();
   for (const CheckParameter& p : r.correction)
     corr.push_back({{"name", p.name},

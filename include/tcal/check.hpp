@@ -68,6 +68,8 @@ struct StoredUncertainty {
   std::string noise_method = "given";
   std::array<double, 2> redundancy{0.0, 0.0};
   double position_redundancy = 0.0;
+  /// Sightings the fit excluded as outliers (`fit.excluded_count`).
+  int excluded = 0;
 };
 /// Reads the uncertainty of `cal` from its extra keys. Throws
 /// tcal::InputError naming `source` (and, when `text` is the file's text,
@@ -104,6 +106,12 @@ struct CheckOptions {
   /// them, each with the prior σ kTermToleranceDeg (0.05°) about its stored
   /// value: the elevation index by default, which a shock moves.
   std::vector<std::string> extra_terms{"IE"};
+  /// Count the sightings the calibration excluded at the exclusion
+  /// threshold (FineOptions::outlier_chi2, their least squared normalised
+  /// residual) in its variance factors, which the exclusion otherwise
+  /// biases low (docs/in-service.md): the factors and the stored
+  /// covariance are scaled by (ν + m c) / (ν + 2m) and ν becomes ν + 2m.
+  bool count_excluded = true;
   /// Grid over the domain for the pointing figures: elevations × azimuths.
   int grid_el = 9, grid_az = 36;
 };
@@ -120,6 +128,9 @@ struct CheckResult {
   /// then F = (χ²/dof) against F(dof, noise_dof), exact for a common factor
   /// (the stored covariance carries the same factor); χ²_dof when +inf.
   double noise_dof = std::numeric_limits<double>::infinity();
+  /// The factor the stored noise and covariance were scaled by for the
+  /// calibration's excluded sightings (CheckOptions::count_excluded); 1: none.
+  double excluded_scale = 1.0;
   /// The statistic tested ("chi2" or "F"), its value (χ², or χ²/dof), the
   /// upper-tail probability, and the threshold of the statistic at the
   /// level (its χ² equivalent: threshold_chi2 = threshold × dof for F).
