@@ -169,7 +169,7 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& u
 /// One parameter of compare().
 struct CompareParameter {
   std::string name, unit;
-  double a = 0.0, b = 0.0;  ///< values (rotation: 0 and B's rotation to A, see diff)
+X
   double diff = 0.0;        ///< A − B (rotation: δθ with T_A = exp([δθ]×) T_B)
   double sigma = 0.0;       ///< √(σ_A² + σ_B²)
   std::optional<double> z;  ///< diff / sigma; none when sigma is 0

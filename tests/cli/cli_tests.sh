@@ -32,7 +32,7 @@ case_help_and_version() {
   grep -q "coarse" out && grep -q "verify" out || fail "help lists the verbs"
   expect_exit 0 "$TCAL" --version
   grep -Eq "^tcal [0-9]+\.[0-9]+\.[0-9]+" out || fail "version"
-  for v in coarse fine guide display target verify simulate study sightings report plan; do expect_exit 0 "$TCAL" "$v" --help; done
+  for v in coarse fine guide display target verify simulate study sightings report plan check compare; do expect_exit 0 "$TCAL" "$v" --help; done
   expect_exit 2 "$TCAL" nosuchverb
   expect_exit 2 "$TCAL"
 }
@@ -1691,6 +1691,110 @@ case_sightings_streamed_error_says_how_many_rows() {
   expect_exit 2 "$TCAL" sightings --ins c/drive_ins.nmea --turntable rev.csv -o s.csv
   [ ! -e s.csv ] || fail "a partial output file"
   if grep -qF "standard output streams" err; then fail "the streamed note for a file"; fi
+}
+
+
+# tcal check / compare (issue 29, docs/in-service.md).
+check_campaign() { # check_campaign DIR ALPHA_DEG SEED: a simulated campaign of 30 + 6 sightings
+  printf '{"truth": {"alpha_deg": %s}, "sightings": 30, "verification": 6}\n' "$2" > "cfg_$1.json"
+  expect_exit 0 "$TCAL" simulate --config "cfg_$1.json" -o "$1" --seed "$3"
+}
+
+case_check_holds_and_recalibrate() {
+  check_campaign a -1.088 5
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  expect_exit 0 "$TCAL" check -c cal.json a/verify.csv
+  grep -q "verdict: HOLDS (exit 0)" out || { cat out; fail "holds"; }
+  grep -q "on 12 dof" out || { cat out; fail "dof = 2 × 6 sightings"; }
+  expect_exit 0 "$TCAL" check -c cal.json a/verify.csv --json -o res.json
+  cmp -s out res.json || fail "--json and -o write the same JSON"
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("res.json"))
+assert d["verdict"] == "holds" and d["exit_status"] == 0, d
+t = d["test"]
+assert t["dof"] == 12 and t["level"] == 0.05 and t["p_value"] >= 0.05, t
+assert t["statistic"] in ("F", "chi2") and t["chi2"] >= 0, t
+assert [p["name"] for p in d["correction"]] == ["rot_x", "rot_y", "rot_z", "IE"], d["correction"]
+assert len(d["residuals"]) == 6 and d["pointing"]["domain"]["from_calibration"], d
+P
+  # The turntable turned by 0.3° about its azimuth axis since: recalibrate.
+  check_campaign b -0.788 6
+  expect_exit 3 "$TCAL" check -c cal.json b/verify.csv -o moved.json
+  grep -q "verdict: RECALIBRATE (exit 3)" out || { cat out; fail "recalibrate"; }
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("moved.json"))
+assert d["verdict"] == "recalibrate" and d["exit_status"] == 3, d["verdict"]
+m = d["moved_most"]
+assert m["name"] == "rot_z", m
+# α is the heading offset: the turntable's azimuth axis, −rot_z for a small tilt.
+assert abs(abs(m["step"]) - 0.3) < 3 * m["step_sigma"], m
+assert d["pointing"]["shift_max_deg"] > 0.1, d["pointing"]
+P
+}
+
+case_check_bad_input() {
+  check_campaign a -1.088 5
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  expect_exit 2 "$TCAL" check a/verify.csv
+  expect_err "--calibration"
+  head -3 a/verify.csv > two.csv
+  expect_exit 2 "$TCAL" check -c cal.json two.csv -o res.json
+  expect_err "two.csv: 2 sightings; check needs at least 3"
+  [ ! -e res.json ] || fail "nothing written on bad input"
+  # A covariance that is not square: the file, line and column of the key.
+  /usr/bin/python3 - <<'P'
+import json
+c = json.load(open("cal.json"))
+c["covariance"]["matrix"] = c["covariance"]["matrix"][:2]
+open("bad.json", "w").write(json.dumps(c, indent=1))
+P
+  expect_exit 2 "$TCAL" check -c bad.json a/verify.csv -o res.json
+  grep -Eq "^tcal: error: bad.json:[0-9]+:[0-9]+: 'covariance.matrix' must be 3×3" err || { cat err; fail "file:line:col"; }
+  [ ! -e res.json ] || fail "nothing written on bad input"
+  expect_exit 2 "$TCAL" check -c cal.json a/verify.csv --json -o -
+  expect_exit 2 "$TCAL" check -c nosuch.json a/verify.csv
+  expect_err "nosuch.json"
+  printf 'id,ins_heading_deg,ins_pitch_deg,ins_roll_deg,encoder_az_deg,encoder_el_deg\n1,0,0,0,1,1\n' > noenc.csv
+  expect_exit 2 "$TCAL" check -c cal.json noenc.csv
+}
+
+case_compare_calibrations() {
+  check_campaign a -1.088 5
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  expect_exit 0 "$TCAL" compare cal.json cal.json --json
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("out"))
+assert d["test"]["chi2"] == 0 and d["test"]["dof"] == 3 and d["verdict"] == "consistent", d["test"]
+assert all(p["diff"] == 0 and p["z"] == 0 and p["sigma"] > 0 for p in d["parameters"]), d["parameters"]
+assert d["pointing"]["max_deg"] == 0, d["pointing"]
+P
+  # Against its truth (no covariance): the σ are the calibration's alone.
+  expect_exit 0 "$TCAL" compare cal.json a/truth.json -o cmp.json
+  grep -q "verdict: CONSISTENT (exit 0)" out || { cat out; fail "consistent with its truth"; }
+  /usr/bin/python3 - <<'P'
+import json, math
+d = json.load(open("cmp.json")); c = json.load(open("cal.json"))
+for p in d["parameters"]:
+    s = c["parameters"]["T_i_t"][p["name"]]["sigma"]
+    assert abs(p["sigma"] - s) < 1e-12 and abs(p["z"] - p["diff"] / s) < 1e-12, (p, s)
+P
+  # A calibration of the turntable turned by 0.3°: different (exit 3), and
+  # the pointing differs by about the turn.
+  check_campaign b -0.788 6
+  expect_exit 0 "$TCAL" fine b/sightings.csv -o moved.json
+  expect_exit 3 "$TCAL" compare cal.json moved.json --json
+  /usr/bin/python3 - <<'P'
+import json
+d = json.load(open("out"))
+assert d["verdict"] == "different" and d["test"]["p_value"] < 0.05, d["test"]
+assert 0.2 < d["pointing"]["max_deg"] < 0.4, d["pointing"]
+P
+  expect_exit 2 "$TCAL" compare cal.json
+  expect_exit 2 "$TCAL" compare cal.json nosuch.json
+  expect_err "nosuch.json"
 }
 
 "case_$case_name"
