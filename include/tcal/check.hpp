@@ -169,7 +169,9 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& u
 /// One parameter of compare().
 struct CompareParameter {
   std::string name, unit;
-X
+  /// The values in A and B (the rotation's: `diff` and 0, each file's own
+  /// rot_x … being 0 about its own T_i_t).
+  double a = 0.0, b = 0.0;
   double diff = 0.0;        ///< A − B (rotation: δθ with T_A = exp([δθ]×) T_B)
   double sigma = 0.0;       ///< √(σ_A² + σ_B²)
   std::optional<double> z;  ///< diff / sigma; none when sigma is 0
