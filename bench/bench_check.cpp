@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
 
   std::vector<Stored> stored;
   stored.reserve(static_cast<std::size_t>(campaigns));
-  int alarms = 0, f_tests = 0, with_excluded = 0, alarms_excluded = 0;
+  int alarms = 0, f_tests = 0, with_excluded = 0, alarms_excluded = 0, naive = 0;
   for (int k = 0; k < campaigns; ++k) {
     const unsigned s = seed + static_cast<unsigned>(k);
     stored.push_back(calibrate(simulate_campaign(cfg, s).calibration.sightings, cfg));
@@ -107,6 +107,7 @@ int main(int argc, char** argv) {
     const CheckResult r = check_calibration(stored.back().cal, stored.back().u, ver);
     alarms += !r.holds;
     f_tests += r.statistic == "F";
+    naive += r.chi2 > chi2_quantile_upper(0.05, r.dof);
     const auto& fit = stored.back().cal.extra["fit"];
     if (fit.value("excluded_count", 0) > 0) {
       ++with_excluded;
@@ -121,12 +122,14 @@ int main(int argc, char** argv) {
              campaigns);
   fmt::print(
       "      calibrations that excluded a sighting: {} of {}, false alarms among them {:.1f} %; "
-      "among the others {:.2f} %\n\n",
+      "among the others {:.2f} %\n"
+      "      with the χ²({}) quantile instead of F (the noise scale taken as known): {:.2f} %\n\n",
       with_excluded, campaigns,
       with_excluded ? 100.0 * alarms_excluded / with_excluded : 0.0,
       campaigns > with_excluded
           ? 100.0 * (alarms - alarms_excluded) / (campaigns - with_excluded)
-          : 0.0);
+          : 0.0,
+      2 * n_check, 100.0 * naive / campaigns);
 
   CampaignConfig quiet = cfg;
   quiet.noise = NoiseModel{0, 0, 0, 0, 0, 0, 0};
