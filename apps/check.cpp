@@ -1,5 +1,7 @@
 // tcal check and tcal compare (issue 29, docs/in-service.md): is a stored
 // calibration still right? Degrees at the interface (check.hpp).
+#include "tcal/check.hpp"
+
 #include <fmt/format.h>
 
 #include <iostream>
@@ -8,7 +10,6 @@
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
-#include "tcal/check.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/sightings.hpp"
@@ -27,6 +28,10 @@ struct ReadCalibration {
 ReadCalibration read_with_uncertainty(const std::string& path) {
   const std::string text = read_text_file(path);
   ReadCalibration r{parse_calibration(text, path), {}};
+  if (r.cal.kind != CalibrationKind::fine)
+    throw InputError(path, 0, 0,
+                     "a coarse calibration has no covariance to test against: check and compare "
+                     "take fine ones");
   r.u = stored_uncertainty(r.cal, path, text);
   return r;
 }
@@ -100,19 +105,19 @@ void register_check(CLI::App& app, Action& action) {
                          "sigma", "z", "step", "sigma", "unit");
       for (const CheckParameter& p : r.correction)
         out << fmt::format("{:<10} {:>+12.6f} {:>10.6f} {:>+7.2f} {:>12} {:>10}  {}{}\n", p.name,
-                           p.moved, p.sigma, p.z,
-                           p.step ? fmt::format("{:+.6f}", *p.step) : "—",
+                           p.moved, p.sigma, p.z, p.step ? fmt::format("{:+.6f}", *p.step) : "—",
                            p.step_sigma ? fmt::format("{:.6f}", *p.step_sigma) : "—", p.unit,
                            p.stored ? "" : " (not in the calibration)");
       if (r.moved_most) {
         const CheckParameter& p = r.correction[*r.moved_most];
-        out << fmt::format("moved most: {} (z = {:+.2f}): {:+.6f} ± {:.6f} {} with the stored "
-                           "calibration as prior{}\n",
-                           p.name, p.z, p.moved, p.sigma, p.unit,
-                           p.step ? fmt::format(", a step of {:+.6f} ± {:.6f} {} from the sightings "
-                                                "alone",
-                                                *p.step, *p.step_sigma, p.unit)
-                                  : "");
+        out << fmt::format(
+            "moved most: {} (z = {:+.2f}): {:+.6f} ± {:.6f} {} with the stored "
+            "calibration as prior{}\n",
+            p.name, p.z, p.moved, p.sigma, p.unit,
+            p.step ? fmt::format(", a step of {:+.6f} ± {:.6f} {} from the sightings "
+                                 "alone",
+                                 *p.step, *p.step_sigma, p.unit)
+                   : "");
       }
       out << fmt::format(
           "pointing over elevations {:.2f}° to {:.2f}°, azimuths {:.2f}° to {:.2f}°{}: stored 1σ "
@@ -171,8 +176,9 @@ void register_compare(CLI::App& app, Action& action) {
           r.domain_from_file ? "" : " (default)", r.pointing_max_deg, r.worst_az_deg,
           r.worst_el_deg, r.pointing_rms_deg);
       for (const auto& n : r.notes) out << "note: " << n << "\n";
-      out << (r.consistent ? "verdict: CONSISTENT (exit 0)\n"
-                           : "verdict: DIFFERENT (exit 3): the calibrations differ beyond their σ\n");
+      out << (r.consistent
+                  ? "verdict: CONSISTENT (exit 0)\n"
+                  : "verdict: DIFFERENT (exit 3): the calibrations differ beyond their σ\n");
       return rc_exit;
     };
   });

@@ -65,23 +65,27 @@ Stored calibrate(const std::vector<Sighting>& s, const CampaignConfig& cfg) {
   fo.estimate_noise = std::getenv("TCAL_BENCH_GIVEN_NOISE") == nullptr;
   fo.robust = std::getenv("TCAL_BENCH_NOT_ROBUST") == nullptr;
   const FineResult r = fine_calibrate(s, fo);
-  const std::string text = calibration_to_json(
-      fine_calibration_file(r, fo, s.size(), Provenance{"fine", "bench", "", "2026-12-22T00:00:00Z"}));
+  const std::string text = calibration_to_json(fine_calibration_file(
+      r, fo, s.size(), Provenance{"fine", "bench", "", "2026-12-22T00:00:00Z"}));
   Stored out{parse_calibration(text, "bench.json"), {}};
   out.u = stored_uncertainty(out.cal, "bench.json", text);
   return out;
 }
 
 enum class Kind { rot_x, rot_z, IE };
-const char* name_of(Kind k) { return k == Kind::rot_x ? "rot_x" : k == Kind::rot_z ? "rot_z" : "IE"; }
+const char* name_of(Kind k) {
+  return k == Kind::rot_x ? "rot_x" : k == Kind::rot_z ? "rot_z" : "IE";
+}
 
 CampaignConfig moved(const CampaignConfig& c, Kind k, double step_deg) {
   CampaignConfig m = c;
   if (k == Kind::IE) {
     m.truth.mount[MountTerm::IE] += deg_to_rad(step_deg);
   } else {
-    const Eigen::Vector3d axis = k == Kind::rot_x ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
-    m.truth.T_i_t = Eigen::AngleAxisd(deg_to_rad(step_deg), axis).toRotationMatrix() * c.truth.T_i_t;
+    const Eigen::Vector3d axis =
+        k == Kind::rot_x ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ();
+    m.truth.T_i_t =
+        Eigen::AngleAxisd(deg_to_rad(step_deg), axis).toRotationMatrix() * c.truth.T_i_t;
   }
   return m;
 }
@@ -117,23 +121,22 @@ int main(int argc, char** argv) {
   const double rate = static_cast<double>(alarms) / campaigns;
   fmt::print("bench_check: {} campaigns, calibration from {} sightings, check on {}, level 5 %\n",
              campaigns, n_cal, n_check);
-  fmt::print("null: false-alarm rate {:.2f} % ({} of {}; binomial σ {:.2f} %); F test in {} of {}\n",
-             100 * rate, alarms, campaigns, 100 * std::sqrt(0.05 * 0.95 / campaigns), f_tests,
-             campaigns);
+  fmt::print(
+      "null: false-alarm rate {:.2f} % ({} of {}; binomial σ {:.2f} %); F test in {} of {}\n",
+      100 * rate, alarms, campaigns, 100 * std::sqrt(0.05 * 0.95 / campaigns), f_tests, campaigns);
   fmt::print(
       "      calibrations that excluded a sighting: {} of {}, false alarms among them {:.1f} %; "
       "among the others {:.2f} %\n"
       "      with the χ²({}) quantile instead of F (the noise scale taken as known): {:.2f} %\n\n",
-      with_excluded, campaigns,
-      with_excluded ? 100.0 * alarms_excluded / with_excluded : 0.0,
-      campaigns > with_excluded
-          ? 100.0 * (alarms - alarms_excluded) / (campaigns - with_excluded)
-          : 0.0,
+      with_excluded, campaigns, with_excluded ? 100.0 * alarms_excluded / with_excluded : 0.0,
+      campaigns > with_excluded ? 100.0 * (alarms - alarms_excluded) / (campaigns - with_excluded)
+                                : 0.0,
       2 * n_check, 100.0 * naive / campaigns);
 
   CampaignConfig quiet = cfg;
   quiet.noise = NoiseModel{0, 0, 0, 0, 0, 0, 0};
-  fmt::print("| step | parameter | detected | expected (CR) | named correctly (detected, step ≥ 3σ) |\n");
+  fmt::print(
+      "| step | parameter | detected | expected (CR) | named correctly (detected, step ≥ 3σ) |\n");
   fmt::print("|---|---|---|---|---|\n");
   for (Kind kind : {Kind::rot_x, Kind::rot_z, Kind::IE}) {
     for (double step : {0.01, 0.02, 0.05, 0.1, 0.2}) {
@@ -151,8 +154,7 @@ int main(int argc, char** argv) {
         Calibration truth = cfg.truth;
         const auto clean = simulate_campaign(mq, s + 1000000u).verification.sightings;
         const CheckResult nc = check_calibration(truth, st.u, clean);
-        expected +=
-            noncentral_f_upper_tail(r.threshold_chi2 / r.dof, r.dof, r.noise_dof, nc.chi2);
+        expected += noncentral_f_upper_tail(r.threshold_chi2 / r.dof, r.dof, r.noise_dof, nc.chi2);
         if (r.holds) continue;
         ++detected;
         const CheckParameter* p = nullptr;

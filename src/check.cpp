@@ -96,9 +96,8 @@ double beta_fraction(double a, double b, double x) {
 double beta_regularized(double a, double b, double x) {
   if (x <= 0) return 0.0;
   if (x >= 1) return 1.0;
-  const double front =
-      std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
-               b * std::log1p(-x));
+  const double front = std::exp(std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) +
+                                a * std::log(x) + b * std::log1p(-x));
   if (x < (a + 1.0) / (a + b + 2.0)) return front * beta_fraction(a, b, x) / a;
   return 1.0 - front * beta_fraction(b, a, 1.0 - x) / b;
 }
@@ -138,14 +137,15 @@ Eigen::MatrixXd internal_covariance(const std::vector<std::string>& names,
   std::vector<int> at(fp.size(), -1);
   for (int i = 0; i < u; ++i)
     for (std::size_t j = 0; j < names.size(); ++j)
-      if (names[j] == fp[static_cast<std::size_t>(i)].name) at[static_cast<std::size_t>(i)] = static_cast<int>(j);
+      if (names[j] == fp[static_cast<std::size_t>(i)].name)
+        at[static_cast<std::size_t>(i)] = static_cast<int>(j);
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(u, u);
   for (int a = 0; a < u; ++a)
     for (int b = 0; b < u; ++b) {
       const int ia = at[static_cast<std::size_t>(a)], ib = at[static_cast<std::size_t>(b)];
       if (ia < 0 || ib < 0) continue;
-      C(a, b) = cov(ia, ib) / (fp[static_cast<std::size_t>(a)].to_unit *
-                               fp[static_cast<std::size_t>(b)].to_unit);
+      C(a, b) = cov(ia, ib) /
+                (fp[static_cast<std::size_t>(a)].to_unit * fp[static_cast<std::size_t>(b)].to_unit);
     }
   return C;
 }
@@ -172,8 +172,7 @@ std::vector<AzElDeg> domain_grid(const std::array<double, 2>& el, const std::arr
   for (int i = 0; i < ne; ++i) {
     const double e = ne == 1 ? lo : lo + (hi - lo) * i / (ne - 1);
     for (int j = 0; j < n_az; ++j) {
-      double a = full ? az[0] + 360.0 * j / n_az
-                      : az[0] + span * j / std::max(n_az - 1, 1);
+      double a = full ? az[0] + 360.0 * j / n_az : az[0] + span * j / std::max(n_az - 1, 1);
       a = std::fmod(a, 360.0);
       if (a < 0) a += 360.0;
       g.push_back({a, e});
@@ -204,8 +203,7 @@ double noise_dof(const ObsList& obs, const StoredUncertainty& su,
   constexpr double inf = std::numeric_limits<double>::infinity();
   if (su.noise_source != "noise_estimation") return inf;
   const std::string& m = su.noise_method;
-  if (m.rfind("common factor", 0) == 0)
-    return su.redundancy[1] > 0 ? su.redundancy[1] : inf;
+  if (m.rfind("common factor", 0) == 0) return su.redundancy[1] > 0 ? su.redundancy[1] : inf;
   if (m.rfind("variance components", 0) != 0) return inf;
   std::array<double, 3> w{0, 0, 0};
   for (const auto& o : obs) {
@@ -273,8 +271,26 @@ double f_quantile_upper(double alpha, double d1, double d2) {
 
 StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& source,
                                      const std::string& text) {
-  auto fail = [&](const std::string& key, const std::string& msg) -> void {
-    const TextPosition at = text.empty() ? TextPosition{} : key_position(text, key);
+  // At the key of `path` ("noise_estimation/variance_factors/line_of_sight"):
+  // each key searched after its parent's (key_position() finds a key's first
+  // occurrence, which may be another object's).
+  auto fail = [&](const std::string& path, const std::string& msg) -> void {
+    TextPosition at;
+    std::size_t from = 0;
+    bool found = !text.empty();
+    for (std::size_t b = 0; found && b <= path.size();) {
+      const std::size_t e = std::min(path.find('/', b), path.size());
+      std::string quoted(1, '"');
+      quoted.append(path, b, e - b);
+      quoted.push_back('"');
+      const std::size_t k = text.find(quoted, from);
+      if (k == std::string::npos)
+        found = false;
+      else
+        from = k;
+      b = e + 1;
+    }
+    if (found) at = text_position(text, from);
     throw InputError(source, at.line, at.column, msg);
   };
   StoredUncertainty u;
@@ -301,59 +317,66 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
         if (std::find(u.names.begin(), u.names.end(), r) == u.names.end())
           fail("covariance", std::string("'covariance.parameters' lacks ") + r);
     const json& m = c["matrix"];
-    if (m.size() != n) fail("matrix", fmt::format("'covariance.matrix' must be {0}×{0}", n));
+    if (m.size() != n)
+      fail("covariance/matrix", fmt::format("'covariance.matrix' must be {0}×{0}", n));
     u.covariance.resize(static_cast<int>(n), static_cast<int>(n));
     for (std::size_t i = 0; i < n; ++i) {
       if (!m[i].is_array() || m[i].size() != n)
-        fail("matrix", fmt::format("'covariance.matrix' must be {0}×{0}", n));
+        fail("covariance/matrix", fmt::format("'covariance.matrix' must be {0}×{0}", n));
       for (std::size_t j = 0; j < n; ++j) {
         if (!m[i][j].is_number() || !std::isfinite(m[i][j].get<double>()))
-          fail("matrix", "'covariance.matrix' must hold finite numbers");
+          fail("covariance/matrix", "'covariance.matrix' must hold finite numbers");
         u.covariance(static_cast<int>(i), static_cast<int>(j)) = m[i][j].get<double>();
       }
     }
     for (std::size_t i = 0; i < n; ++i) {
       const double d = u.covariance(static_cast<int>(i), static_cast<int>(i));
-      if (d < 0) fail("matrix", "'covariance.matrix' has a negative variance (" + u.names[i] + ")");
+      if (d < 0)
+        fail("covariance/matrix",
+             "'covariance.matrix' has a negative variance (" + u.names[i] + ")");
       for (std::size_t j = 0; j < i; ++j) {
         const double a = u.covariance(static_cast<int>(i), static_cast<int>(j)),
                      b = u.covariance(static_cast<int>(j), static_cast<int>(i));
         if (std::abs(a - b) > 1e-9 * std::max({std::abs(a), std::abs(b), d}) + 1e-300)
-          fail("matrix", "'covariance.matrix' is not symmetric");
+          fail("covariance/matrix", "'covariance.matrix' is not symmetric");
       }
     }
   }
   u.noise_source = "default";
-  if (const auto ne = x.find("noise_estimation"); ne != x.end() && ne->is_object() &&
-                                                  ne->contains("given")) {
+  if (const auto ne = x.find("noise_estimation");
+      ne != x.end() && ne->is_object() && ne->contains("given")) {
     try {
       u.noise_given = noise_model_from_json((*ne)["given"], source);
     } catch (const InputError& e) {
-      fail("given", std::string("'noise_estimation.given': ") + e.what());
+      fail("noise_estimation/given", std::string("'noise_estimation.given': ") + e.what());
     }
     if (const auto vf = ne->find("variance_factors"); vf != ne->end()) {
-      if (!vf->is_object()) fail("variance_factors", "'variance_factors' must be an object");
+      if (!vf->is_object())
+        fail("noise_estimation/variance_factors", "'variance_factors' must be an object");
       auto factor = [&](const char* k, double def) {
         if (!vf->contains(k)) return def;
         const json& v = (*vf)[k];
         if (!v.is_number() || !(v.get<double>() > 0) || !std::isfinite(v.get<double>()))
-          fail(k, std::string("'variance_factors.") + k + "' must be a positive number");
+          fail(std::string("noise_estimation/variance_factors/") + k,
+               std::string("'variance_factors.") + k + "' must be a positive number");
         return v.get<double>();
       };
       u.variance_factors = {factor("ins_attitude", 1.0), factor("line_of_sight", 1.0)};
       u.position_factor = factor("positions", 0.0);
     }
     if (const auto m = ne->find("method"); m != ne->end()) {
-      if (!m->is_string()) fail("method", "'noise_estimation.method' must be a string");
+      if (!m->is_string())
+        fail("noise_estimation/method", "'noise_estimation.method' must be a string");
       u.noise_method = m->get<std::string>();
     }
     if (const auto rd = ne->find("redundancy"); rd != ne->end()) {
-      if (!rd->is_object()) fail("redundancy", "'redundancy' must be an object");
+      if (!rd->is_object()) fail("noise_estimation/redundancy", "'redundancy' must be an object");
       auto red = [&](const char* k) {
         if (!rd->contains(k)) return 0.0;
         const json& v = (*rd)[k];
         if (!v.is_number() || !(v.get<double>() >= 0) || !std::isfinite(v.get<double>()))
-          fail(k, std::string("'redundancy.") + k + "' must be a number ≥ 0");
+          fail(std::string("noise_estimation/redundancy/") + k,
+               std::string("'redundancy.") + k + "' must be a number ≥ 0");
         return v.get<double>();
       };
       u.redundancy = {red("ins_attitude"), red("line_of_sight")};
@@ -371,7 +394,7 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
   if (const auto fit = x.find("fit"); fit != x.end() && fit->is_object()) {
     if (const auto ex = fit->find("excluded_count"); ex != fit->end()) {
       if (!ex->is_number_integer() || ex->get<long long>() < 0 || ex->get<long long>() > 1e9)
-        fail("excluded_count", "'fit.excluded_count' must be a whole number ≥ 0");
+        fail("fit/excluded_count", "'fit.excluded_count' must be a whole number ≥ 0");
       u.excluded = static_cast<int>(ex->get<long long>());
     }
   }
@@ -381,13 +404,15 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
         if (!d->is_object() || !d->contains(k)) return std::nullopt;
         const json& v = (*d)[k];
         if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-          fail(k, std::string("'predicted_pointing_domain.") + k + "' must be two numbers");
+          fail(std::string("uncertainty/predicted_pointing_domain/") + k,
+               std::string("'predicted_pointing_domain.") + k + "' must be two numbers");
         return std::array<double, 2>{v[0].get<double>(), v[1].get<double>()};
       };
       u.domain_el_deg = pair("elevation_deg");
       u.domain_az_deg = pair("azimuth_deg");
       if (u.domain_el_deg && (*u.domain_el_deg)[0] > (*u.domain_el_deg)[1])
-        fail("elevation_deg", "'predicted_pointing_domain.elevation_deg' must be low, high");
+        fail("uncertainty/predicted_pointing_domain/elevation_deg",
+             "'predicted_pointing_domain.elevation_deg' must be low, high");
     }
   }
   return u;
@@ -423,7 +448,7 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
   const std::vector<FreeParameter> fp = fine_detail::free_parameters(ext);
   const int u = static_cast<int>(fp.size());
   Eigen::MatrixXd C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
-                                         : internal_covariance(su.names, su.covariance, ext);
+                                        : internal_covariance(su.names, su.covariance, ext);
   const Params p = params_of(cal);
   fine_detail::NoiseScale scale{{su.variance_factors[0], su.variance_factors[1]},
                                 su.position_factor};
@@ -434,8 +459,8 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
   const bool common = su.noise_method.rfind("common factor", 0) == 0;
   if (opt.count_excluded && su.excluded > 0 && su.noise_source == "noise_estimation" &&
       (common || su.noise_method.rfind("variance components", 0) == 0)) {
-    const double nu = common ? su.redundancy[1]
-                             : su.redundancy[0] + su.redundancy[1] + su.position_redundancy;
+    const double nu =
+        common ? su.redundancy[1] : su.redundancy[0] + su.redundancy[1] + su.position_redundancy;
     const double m = su.excluded, c = FineOptions{}.outlier_chi2;
     if (nu > 0) {
       out.excluded_scale = (nu + m * c) / (nu + 2 * m);
@@ -669,9 +694,10 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
       cp.z = cp.diff / cp.sigma;
       tested.push_back(i);
     } else if (cp.diff != 0) {
-      out.notes.push_back(fmt::format("{} differs by {:.6g} {} but neither file gives it a σ: "
-                                      "not in the test",
-                                      cp.name, cp.diff, cp.unit));
+      out.notes.push_back(
+          fmt::format("{} differs by {:.6g} {} but neither file gives it a σ: "
+                      "not in the test",
+                      cp.name, cp.diff, cp.unit));
     }
     out.parameters.push_back(cp);
   }
@@ -700,6 +726,8 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
           "the sum of the covariances is singular: χ² over its rank {} of {} parameters", out.dof,
           m));
   }
+  if (m == 0)
+    out.notes.push_back("neither calibration gives a σ to any parameter: nothing is tested");
   chi2_verdict(out.chi2, out.dof, kCheckLevel, out.p_value, out.threshold);
   out.consistent = out.dof == 0 || out.chi2 <= out.threshold;
 
@@ -795,12 +823,17 @@ nlohmann::ordered_json to_json(const CompareResult& r) {
   using oj = nlohmann::ordered_json;
   oj j;
   j["verdict"] = r.consistent ? "consistent" : "different";
-  j["test"] = {{"statistic", "chi2"}, {"chi2", r.chi2}, {"dof", r.dof}, {"p_value", r.p_value},
-               {"level", r.level}, {"threshold", r.threshold}};
+  j["test"] = {{"statistic", "chi2"},  {"chi2", r.chi2},   {"dof", r.dof},
+               {"p_value", r.p_value}, {"level", r.level}, {"threshold", r.threshold}};
   oj ps = oj::array();
   for (const CompareParameter& p : r.parameters)
-    ps.push_back({{"name", p.name}, {"unit", p.unit}, {"a", p.a}, {"b", p.b}, {"diff", p.diff},
-                  {"sigma", p.sigma}, {"z", p.z ? oj(*p.z) : oj(nullptr)}});
+    ps.push_back({{"name", p.name},
+                  {"unit", p.unit},
+                  {"a", p.a},
+                  {"b", p.b},
+                  {"diff", p.diff},
+                  {"sigma", p.sigma},
+                  {"z", p.z ? oj(*p.z) : oj(nullptr)}});
   j["parameters"] = ps;
   j["pointing"] = {{"max_deg", r.pointing_max_deg},
                    {"rms_deg", r.pointing_rms_deg},

@@ -44,8 +44,8 @@ Stored calibrate(const std::vector<Sighting>& s, const CampaignConfig& cfg,
   fo.terms = terms.empty() ? TermSelection::none : TermSelection::list;
   for (MountTerm t : terms) fo.term_list[static_cast<std::size_t>(t)] = true;
   const FineResult r = fine_calibrate(s, fo);
-  const std::string text = calibration_to_json(
-      fine_calibration_file(r, fo, s.size(), Provenance{"fine", "test", "", "2026-12-22T00:00:00Z"}));
+  const std::string text = calibration_to_json(fine_calibration_file(
+      r, fo, s.size(), Provenance{"fine", "test", "", "2026-12-22T00:00:00Z"}));
   Stored out{parse_calibration(text, "test.json"), {}};
   out.u = stored_uncertainty(out.cal, "test.json", text);
   return out;
@@ -87,8 +87,7 @@ TEST(CheckDistributions, TableValues) {
   EXPECT_NEAR(f_quantile_upper(0.05, 1, 10), 2.228139 * 2.228139, 1e-4);
   // F(d1, ∞) is χ²_d1 / d1.
   EXPECT_NEAR(f_upper_tail(21.0261 / 12, 12, 1e9), 0.05, 1e-5);
-  EXPECT_NEAR(f_upper_tail(21.0261 / 12, 12, std::numeric_limits<double>::infinity()), 0.05,
-              1e-6);
+  EXPECT_NEAR(f_upper_tail(21.0261 / 12, 12, std::numeric_limits<double>::infinity()), 0.05, 1e-6);
 }
 
 TEST(Check, ChiSquareOfTrackingNoiseMatchesDisplayErrors) {
@@ -190,8 +189,7 @@ TEST(Check, RefusesTooFewSightingsAndCoarse) {
   const CampaignConfig cfg = config(12, 3);
   const Campaign c = simulate_campaign(cfg, 5);
   const Stored st = calibrate(c.calibration.sightings, cfg);
-  std::vector<Sighting> two(c.verification.sightings.begin(),
-                            c.verification.sightings.begin() + 2);
+  std::vector<Sighting> two(c.verification.sightings.begin(), c.verification.sightings.begin() + 2);
   EXPECT_THROW(check_calibration(st.cal, st.u, two), InputError);
   Calibration coarse = st.cal;
   coarse.kind = CalibrationKind::coarse;
@@ -260,8 +258,8 @@ TEST(Compare, AgainstTruthIsTheMahalanobisDistanceOfTheRotationError) {
   EXPECT_EQ(r.dof, 3);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(r.parameters[static_cast<std::size_t>(i)].diff, d[i], 1e-12);
-    EXPECT_NEAR(r.parameters[static_cast<std::size_t>(i)].sigma,
-                std::sqrt(st.u.covariance(i, i)), 1e-15);
+    EXPECT_NEAR(r.parameters[static_cast<std::size_t>(i)].sigma, std::sqrt(st.u.covariance(i, i)),
+                1e-15);
   }
   EXPECT_LE(r.pointing_max_deg, d.norm() * (1 + 1e-9));
   EXPECT_GT(r.pointing_max_deg, 0.0);
@@ -275,12 +273,10 @@ TEST(Compare, TwoIndependentCalibrationsOfOneTruth) {
   double sum = 0;
   constexpr int kPairs = 100;
   for (int k = 0; k < kPairs; ++k) {
-    const Stored a =
-        calibrate(simulate_campaign(cfg, 500 + 2 * static_cast<unsigned>(k)).calibration.sightings,
-                  cfg);
-    const Stored b =
-        calibrate(simulate_campaign(cfg, 501 + 2 * static_cast<unsigned>(k)).calibration.sightings,
-                  cfg);
+    const Stored a = calibrate(
+        simulate_campaign(cfg, 500 + 2 * static_cast<unsigned>(k)).calibration.sightings, cfg);
+    const Stored b = calibrate(
+        simulate_campaign(cfg, 501 + 2 * static_cast<unsigned>(k)).calibration.sightings, cfg);
     const CompareResult r = compare_calibrations(a.cal, a.u, b.cal, b.u);
     ASSERT_EQ(r.dof, 3);
     sum += r.chi2;

@@ -16,11 +16,10 @@
 
 #include <array>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tcal/calibration.hpp"
 #include "tcal/noise_model.hpp"

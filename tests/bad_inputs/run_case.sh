@@ -34,6 +34,9 @@ run() {  # run OUT: the case's command writing to OUT
     report_calib) "$TCAL" report "$input" -o "$1" ;;
     report_residuals) "$TCAL" report identity.json --residuals "$input" -o "$1" ;;
     report_verify) "$TCAL" report identity.json --verify "$input" -o "$1" ;;
+    check) "$TCAL" check --calibration good_cal.json "$input" -o "$1" ;;
+    check_calib) "$TCAL" check --calibration "$input" good_sightings.csv -o "$1" ;;
+    compare_calib) "$TCAL" compare good_cal.json "$input" -o "$1" ;;
     sightings_tt) "$TCAL" sightings --ins ins_good.csv --turntable "$input" -o "$1" ;;
   esac
 }
