@@ -167,8 +167,15 @@ void register_compare(CLI::App& app, Action& action) {
       for (const CompareParameter& p : r.parameters)
         out << fmt::format("{:<10} {:>+12.6f} {:>10.6f} {:>7}  {}\n", p.name, p.diff, p.sigma,
                            p.z ? fmt::format("{:+.2f}", *p.z) : "—", p.unit);
-      out << fmt::format("test: χ² = {:.3f} on {} dof, p = {:.4g}; threshold {:.3f} at {:g} %\n",
-                         r.chi2, r.dof, r.p_value, r.threshold, 100 * r.level);
+      if (r.statistic == "F")
+        out << fmt::format(
+            "test: χ² = {:.3f} on {} dof, the noise scales known from {:.1f} dof: F = {:.3f}, p = "
+            "{:.4g}; threshold F {:.3f} (χ² {:.3f}) at {:g} %\n",
+            r.chi2, r.dof, r.noise_dof, r.value, r.p_value, r.threshold, r.threshold_chi2,
+            100 * r.level);
+      else
+        out << fmt::format("test: χ² = {:.3f} on {} dof, p = {:.4g}; threshold {:.3f} at {:g} %\n",
+                           r.chi2, r.dof, r.p_value, r.threshold, 100 * r.level);
       out << fmt::format(
           "pointing difference over elevations {:.2f}° to {:.2f}°, azimuths {:.2f}° to "
           "{:.2f}°{}: max {:.6f}° (at az {:.2f}°, el {:.2f}°), RMS {:.6f}°\n",

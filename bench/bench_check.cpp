@@ -133,6 +133,28 @@ int main(int argc, char** argv) {
                                 : 0.0,
       2 * n_check, 100.0 * naive / campaigns);
 
+  // compare: two independent calibrations of one truth (the stored one of
+  // campaign k and one from campaign k's twin seed), χ² under C_A + C_B.
+  {
+    int rejected = 0, dof = 0;
+    double sum = 0, sum2 = 0;
+    for (int k = 0; k < campaigns; ++k) {
+      const unsigned s = seed + static_cast<unsigned>(k) + 2000000u;
+      const Stored b = calibrate(simulate_campaign(cfg, s).calibration.sightings, cfg);
+      const Stored& a = stored[static_cast<std::size_t>(k)];
+      const CompareResult r = compare_calibrations(a.cal, a.u, b.cal, b.u);
+      rejected += !r.consistent;
+      sum += r.chi2;
+      sum2 += r.chi2 * r.chi2;
+      dof = r.dof;
+    }
+    const double mean = sum / campaigns, var = sum2 / campaigns - mean * mean;
+    fmt::print(
+        "compare, {} pairs of independent calibrations: χ² mean {:.3f}, variance {:.3f} (χ²({}): "
+        "{}, {}); rejected at 5 %: {:.2f} %\n\n",
+        campaigns, mean, var, dof, dof, 2 * dof, 100.0 * rejected / campaigns);
+  }
+
   CampaignConfig quiet = cfg;
   quiet.noise = NoiseModel{0, 0, 0, 0, 0, 0, 0};
   fmt::print(

@@ -193,6 +193,33 @@ void refuse_coarse(const Calibration& c, const char* verb) {
         "{}: a coarse calibration has no covariance to test against; check a fine one", verb));
 }
 
+/// How well a calibration's noise scale is known, and the factor its
+/// excluded sightings call for (CheckOptions::count_excluded).
+struct ScaleInfo {
+  double scale = 1.0;  ///< (ν + m c)/(ν + 2m), 1 when nothing was excluded
+  double grow = 1.0;   ///< (ν + 2m)/ν: the redundancies with the excluded
+  /// ν after the excluded are counted: the common factor's redundancy, the
+  /// total over variance components; +inf for given noise.
+  double nu = std::numeric_limits<double>::infinity();
+};
+ScaleInfo scale_info(const StoredUncertainty& su, bool count_excluded) {
+  ScaleInfo out;
+  const bool common = su.noise_method.rfind("common factor", 0) == 0;
+  const bool components = su.noise_method.rfind("variance components", 0) == 0;
+  if (su.noise_source != "noise_estimation" || (!common && !components)) return out;
+  const double nu =
+      common ? su.redundancy[1] : su.redundancy[0] + su.redundancy[1] + su.position_redundancy;
+  if (!(nu > 0)) return out;
+  out.nu = nu;
+  if (count_excluded && su.excluded > 0) {
+    const double m = su.excluded, c = FineOptions{}.outlier_chi2;
+    out.scale = (nu + m * c) / (nu + 2 * m);
+    out.grow = (nu + 2 * m) / nu;
+    out.nu = nu + 2 * m;
+  }
+  return out;
+}
+
 /// Degrees of freedom of the check's noise scale (CheckResult::noise_dof):
 /// +inf for given figures; the redundancy for a common factor; for
 /// variance components Satterthwaite's 1 / Σ_g w_g² / r_g, w_g the share of
@@ -456,24 +483,16 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
   // factors (CheckOptions::count_excluded): ν → ν + 2m, θ → θ (ν + m c)/(ν + 2m),
   // the stored covariance (at θ) with them.
   StoredUncertainty sx = su;
-  const bool common = su.noise_method.rfind("common factor", 0) == 0;
-  if (opt.count_excluded && su.excluded > 0 && su.noise_source == "noise_estimation" &&
-      (common || su.noise_method.rfind("variance components", 0) == 0)) {
-    const double nu =
-        common ? su.redundancy[1] : su.redundancy[0] + su.redundancy[1] + su.position_redundancy;
-    const double m = su.excluded, c = FineOptions{}.outlier_chi2;
-    if (nu > 0) {
-      out.excluded_scale = (nu + m * c) / (nu + 2 * m);
-      scale.scale_by(out.excluded_scale);
-      C0 *= out.excluded_scale;
-      const double grow = (nu + 2 * m) / nu;
-      for (double& r : sx.redundancy) r *= grow;
-      sx.position_redundancy *= grow;
-      out.notes.push_back(fmt::format(
-          "the calibration excluded {} sighting(s): counted at the exclusion threshold, its "
-          "variance factors and covariance ×{:.3f}",
-          su.excluded, out.excluded_scale));
-    }
+  if (const ScaleInfo si = scale_info(su, opt.count_excluded); si.scale != 1.0) {
+    out.excluded_scale = si.scale;
+    scale.scale_by(si.scale);
+    C0 *= si.scale;
+    for (double& r : sx.redundancy) r *= si.grow;
+    sx.position_redundancy *= si.grow;
+    out.notes.push_back(fmt::format(
+        "the calibration excluded {} sighting(s): counted at the exclusion threshold, its "
+        "variance factors and covariance ×{:.3f}",
+        su.excluded, si.scale));
   }
   Eigen::MatrixXd Cx = C0;
   const double tol = deg_to_rad(fine_detail::kTermToleranceDeg);
@@ -667,7 +686,14 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
 
   const int n = static_cast<int>(rows.size());
   Eigen::MatrixXd C = Eigen::MatrixXd::Zero(n, n);
-  for (const StoredUncertainty* s : {&ua, &ub}) {
+  // Each covariance with its excluded sightings counted (as check does), and
+  // kept apart for the noise scales' shares below.
+  const std::array<ScaleInfo, 2> info{scale_info(ua, true), scale_info(ub, true)};
+  std::array<Eigen::MatrixXd, 2> Cp{Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Zero(n, n)};
+  for (int which = 0; which < 2; ++which) {
+    const StoredUncertainty* s = which == 0 ? &ua : &ub;
+    out.excluded_scale[static_cast<std::size_t>(which)] =
+        info[static_cast<std::size_t>(which)].scale;
     std::vector<int> at(s->names.size(), -1);
     for (std::size_t j = 0; j < s->names.size(); ++j)
       for (int i = 0; i < n; ++i)
@@ -675,7 +701,10 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
     for (std::size_t j = 0; j < s->names.size(); ++j)
       for (std::size_t k = 0; k < s->names.size(); ++k)
         if (at[j] >= 0 && at[k] >= 0)
-          C(at[j], at[k]) += s->covariance(static_cast<int>(j), static_cast<int>(k));
+          Cp[static_cast<std::size_t>(which)](at[j], at[k]) +=
+              info[static_cast<std::size_t>(which)].scale *
+              s->covariance(static_cast<int>(j), static_cast<int>(k));
+    C += Cp[static_cast<std::size_t>(which)];
   }
   Eigen::VectorXd d(n);
   std::vector<int> tested;
@@ -714,13 +743,29 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Cs);
     const double top = es.eigenvalues().maxCoeff();
+    Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(m, m);
     for (int i = 0; i < m; ++i) {
       const double l = es.eigenvalues()[i];
       if (!(l > 1e-10 * top)) continue;
       const double y = es.eigenvectors().col(i).dot(ds);
       out.chi2 += y * y / l;
+      pinv += es.eigenvectors().col(i) * es.eigenvectors().col(i).transpose() / l;
       ++out.dof;
     }
+    // The noise scales are estimates: each file's share w of the sum, on
+    // the same scaling, gives Satterthwaite's ν = 1 / Σ w² / ν_X.
+    double acc = 0;
+    for (int which = 0; which < 2 && out.dof > 0; ++which) {
+      Eigen::MatrixXd M(m, m);
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < m; ++j)
+          M(i, j) = Cp[static_cast<std::size_t>(which)](tested[i], tested[j]) /
+                    std::sqrt(C(tested[i], tested[i]) * C(tested[j], tested[j]));
+      const double w = (pinv * M).trace() / out.dof;
+      const double nu = info[static_cast<std::size_t>(which)].nu;
+      if (std::isfinite(nu) && w > 0) acc += w * w / nu;
+    }
+    if (acc > 0) out.noise_dof = 1.0 / acc;
     if (out.dof < m)
       out.notes.push_back(fmt::format(
           "the sum of the covariances is singular: χ² over its rank {} of {} parameters", out.dof,
@@ -728,8 +773,24 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
   }
   if (m == 0)
     out.notes.push_back("neither calibration gives a σ to any parameter: nothing is tested");
-  chi2_verdict(out.chi2, out.dof, kCheckLevel, out.p_value, out.threshold);
-  out.consistent = out.dof == 0 || out.chi2 <= out.threshold;
+  if (out.dof > 0 && std::isfinite(out.noise_dof)) {
+    out.statistic = "F";
+    out.value = out.chi2 / out.dof;
+    out.p_value = f_upper_tail(out.value, out.dof, out.noise_dof);
+    out.threshold = f_quantile_upper(kCheckLevel, out.dof, out.noise_dof);
+    out.threshold_chi2 = out.threshold * out.dof;
+  } else {
+    out.value = out.chi2;
+    chi2_verdict(out.chi2, out.dof, kCheckLevel, out.p_value, out.threshold);
+    out.threshold_chi2 = out.threshold;
+  }
+  out.consistent = out.dof == 0 || out.p_value >= kCheckLevel;
+  for (int which = 0; which < 2; ++which)
+    if (info[static_cast<std::size_t>(which)].scale != 1.0)
+      out.notes.push_back(fmt::format(
+          "{} excluded {} sighting(s): counted at the exclusion threshold, its covariance ×{:.3f}",
+          which == 0 ? "A" : "B", (which == 0 ? ua : ub).excluded,
+          info[static_cast<std::size_t>(which)].scale));
 
   const StoredUncertainty* dom = ua.domain_el_deg && ua.domain_az_deg   ? &ua
                                  : ub.domain_el_deg && ub.domain_az_deg ? &ub
@@ -823,8 +884,16 @@ nlohmann::ordered_json to_json(const CompareResult& r) {
   using oj = nlohmann::ordered_json;
   oj j;
   j["verdict"] = r.consistent ? "consistent" : "different";
-  j["test"] = {{"statistic", "chi2"},  {"chi2", r.chi2},   {"dof", r.dof},
-               {"p_value", r.p_value}, {"level", r.level}, {"threshold", r.threshold}};
+  j["test"] = {{"statistic", r.statistic},
+               {"value", r.value},
+               {"chi2", r.chi2},
+               {"dof", r.dof},
+               {"noise_dof", std::isinf(r.noise_dof) ? oj(nullptr) : oj(r.noise_dof)},
+               {"p_value", r.p_value},
+               {"level", r.level},
+               {"threshold", r.threshold},
+               {"threshold_chi2", r.threshold_chi2},
+               {"excluded_scale", {r.excluded_scale[0], r.excluded_scale[1]}}};
   oj ps = oj::array();
   for (const CompareParameter& p : r.parameters)
     ps.push_back({{"name", p.name},

@@ -253,7 +253,9 @@ TEST(Compare, AgainstTruthIsTheMahalanobisDistanceOfTheRotationError) {
   const CompareResult r = compare_calibrations(st.cal, st.u, truth, ut);
   const Eigen::Vector3d d = rotation_between_deg(st.cal.T_i_t, truth.T_i_t);
   ASSERT_EQ(st.u.names, (std::vector<std::string>{"rot_x", "rot_y", "rot_z"}));
-  const double ref = d.dot(st.u.covariance.ldlt().solve(d));
+  // (with the calibration's excluded sightings counted, as check does)
+  const double ref = d.dot((r.excluded_scale[0] * st.u.covariance).ldlt().solve(d));
+  EXPECT_EQ(r.excluded_scale[1], 1.0);
   EXPECT_NEAR(r.chi2, ref, 1e-8 * ref);
   EXPECT_EQ(r.dof, 3);
   for (int i = 0; i < 3; ++i) {

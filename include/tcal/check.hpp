@@ -177,11 +177,20 @@ struct CompareParameter {
 };
 struct CompareResult {
   std::vector<CompareParameter> parameters;
-  /// dᵀ (C_A + C_B)⁺ d over the parameters with a σ, its dof (the rank),
-  /// upper-tail probability and the verdict at the level.
+  /// dᵀ (C_A + C_B)⁺ d over the parameters with a σ and its dof (the rank).
+  /// Each C with its file's excluded sightings counted (`excluded_scale`,
+  /// as CheckOptions::count_excluded).
   double chi2 = 0.0;
   int dof = 0;
-  double p_value = 1.0, threshold = 0.0, level = kCheckLevel;
+  std::array<double, 2> excluded_scale{1.0, 1.0};
+  /// Degrees of freedom of the two noise scales together (Satterthwaite
+  /// over each file's share of C_A + C_B and its redundancy; +inf when both
+  /// were given). The test is F = χ²/dof against F(dof, noise_dof), or χ²
+  /// when +inf (CheckResult, same fields).
+  double noise_dof = std::numeric_limits<double>::infinity();
+  std::string statistic = "chi2";
+  double value = 0.0;
+  double p_value = 1.0, threshold = 0.0, threshold_chi2 = 0.0, level = kCheckLevel;
   bool consistent = true;
   /// Largest and RMS angle between the two calibrations' LOS for the same
   /// encoder reading over the grid, and where the largest is, deg.
