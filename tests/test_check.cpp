@@ -287,3 +287,23 @@ TEST(Compare, TwoIndependentCalibrationsOfOneTruth) {
   RecordProperty("mean_chi2", std::to_string(mean));
   EXPECT_NEAR(mean, 3.0, 4 * std::sqrt(6.0 / kPairs) + 0.3);
 }
+
+TEST(Check, VarianceComponentsGiveSatterthwaitesNoiseDof) {
+  // 200 sightings of two targets: the fit estimates the INS and line-of-
+  // sight factors apart, and the check's ν lies between the smaller group
+  // redundancy and the total (equal to the total when the shares follow the
+  // redundancies).
+  CampaignConfig cfg = config(200, 10);
+  cfg.targets = {CampaignTarget{20.0, 3000.0, 100.0}, CampaignTarget{200.0, 800.0, 50.0}};
+  const Campaign c = simulate_campaign(cfg, 9);
+  const Stored st = calibrate(c.calibration.sightings, cfg);
+  ASSERT_EQ(st.u.noise_method, "variance components");
+  const double lo = std::min(st.u.redundancy[0], st.u.redundancy[1]);
+  const double total = st.u.redundancy[0] + st.u.redundancy[1] + st.u.position_redundancy;
+  const CheckResult r = check_calibration(st.cal, st.u, c.verification.sightings);
+  EXPECT_EQ(r.statistic, "F");
+  EXPECT_GE(r.noise_dof, lo);
+  EXPECT_LE(r.noise_dof, total * (1 + 1e-12));
+  EXPECT_NEAR(r.threshold_chi2, r.threshold * r.dof, 1e-9);
+  EXPECT_NEAR(r.p_value, f_upper_tail(r.chi2 / r.dof, r.dof, r.noise_dof), 1e-12);
+}
