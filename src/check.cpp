@@ -18,7 +18,7 @@
 #include <cmath>
 #include <limits>
 
-#include "fine_problem.hpp"
+#include "fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
@@ -501,8 +501,11 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
         id && extra_term[static_cast<std::size_t>(*id)])
       Cx(i, i) = tol * tol;
 
-  ObsList obs = fine_detail::prepare(sightings, su.noise_given, cal.latency_s, cal.lever_arm_i_m);
-  fine_detail::update_whitening(obs, p, su.noise_given, scale);
+  fine_detail::FineProblem prob(
+      fine_detail::prepare(sightings, su.noise_given, cal.latency_s, cal.lever_arm_i_m),
+      su.noise_given);
+  prob.whiten(p, scale);
+  const ObsList& obs = prob.sightings();
   const Eigen::Matrix3d R = p.R();
 
   Eigen::MatrixXd F = Eigen::MatrixXd::Zero(u, u);
