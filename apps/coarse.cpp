@@ -7,6 +7,7 @@
 
 #include "cli_common.hpp"
 #include "tcal/angle.hpp"
+#include "tcal/calibration_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/coarse.hpp"
 #include "tcal/version.hpp"

@@ -11,6 +11,7 @@
 #include "cli_common.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/atomic_file.hpp"
+#include "tcal/calibration_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"

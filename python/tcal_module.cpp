@@ -17,6 +17,7 @@
 #include "tcal/angle.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration.hpp"
+#include "tcal/calibration_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/celestial.hpp"
