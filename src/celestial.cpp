@@ -12,6 +12,7 @@
 
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
+#include "tcal/utc_time.hpp"
 
 namespace tcal {
 namespace {
@@ -26,25 +27,6 @@ std::string quoted(std::string_view s) {
   return q;
 }
 
-[[noreturn]] void bad_time(std::string_view text, const std::string& why) {
-  throw InputError("time " + quoted(text) + ": " + why +
-                   " (expected ISO 8601 UTC, e.g. 2026-03-01T21:30:05.25Z)");
-}
-
-// Reads exactly `n` digits at `pos`.
-bool digits(std::string_view s, std::size_t& pos, std::size_t n, int& out) {
-  if (pos + n > s.size()) return false;
-  int v = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const char c = s[pos + k];
-    if (c < '0' || c > '9') return false;
-    v = 10 * v + (c - '0');
-  }
-  pos += n;
-  out = v;
-  return true;
-}
-
 std::string shortest(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.10g", v);
@@ -53,8 +35,8 @@ std::string shortest(double v) {
 
 void check_range(double v, double lo, double hi, const char* what) {
   if (!std::isfinite(v) || v < lo || v > hi)
-    throw InputError(std::string(what) + " must be within [" + shortest(lo) + ", " +
-                     shortest(hi) + "], got " + shortest(v));
+    throw InputError(std::string(what) + " must be within [" + shortest(lo) + ", " + shortest(hi) +
+                     "], got " + shortest(v));
 }
 
 void validate(const ObservingConditions& c) {
@@ -147,59 +129,18 @@ ObservedPlace observed_from_cirs(const Context& ctx, double ri, double di) {
 }  // namespace
 
 UtcTime parse_utc(std::string_view text) {
-  std::string_view s = text;
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  if (s.empty()) bad_time(text, "empty");
-  std::size_t p = 0;
-  int year = 0, month = 0, day = 0, hour = 0, minute = 0, isec = 0;
-  double sec = 0.0;
-  if (!digits(s, p, 4, year) || p >= s.size() || s[p++] != '-' || !digits(s, p, 2, month) ||
-      p >= s.size() || s[p++] != '-' || !digits(s, p, 2, day))
-    bad_time(text, "no date YYYY-MM-DD");
-  if (p >= s.size() || (s[p] != 'T' && s[p] != 't' && s[p] != ' '))
-    bad_time(text, "no time of day after the date");
-  ++p;
-  if (!digits(s, p, 2, hour) || p >= s.size() || s[p++] != ':' || !digits(s, p, 2, minute))
-    bad_time(text, "no time hh:mm");
-  if (p < s.size() && s[p] == ':') {
-    ++p;
-    if (!digits(s, p, 2, isec)) bad_time(text, "seconds must be two digits");
-    sec = isec;
-    if (p < s.size() && (s[p] == '.' || s[p] == ',')) {
-      const std::size_t start = p + 1;
-      std::size_t end = start;
-      while (end < s.size() && std::isdigit(static_cast<unsigned char>(s[end]))) ++end;
-      if (end == start) bad_time(text, "no digits after the decimal point");
-      double frac = 0.0, scale = 0.1;
-      for (std::size_t k = start; k < end; ++k, scale /= 10) frac += (s[k] - '0') * scale;
-      sec += frac;
-      p = end;
-    }
-  }
-  const std::string_view zone = s.substr(p);
-  if (!(zone.empty() || zone == "Z" || zone == "z" || zone == "+00:00" || zone == "+0000" ||
-        zone == "+00"))
-    bad_time(text, "only UTC is accepted ('Z' or '+00:00'), not " + quoted(zone));
+  Iso8601Error e;
+  const auto f = parse_iso8601(text, &e);
+  if (!f) throw InputError(e.message(text));
+  double sec = f->second, frac = 0.0, scale = 0.1;
+  for (const char c : f->fraction) frac += (c - '0') * scale, scale /= 10;
+  sec += frac;
   UtcTime t;
-  const int st = eraDtf2d("UTC", year, month, day, hour, minute, sec, &t.jd1, &t.jd2);
-  switch (st) {
-    case -1:
-      bad_time(text, "bad year");
-    case -2:
-      bad_time(text, "bad month");
-    case -3:
-      bad_time(text, "bad day of the month");
-    case -4:
-      bad_time(text, "bad hour");
-    case -5:
-      bad_time(text, "bad minute");
-    case -6:
-      bad_time(text, "bad second");
-    default:
-      break;
-  }
-  if (st >= 2) bad_time(text, "second 60 is only valid at the end of a day with a leap second");
+  // The fields are checked (a real date, second 60 only where ERFA has a
+  // leap second): eraDtf2d can only warn of a "dubious year" (status 1).
+  if (eraDtf2d("UTC", f->year, f->month, f->day, f->hour, f->minute, sec, &t.jd1, &t.jd2) >= 2 ||
+      !std::isfinite(t.jd1))
+    throw InputError(Iso8601Error{"past the end of the day", 0, false}.message(text));
   return t;
 }
 

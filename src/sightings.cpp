@@ -127,16 +127,10 @@ Sighting SightingParser::parse(const CsvRow& row) const {
   s.line = row.line;
   s.id = id_ && !row.fields[*id_].empty() ? row.fields[*id_] : std::to_string(row.index);
   if (time_ && !row.fields[*time_].empty()) {
-    s.time_utc_ns = parse_iso8601_utc(row.fields[*time_]);
-    if (!s.time_utc_ns) {
-      // The celestial parser also takes hh:mm without seconds, and names
-      // what is wrong; its quasi-JD is good to ≈40 µs here.
-      try {
-        const UtcTime t = parse_utc(row.fields[*time_]);
-        s.time_utc_ns = std::llround(((t.jd1 - 2440587.5) + t.jd2) * 86400.0 * 1e9);
-      } catch (const InputError& e) {
-        r_.fail(row, *time_, e.what());
-      }
+    try {
+      s.time_utc_ns = parse_iso8601_utc_ns(row.fields[*time_]);
+    } catch (const InputError& e) {
+      r_.fail(row, *time_, e.what());
     }
   }
   auto ranged = [&](std::size_t col, double lo, double hi) {
@@ -206,7 +200,8 @@ Sighting SightingParser::parse(const CsvRow& row) const {
     ranged(*pos_[1], -540, 540);
   }
   const bool target_pos = pos_[3] && group_filled(3, 6, "target position");
-  const bool celestial = (ra_ && !row.fields[*ra_].empty()) || (body_ && !row.fields[*body_].empty());
+  const bool celestial =
+      (ra_ && !row.fields[*ra_].empty()) || (body_ && !row.fields[*body_].empty());
   if (no_height && (target_pos || celestial))
     r_.fail(row, *pos_[2],
             "the vehicle height is empty (the INS log's fix had no altitude or geoid "
@@ -310,8 +305,7 @@ void SightingParser::parse_celestial(const CsvRow& row, Sighting& s) const {
   dubious_rows_ += o.dubious_year;
 }
 
-std::size_t for_each_sighting(std::istream& in, const std::string& source,
-                              SightingRequirements req,
+std::size_t for_each_sighting(std::istream& in, const std::string& source, SightingRequirements req,
                               const std::function<void(const Sighting&)>& each) {
   CsvReader reader(in, source);
   SightingParser parser(reader, req);

@@ -12,6 +12,8 @@
 #include <limits>
 #include <vector>
 
+#include "tcal/error.hpp"
+
 namespace tcal {
 
 std::int64_t days_from_civil(int year, int month, int day) {
@@ -112,42 +114,124 @@ std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day,
   return (d * 86400 + tai_utc_on_day(d) - anchor_s()) * kNsPerS + ns_of_day;
 }
 
-std::optional<std::int64_t> parse_iso8601_utc(std::string_view s, bool* out_of_range) {
-  if (out_of_range) *out_of_range = false;
-  int y, mo, d, h, mi, sec;
-  if (!digits(s, 0, 4, y) || s.size() < 19 || s[4] != '-' || !digits(s, 5, 2, mo) || s[7] != '-' ||
-      !digits(s, 8, 2, d) || (s[10] != 'T' && s[10] != ' ') || !digits(s, 11, 2, h) ||
-      s[13] != ':' || !digits(s, 14, 2, mi) || s[16] != ':' || !digits(s, 17, 2, sec))
-    return std::nullopt;
-  if (mo < 1 || mo > 12 || d < 1 || d > days_in_month(y, mo) || h > 23 || mi > 59 || sec > 60)
-    return std::nullopt;
-  std::size_t i = 19;
-  std::int64_t frac_ns = 0;
-  if (i < s.size() && (s[i] == '.' || s[i] == ',')) {
-    std::int64_t scale = kNsPerS / 10;
-    std::size_t n = 0;
-    bool round_up = false;
-    for (++i; i < s.size() && s[i] >= '0' && s[i] <= '9'; ++i, ++n) {
-      if (n < 9)
-        frac_ns += (s[i] - '0') * scale;
-      else if (n == 9)
-        round_up = s[i] >= '5';
-      scale /= 10;
+namespace {
+
+// Fails the parse: what and where (0-based `at` in the text).
+std::nullopt_t fail(Iso8601Error* error, std::size_t at, std::string what,
+                    bool year_out_of_range = false) {
+  if (error) *error = Iso8601Error{std::move(what), at + 1, year_out_of_range};
+  return std::nullopt;
+}
+
+std::string two(int v) {
+  char b[16];
+  std::snprintf(b, sizeof b, "%02d", v);
+  return b;
+}
+
+}  // namespace
+
+std::string Iso8601Error::message(std::string_view text) const {
+  std::string m = "time '";
+  m.append(text).append("': ").append(what);
+  if (at > 0) m.append(" at character ").append(std::to_string(at));
+  return m + " (expected ISO 8601 UTC, e.g. 2026-03-01T21:30:05.25Z)";
+}
+
+std::optional<Iso8601Time> parse_iso8601(std::string_view text, Iso8601Error* error) {
+  std::size_t i = 0, end = text.size();
+  while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
+  while (end > i && (text[end - 1] == ' ' || text[end - 1] == '\t')) --end;
+  const std::string_view s = text.substr(0, end);  // positions stay those of `text`
+  if (i == end) return fail(error, i, "empty");
+  Iso8601Time t;
+  auto sep = [&](std::size_t at, char c) { return at < s.size() && s[at] == c; };
+  if (!digits(s, i, 4, t.year) || !sep(i + 4, '-') || !digits(s, i + 5, 2, t.month) ||
+      !sep(i + 7, '-') || !digits(s, i + 8, 2, t.day))
+    return fail(error, i, "no date YYYY-MM-DD");
+  const std::size_t date = i;
+  i += 10;
+  if (i >= s.size() || (s[i] != 'T' && s[i] != 't' && s[i] != ' '))
+    return fail(error, i, "no time of day after the date ('T' and hh:mm)");
+  ++i;
+  const std::size_t time = i;
+  if (!digits(s, i, 2, t.hour) || !sep(i + 2, ':') || !digits(s, i + 3, 2, t.minute))
+    return fail(error, i, "no time hh:mm");
+  i += 5;
+  if (sep(i, ':')) {
+    if (!digits(s, i + 1, 2, t.second)) return fail(error, i + 1, "seconds must be two digits");
+    i += 3;
+    if (i < s.size() && (s[i] == '.' || s[i] == ',')) {
+      const std::size_t start = ++i;
+      while (i < s.size() && s[i] >= '0' && s[i] <= '9') ++i;
+      if (i == start) return fail(error, start, "no digits after the decimal mark");
+      t.fraction = s.substr(start, i - start);
     }
-    if (n == 0 || n > 30) return std::nullopt;
-    frac_ns += round_up;
   }
-  const std::string_view rest = s.substr(i);
-  if (!(rest.empty() || rest == "Z" || rest == "z" || rest == "+00:00" || rest == "+0000" ||
-        rest == "-00:00"))
-    return std::nullopt;
-  if (y < kMinYear || y > kMaxYear) {
-    if (out_of_range) *out_of_range = true;
-    return std::nullopt;
+  const std::size_t zone_at = i;
+  const std::string_view zone = s.substr(i);
+  if (!(zone.empty() || zone == "Z" || zone == "z")) {
+    const bool sign = zone[0] == '+' || zone[0] == '-';
+    int hh = -1, mm = 0;
+    const bool offset = sign && digits(zone, 1, 2, hh) &&
+                        (zone.size() == 3 || (zone.size() == 5 && digits(zone, 3, 2, mm)) ||
+                         (zone.size() == 6 && zone[3] == ':' && digits(zone, 4, 2, mm)));
+    if (!offset)
+      return fail(error, zone_at,
+                  "unexpected '" + std::string(zone) + "' after the time (a zone is Z or +00:00)");
+    if (hh != 0 || mm != 0)
+      return fail(error, zone_at,
+                  "offset " + std::string(zone) +
+                      " is not UTC (the time columns are UTC by contract: give the time in UTC)");
   }
+  if (t.month < 1 || t.month > 12) return fail(error, date + 5, "bad month " + two(t.month));
+  if (t.day < 1 || t.day > days_in_month(t.year, t.month))
+    return fail(error, date + 8,
+                "bad day of the month (" + std::to_string(t.year) + "-" + two(t.month) + " has " +
+                    std::to_string(days_in_month(t.year, t.month)) + " days)");
+  if (t.hour > 23) return fail(error, time, "bad hour " + two(t.hour));
+  if (t.minute > 59) return fail(error, time + 3, "bad minute " + two(t.minute));
+  if (t.second > 60) return fail(error, time + 6, "bad second " + two(t.second));
+  if (t.year < kMinYear || t.year > kMaxYear)
+    return fail(error, date, "year " + std::to_string(t.year) + " is " + years_outside_text(),
+                true);
   // Second 60 exists only at the end of a day with a leap second.
-  if (sec == 60 && (h != 23 || mi != 59)) return std::nullopt;
-  return utc_ns_from_civil(y, mo, d, (h * 3600 + mi * 60 + sec) * kNsPerS + frac_ns);
+  if (t.second == 60 &&
+      (t.hour != 23 || t.minute != 59 || utc_day_length_s(t.year, t.month, t.day) == 86400))
+    return fail(error, time + 6, "second 60 is only valid at the end of a day with a leap second");
+  return t;
+}
+
+namespace {
+std::optional<std::int64_t> on_scale(const Iso8601Time& t) {
+  std::int64_t frac_ns = 0, scale = kNsPerS / 10;
+  const std::string_view f = t.fraction;
+  for (std::size_t n = 0; n < f.size() && n < 9; ++n, scale /= 10) frac_ns += (f[n] - '0') * scale;
+  if (f.size() > 9) frac_ns += f[9] >= '5';  // rounded to the nanosecond by the 10th digit
+  return utc_ns_from_civil(t.year, t.month, t.day,
+                           (t.hour * 3600 + t.minute * 60 + t.second) * kNsPerS + frac_ns);
+}
+}  // namespace
+
+std::optional<std::int64_t> parse_iso8601_utc(std::string_view text, bool* out_of_range) {
+  if (out_of_range) *out_of_range = false;
+  Iso8601Error e;
+  const auto t = parse_iso8601(text, out_of_range ? &e : nullptr);
+  if (!t) {
+    if (out_of_range) *out_of_range = e.year_out_of_range;
+    return std::nullopt;
+  }
+  return on_scale(*t);
+}
+
+std::int64_t parse_iso8601_utc_ns(std::string_view text) {
+  Iso8601Error e;
+  const auto t = parse_iso8601(text, &e);
+  if (!t) throw InputError(e.message(text));
+  const auto ns = on_scale(*t);
+  // Only a fraction that rounds up to the next second past the day's end.
+  if (!ns) throw InputError(Iso8601Error{"past the end of the day", 0, false}.message(text));
+  return *ns;
 }
 
 std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <optional>
 
+#include "tcal/celestial.hpp"
+#include "tcal/error.hpp"
 #include "tcal/utc_time.hpp"
 
 namespace tcal {
@@ -38,6 +40,121 @@ TEST(UtcTime, ParsesIso8601) {
        {"2026-12-12", "2026-13-12T00:00:00Z", "2026-02-30T00:00:00Z", "2026-12-12T24:00:00Z",
         "2026-12-12T21:19:47.Z", "2026-12-12T21:19:47+01:00", "x026-12-12T21:19:47Z", ""})
     EXPECT_FALSE(parse_iso8601_utc(s)) << s;
+}
+
+// The one grammar (utc_time.hpp): each accepted form, the same instant.
+TEST(UtcTime, OneGrammarAcceptedForms) {
+  const std::int64_t t0 = unix_of(year{2026} / 12 / 12, 21 * 3600 + 19 * 60 + 47.125);
+  for (const char* s :
+       {"2026-12-12T21:19:47.125Z", "2026-12-12t21:19:47.125z", "2026-12-12 21:19:47.125",
+        "2026-12-12T21:19:47,125Z", "2026-12-12T21:19:47.125+00:00", "2026-12-12T21:19:47.125+0000",
+        "2026-12-12T21:19:47.125+00", "2026-12-12T21:19:47.125-00:00",
+        "2026-12-12T21:19:47.125-0000", "2026-12-12T21:19:47.125-00",
+        " \t2026-12-12T21:19:47.125Z ", "2026-12-12T21:19:47.1250000000Z"}) {
+    const auto t = parse_iso8601_utc(s);
+    ASSERT_TRUE(t) << s;
+    EXPECT_EQ(*t, t0) << s;
+    EXPECT_EQ(parse_iso8601_utc_ns(s), t0) << s;
+  }
+  // Seconds optional (no fraction without them).
+  EXPECT_EQ(*parse_iso8601_utc("2026-12-12T21:19"),
+            unix_of(year{2026} / 12 / 12, 21 * 3600 + 19 * 60));
+  EXPECT_EQ(*parse_iso8601_utc("2026-12-12T21:19Z"), *parse_iso8601_utc("2026-12-12T21:19:00Z"));
+  EXPECT_EQ(*parse_iso8601_utc("2026-12-12T21:19+00:00"),
+            *parse_iso8601_utc("2026-12-12T21:19:00"));
+  const auto f = parse_iso8601("2026-12-12T21:19:47,125Z");
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->fraction, "125");
+  EXPECT_EQ(f->second, 47);
+}
+
+// Each refused form, with what is wrong and where (1-based character).
+TEST(UtcTime, OneGrammarRefusedForms) {
+  struct Bad {
+    const char* text;
+    const char* what;  // the start of Iso8601Error::what
+    std::size_t at;
+  };
+  for (const Bad& b : {
+           Bad{"", "empty", 1},
+           Bad{"   ", "empty", 4},
+           Bad{"yesterday", "no date YYYY-MM-DD", 1},
+           Bad{"24-03-01T21:30:05", "no date YYYY-MM-DD", 1},
+           Bad{"20240301T213005Z", "no date YYYY-MM-DD", 1},  // basic format
+           Bad{"2024-W09-5T21:30:05Z", "no date YYYY-MM-DD", 1},
+           Bad{"2024-061T21:30:05Z", "no date YYYY-MM-DD", 1},
+           Bad{"2024-03-01", "no time of day", 11},
+           Bad{"2024-03-01_21:30:05", "no time of day", 11},
+           Bad{"2024-03-01T21", "no time hh:mm", 12},
+           Bad{"2024-03-01T2130", "no time hh:mm", 12},
+           Bad{"2024-03-01T21:30:5Z", "seconds must be two digits", 18},
+           Bad{"2024-03-01T21:30.5Z", "unexpected '.5Z' after the time", 17},
+           Bad{"2024-03-01T21:30:05.Z", "no digits after the decimal mark", 21},
+           Bad{"2024-03-01T21:30:05+01:00", "offset +01:00 is not UTC", 20},
+           Bad{"2024-03-01T21:30:05-05", "offset -05 is not UTC", 20},
+           Bad{"2024-03-01T21:30:05+00:30", "offset +00:30 is not UTC", 20},
+           Bad{"2024-03-01T21:30:05+0", "unexpected '+0' after the time", 20},
+           Bad{"2024-03-01T21:30:05+00:0", "unexpected '+00:0'", 20},
+           Bad{"2024-03-01T21:30:05junk", "unexpected 'junk' after the time", 20},
+           Bad{"2024-03-01T21:30:05Z junk", "unexpected 'Z junk'", 20},
+           Bad{"2024-13-01T00:00:00Z", "bad month 13", 6},
+           Bad{"2024-00-01T00:00:00Z", "bad month 00", 6},
+           Bad{"2024-02-30T00:00:00Z", "bad day of the month (2024-02 has 29 days)", 9},
+           Bad{"2023-02-29T00:00:00Z", "bad day of the month (2023-02 has 28 days)", 9},
+           Bad{"2024-03-01T24:00:00Z", "bad hour 24", 12},
+           Bad{"2024-03-01T12:60:00Z", "bad minute 60", 15},
+           Bad{"2024-03-01T12:00:61Z", "bad second 61", 18},
+           Bad{"2017-06-30T23:59:60Z", "second 60 is only valid", 18},
+           Bad{"2016-12-31T23:58:60Z", "second 60 is only valid", 18},
+           Bad{"1969-12-31T23:59:59Z", "year 1969 is outside the years 1970..2261", 1},
+           Bad{"2300-01-01T00:00:00Z", "year 2300 is outside the years 1970..2261", 1},
+       }) {
+    Iso8601Error e;
+    EXPECT_FALSE(parse_iso8601(b.text, &e)) << b.text;
+    EXPECT_EQ(e.what.rfind(b.what, 0), 0u) << b.text << ": " << e.what;
+    EXPECT_EQ(e.at, b.at) << b.text << ": " << e.what;
+    EXPECT_EQ(e.year_out_of_range, std::string_view(b.what).rfind("year", 0) == 0) << b.text;
+    EXPECT_FALSE(parse_iso8601_utc(b.text)) << b.text;
+    const std::string m = e.message(b.text);
+    EXPECT_EQ(m, "time '" + std::string(b.text) + "': " + e.what + " at character " +
+                     std::to_string(b.at) +
+                     " (expected ISO 8601 UTC, e.g. 2026-03-01T21:30:05.25Z)");
+    try {
+      parse_iso8601_utc_ns(b.text);
+      ADD_FAILURE() << b.text;
+    } catch (const InputError& x) {
+      EXPECT_EQ(x.what(), m);
+    }
+    // The celestial parser is the same grammar: the same refusal, word for word.
+    try {
+      parse_utc(b.text);
+      ADD_FAILURE() << b.text;
+    } catch (const InputError& x) {
+      EXPECT_EQ(x.what(), m);
+    }
+  }
+}
+
+// The celestial parser accepts what the time scale accepts, at the same
+// instant: its quasi-JD and the integer scale agree to its resolution.
+TEST(UtcTime, CelestialParserSeesTheSameTimes) {
+  for (const char* s : {"2026-12-12T21:19:47.125Z", "2026-12-12t21:19:47,125z", "2026-12-12 21:19",
+                        "2026-12-12T21:19-00:00", "2026-12-12T21:19:47+0000",
+                        "2026-12-12T21:19:47+00", " 2026-12-12T21:19:47Z\t", "2017-01-01T00:00:00Z",
+                        "1970-01-01T00:00:00Z", "2261-12-31T23:59:59.5Z"}) {
+    const auto ns = parse_iso8601_utc(s);
+    ASSERT_TRUE(ns) << s;
+    UtcTime u;
+    ASSERT_NO_THROW(u = parse_utc(s)) << s;
+    // From 2017 on the scale is POSIX time; before, it is behind by the
+    // leap seconds since (utc_time.hpp), which ERFA's quasi-JD does not count.
+    const auto f = *parse_iso8601(s);
+    const int behind_s = f.year >= 2017 ? 0 : 37 - 10;
+    EXPECT_NEAR(((u.jd1 - 2440587.5) + u.jd2) * 86400.0 - behind_s, ns_to_s(*ns), 1e-4) << s;
+  }
+  // The leap second: both accept it on its day.
+  EXPECT_TRUE(parse_iso8601_utc("2016-12-31T23:59:60.5Z"));
+  EXPECT_NO_THROW(parse_utc("2016-12-31T23:59:60.5Z"));
 }
 
 TEST(UtcTime, FormatRoundTripsAndCarries) {

@@ -40,11 +40,11 @@ struct UtcTime {
   double jd2 = 0.0;  ///< the fraction of that day
 };
 
-/// Parses an ISO 8601 UTC time: `YYYY-MM-DDThh:mm[:ss[.fff…]]` with `T` or a
-/// space between date and time, optionally followed by `Z` or `+00:00`
-/// (other offsets are rejected: the column is UTC by contract). A leap
-/// second (`23:59:60.x`) is accepted on days that have one. Throws
-/// tcal::InputError naming the text on anything else.
+/// Parses a UTC time by the one grammar of tcal's time stamps
+/// (parse_iso8601() in utc_time.hpp: ISO 8601 extended format, seconds
+/// optional, zero offsets only, leap seconds on the days that have one) into
+/// ERFA's two-part quasi-JD. Throws tcal::InputError with
+/// Iso8601Error::message() (what, and at which character) on anything else.
 UtcTime parse_utc(std::string_view text);
 
 /// Weather at the site for the refraction model.

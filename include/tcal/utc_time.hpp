@@ -68,15 +68,63 @@ std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day, std:
 /// second (ERFA's eraDat), else 86400.
 int utc_day_length_s(int year, int month, int day);
 
-/// Parses ISO 8601 date-time `YYYY-MM-DDThh:mm:ss[.fff…][Z|+00:00]` (a space
-/// may replace `T`; no suffix means UTC). Only UTC offsets of zero are
-/// accepted: the logs are UTC by contract. Seconds `60` only in the last
-/// minute of a day that ends with a leap second (its own instants, see
-/// above). Returns nullopt when the text is not such a time; then
-/// `*out_of_range`, when given, tells whether it was a well-formed time of
-/// a year outside kMinYear..kMaxYear.
-/// Fractions beyond 9 digits are rounded to the nanosecond.
+/// @name The one grammar of a UTC time in tcal's inputs
+/// Every time stamp tcal reads (the logs' `time_utc`, the sightings'
+/// `time_utc`, `night_start_utc`, `--at`) is ISO 8601 extended format
+/// (RFC 3339 profile, with ISO's relaxations a user writes by hand):
+///
+///     [blanks] YYYY-MM-DD (T | t | space) hh:mm[:ss[(. | ,)digits]] [zone] [blanks]
+///     zone := Z | z | (+ | -) 00[[:]00]
+///
+///  * seconds are optional (`21:30` is 21:30:00); a fraction only after
+///    seconds, with at least one digit, any number of them;
+///  * no zone means UTC; a zone must be a zero offset: `Z`, `+00:00`,
+///    `+0000`, `+00`, and `-00:00` (RFC 3339 §4.3: "the time is in UTC, the
+///    local offset is unknown" — the time is what tcal reads, so it is
+///    accepted). Other offsets are refused, not converted: the columns are
+///    UTC by contract, and a local time in a log is a mistake to name;
+///  * a real date of the proleptic Gregorian calendar, years
+///    kMinYear..kMaxYear (the integer time scale above), `hh` 00..23, `mm`
+///    00..59, `ss` 00..60 with 60 only in the last minute of a day that ends
+///    with a leap second (ERFA's eraDat); `24:00` is refused;
+///  * refused: the basic format (`20240301T213005`), week and ordinal dates,
+///    reduced dates (`2024-03-01`), decimal minutes (`21:30.5`), anything
+///    after the zone.
+/// @{
+
+/// The fields of a time stamp of the grammar above, checked.
+struct Iso8601Time {
+  int year = 0, month = 0, day = 0, hour = 0, minute = 0, second = 0;
+  /// The digits of the fraction of the second (after `.` or `,`); empty when none.
+  std::string_view fraction;
+};
+
+/// Why a text is not a time of the grammar above.
+struct Iso8601Error {
+  std::string what;                ///< what is wrong, e.g. "bad month 13"
+  std::size_t at = 0;              ///< where: the 1-based character of the text
+  bool year_out_of_range = false;  ///< a well-formed time of a year outside kMinYear..kMaxYear
+  /// "time 'TEXT': WHAT at character AT (expected ISO 8601 UTC, e.g.
+  /// 2026-03-01T21:30:05.25Z)", the message every reader gives (behind its
+  /// own file:line:column).
+  std::string message(std::string_view text) const;
+};
+
+/// Parses `text` by the grammar above. nullopt when it is not such a time;
+/// then `*error`, when given, tells what and where. The fields view `text`.
+std::optional<Iso8601Time> parse_iso8601(std::string_view text, Iso8601Error* error = nullptr);
+
+/// parse_iso8601() on tcal's integer time scale (see the conventions above):
+/// nullopt when the text is not a time; then `*out_of_range`, when given,
+/// tells whether it was a well-formed time of a year outside
+/// kMinYear..kMaxYear. Fractions beyond 9 digits are rounded to the
+/// nanosecond (by the 10th digit).
 std::optional<std::int64_t> parse_iso8601_utc(std::string_view text, bool* out_of_range = nullptr);
+
+/// parse_iso8601_utc() that throws tcal::InputError with
+/// Iso8601Error::message() when the text is not a time.
+std::int64_t parse_iso8601_utc_ns(std::string_view text);
+/// @}
 
 /// Formats as `YYYY-MM-DDThh:mm:ss.ffffffZ` with `decimals` digits (0..9)
 /// after the point, rounded to that digit; the instants of a leap second
@@ -216,7 +264,6 @@ class TimeStampScreen {
     std::int64_t slot = 0, limit = 0;
   } undo_;  // the state before the last keep (retract())
 };
-
 
 template <class T>
 std::int64_t TimeStampScreen<T>::limit_ns() const {
