@@ -16,32 +16,29 @@
 
 namespace tcal {
 
+namespace {
+// MJD of 1970-01-01: ERFA's dates are Julian Dates 2400000.5 + MJD.
+constexpr std::int64_t kMjd1970 = 40587;
+}  // namespace
+
 std::int64_t days_from_civil(int year, int month, int day) {
-  const std::int64_t y = static_cast<std::int64_t>(year) - (month <= 2);
-  const std::int64_t era = (y >= 0 ? y : y - 399) / 400;
-  const std::int64_t yoe = y - era * 400;
-  const std::int64_t mp = (month + 9) % 12;
-  const std::int64_t doy = (153 * mp + 2) / 5 + day - 1;
-  const std::int64_t doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-  return era * 146097 + doe - 719468;
+  double djm0 = 0, mjd = 0;
+  // ERFA computes the day count even when it flags the day (status -3, e.g.
+  // 2026-02-30 is 2026-03-02), as Hinnant's formula did; only years before
+  // −4799 (status −1) leave it unset: 0 then, never met (callers check years).
+  if (eraCal2jd(year, month, day, &djm0, &mjd) == -1) return 0;
+  return static_cast<std::int64_t>(mjd) - kMjd1970;
 }
 
-void civil_from_days(std::int64_t z, int& year, int& month, int& day) {
-  z += 719468;
-  const std::int64_t era = (z >= 0 ? z : z - 146096) / 146097;
-  const std::int64_t doe = z - era * 146097;
-  const std::int64_t yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
-  const std::int64_t doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-  const std::int64_t mp = (5 * doy + 2) / 153;
-  day = static_cast<int>(doy - (153 * mp + 2) / 5 + 1);
-  month = static_cast<int>(mp < 10 ? mp + 3 : mp - 9);
-  year = static_cast<int>(yoe + era * 400 + (month <= 2));
+void civil_from_days(std::int64_t days, int& year, int& month, int& day) {
+  year = 1970, month = 1, day = 1;  // outside ERFA's range (−4713 … 2.7e6 years): unset
+  double fd = 0;
+  eraJd2cal(2400000.5, static_cast<double>(days + kMjd1970), &year, &month, &day, &fd);
 }
 
 int days_in_month(int y, int m) {
-  static constexpr std::array<int, 12> kDays{31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
-  return m == 2 && leap ? 29 : kDays[static_cast<std::size_t>(m - 1)];
+  return static_cast<int>(m == 12 ? days_from_civil(y + 1, 1, 1) - days_from_civil(y, 12, 1)
+                                  : days_from_civil(y, m + 1, 1) - days_from_civil(y, m, 1));
 }
 
 std::string years_outside_text() {
@@ -60,44 +57,40 @@ bool digits(std::string_view s, std::size_t at, std::size_t n, int& out) {
   return true;
 }
 
-// TAI − UTC in whole seconds from ERFA's eraDat, as steps: from the day
-// `day` (days since 1970) on, TAI − UTC is `tai_utc_s`. Read once for every
-// month start of 1972..kMaxYear (eraDat's table changes only at month
-// starts; before 1972 UTC had no leap seconds but a drifting offset, which
-// tcal does not model: 10 s, the value of 1972-01-01).
-struct TaiUtcStep {
-  std::int64_t day;
-  int tai_utc_s;
-};
-
-const std::vector<TaiUtcStep>& tai_utc_steps() {
-  static const std::vector<TaiUtcStep> steps = [] {
-    std::vector<TaiUtcStep> v{{days_from_civil(1972, 1, 1), 10}};
-    for (int y = 1972; y <= kMaxYear; ++y)
-      for (int m = 1; m <= 12; ++m) {
-        double d = 0;
-        eraDat(y, m, 1, 0.0, &d);  // status 1 ("dubious year") still gives the last value
-        const int s = static_cast<int>(std::lround(d));
-        if (s != v.back().tai_utc_s) v.push_back({days_from_civil(y, m, 1), s});
-      }
-    return v;
-  }();
-  return steps;
+// TAI − UTC in whole seconds on the UTC day `day` (days since 1970), ERFA's
+// eraDat: the one leap-second table (update liberfa, not tcal). Before 1972
+// UTC had no leap seconds but a drifting offset, which tcal does not model:
+// 10 s, the value of 1972-01-01.
+int tai_utc(int y, int m, int d) {
+  if (y < 1972) return 10;
+  double dat = 0;
+  eraDat(y, m, d, 0.0, &dat);  // status 1 ("dubious year") still gives the last value
+  return static_cast<int>(std::lround(dat));
 }
 
 int tai_utc_on_day(std::int64_t day) {
-  const auto& v = tai_utc_steps();
-  const auto it = std::upper_bound(v.begin(), v.end(), day,
-                                   [](std::int64_t d, const TaiUtcStep& s) { return d < s.day; });
-  return it == v.begin() ? v.front().tai_utc_s : std::prev(it)->tai_utc_s;
+  int y = 0, m = 0, d = 0;
+  civil_from_days(day, y, m, d);
+  return tai_utc(y, m, d);
 }
 
-// A: TAI − UTC after the latest leap second (the scale's anchor, utc_time.hpp).
+// A: TAI − UTC after the latest leap second (the scale's anchor,
+// utc_time.hpp): eraDat's value at the end of the years tcal takes.
 int anchor_s() {
-  return tai_utc_steps().back().tai_utc_s;
+  static const int a = tai_utc_on_day(days_from_civil(kMaxYear, 12, 31));
+  return a;
+}
+
+// The start of UTC day `day` on the scale, in seconds.
+std::int64_t day_start_s(std::int64_t day) {
+  return day * 86400 + tai_utc_on_day(day) - anchor_s();
 }
 
 }  // namespace
+
+int tai_minus_utc_s(int year, int month, int day) {
+  return tai_utc(year, month, day);
+}
 
 int utc_day_length_s(int year, int month, int day) {
   const std::int64_t d = days_from_civil(year, month, day);
@@ -106,12 +99,18 @@ int utc_day_length_s(int year, int month, int day) {
 
 std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day,
                                               std::int64_t ns_of_day) {
-  if (year < kMinYear || year > kMaxYear || month < 1 || month > 12 || day < 1 ||
-      day > days_in_month(year, month) || ns_of_day < 0 ||
-      ns_of_day >= utc_day_length_s(year, month, day) * kNsPerS)
+  double djm0 = 0, mjd = 0;
+  // eraCal2jd's status 0: a date of the Gregorian calendar.
+  if (year < kMinYear || year > kMaxYear || ns_of_day < 0 ||
+      eraCal2jd(year, month, day, &djm0, &mjd) != 0)
     return std::nullopt;
-  const std::int64_t d = days_from_civil(year, month, day);
-  return (d * 86400 + tai_utc_on_day(d) - anchor_s()) * kNsPerS + ns_of_day;
+  const std::int64_t d = static_cast<std::int64_t>(mjd) - kMjd1970;
+  const int dat = tai_utc(year, month, day);
+  // The day's length only where it matters (a leap second at its end; a
+  // negative one would end it at 86399 s): one eraDat per call otherwise.
+  if (ns_of_day >= 86399 * kNsPerS && ns_of_day >= (86400 + tai_utc_on_day(d + 1) - dat) * kNsPerS)
+    return std::nullopt;
+  return (d * 86400 + dat - anchor_s()) * kNsPerS + ns_of_day;
 }
 
 namespace {
@@ -247,38 +246,28 @@ std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
   }
   if (2 * rem_ns >= unit) ++units;
   const std::int64_t per_s = kNsPerS / unit;
-  // The continuous scale back to POSIX seconds (whole seconds apart, so the
-  // rounding above stays exact), the instants of a leap second shown as
-  // second 60 of the minute before the step.
-  const auto& steps = tai_utc_steps();
-  const std::int64_t a = anchor_s();
-  std::int64_t shift_s = steps.front().tai_utc_s - a;
-  bool leap = false;
-  for (std::size_t k = 1; k < steps.size(); ++k) {
-    const std::int64_t step_s = steps[k].day * 86400;  // POSIX second of the step
-    const std::int64_t before = steps[k - 1].tai_utc_s - a, after = steps[k].tai_utc_s - a;
-    if (units < (step_s + before) * per_s) break;
-    leap = after > before && units < (step_s + after) * per_s;
-    shift_s = leap ? before + 1 : after;  // in the leap second: shown as 23:59:60 of the day before
-    if (leap) break;
-  }
-  units -= shift_s * per_s;
+  // Whole seconds on the scale (the rounding above stays exact: days start
+  // on whole seconds), then the UTC day that holds them: the scale is
+  // within 27 s of POSIX time (utc_time.hpp), so it is the POSIX day or a
+  // neighbour. A second past 86400 of a day is its leap second, 23:59:60.
   std::int64_t secs = units / per_s, frac = units % per_s;
   if (frac < 0) {
     frac += per_s;
     --secs;
   }
-  std::int64_t days = secs / 86400, rem = secs % 86400;
-  if (rem < 0) {
-    rem += 86400;
-    --days;
-  }
+  std::int64_t days = secs / 86400;
+  if (secs % 86400 < 0) --days;
+  while (secs < day_start_s(days)) --days;
+  while (secs >= day_start_s(days + 1)) ++days;
+  const std::int64_t rem = secs - day_start_s(days);
+  const bool leap = rem >= 86400;
   int y, m, d;
   civil_from_days(days, y, m, d);
   char buf[64];
   int n = std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d", y, m, d,
-                        static_cast<int>(rem / 3600), static_cast<int>(rem / 60 % 60),
-                        static_cast<int>(rem % 60) + (leap ? 1 : 0));
+                        leap ? 23 : static_cast<int>(rem / 3600),
+                        leap ? 59 : static_cast<int>(rem / 60 % 60),
+                        leap ? static_cast<int>(rem - 86340) : static_cast<int>(rem % 60));
   if (decimals > 0)
     n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), ".%0*lld", decimals,
                        static_cast<long long>(frac));
@@ -288,14 +277,16 @@ std::string format_iso8601_utc(std::int64_t unix_ns, int decimals) {
 
 int gps_minus_utc_s(std::int64_t gps_unix_ns) {
   // The step of day D takes effect at 00:00:00 UTC of D, which is GPS time
-  // that instant + the new offset.
-  int offset = 0;
-  for (const auto& step : tai_utc_steps()) {
-    const int gps_utc = step.tai_utc_s - 19;
-    if (gps_utc <= 0) continue;
-    if (gps_unix_ns >= (step.day * 86400 + gps_utc) * kNsPerS) offset = gps_utc;
-  }
-  return offset;
+  // D × 86400 s + the new offset; before it, day D's GPS labels still have
+  // the offset of the day before (leap seconds are months apart). GPS − UTC
+  // was 0 at the GPS epoch and is never negative.
+  std::int64_t gps_s = gps_unix_ns / kNsPerS;
+  if (gps_unix_ns % kNsPerS < 0) --gps_s;
+  std::int64_t day = gps_s / 86400;
+  if (gps_s % 86400 < 0) --day;
+  int offset = tai_utc_on_day(day) - 19;
+  if (gps_s < day * 86400 + offset) offset = tai_utc_on_day(day - 1) - 19;
+  return std::max(offset, 0);
 }
 
 namespace {

@@ -42,6 +42,66 @@ TEST(UtcTime, ParsesIso8601) {
     EXPECT_FALSE(parse_iso8601_utc(s)) << s;
 }
 
+// The civil calendar (ERFA's eraCal2jd/eraJd2cal) against <chrono>, every
+// day of the years the time scale takes.
+TEST(UtcTime, CivilCalendarMatchesChronoEveryDay) {
+  for (sys_days d = sys_days(year{1970} / 1 / 1); d <= sys_days(year{2261} / 12 / 31);
+       d += days{1}) {
+    const year_month_day ymd(d);
+    const int y = int(ymd.year()), m = int(unsigned(ymd.month())), dd = int(unsigned(ymd.day()));
+    const std::int64_t n = d.time_since_epoch().count();
+    ASSERT_EQ(days_from_civil(y, m, dd), n) << y << "-" << m << "-" << dd;
+    int y2 = 0, m2 = 0, d2 = 0;
+    civil_from_days(n, y2, m2, d2);
+    ASSERT_EQ(y2 * 10000 + m2 * 100 + d2, y * 10000 + m * 100 + dd) << n;
+    if (dd == 1) {
+      ASSERT_EQ(days_in_month(y, m), int(unsigned((ymd.year() / ymd.month() / last).day())))
+          << y << "-" << m;
+    }
+  }
+}
+
+// TAI − UTC from ERFA, against IERS Bulletin C: the known values, the 27
+// leap seconds of 1972..2016 at the ends of their days, none since.
+TEST(UtcTime, TaiMinusUtcKnownValues) {
+  EXPECT_EQ(tai_minus_utc_s(2017, 1, 1), 37);
+  EXPECT_EQ(tai_minus_utc_s(2016, 12, 31), 36);
+  EXPECT_EQ(tai_minus_utc_s(1972, 1, 1), 10);
+  EXPECT_EQ(tai_minus_utc_s(1971, 12, 31), 10);  // tcal's convention before 1972
+  EXPECT_EQ(tai_minus_utc_s(1970, 1, 1), 10);
+  EXPECT_EQ(tai_minus_utc_s(1972, 6, 30), 10);
+  EXPECT_EQ(tai_minus_utc_s(1972, 7, 1), 11);
+  EXPECT_EQ(tai_minus_utc_s(1999, 1, 1), 32);
+  EXPECT_EQ(tai_minus_utc_s(2008, 12, 31), 33);
+  EXPECT_EQ(tai_minus_utc_s(2012, 7, 1), 35);
+  EXPECT_EQ(tai_minus_utc_s(2015, 7, 1), 36);
+  EXPECT_EQ(tai_minus_utc_s(2026, 12, 22), 37);
+  EXPECT_EQ(tai_minus_utc_s(2261, 12, 31), 37);  // beyond the table: its last value
+  int leaps = 0;
+  for (sys_days d = sys_days(year{1970} / 1 / 1); d <= sys_days(year{2261} / 12 / 31);
+       d += days{1}) {
+    const year_month_day ymd(d);
+    const int y = int(ymd.year()), m = int(unsigned(ymd.month())), dd = int(unsigned(ymd.day()));
+    const int len = utc_day_length_s(y, m, dd);
+    if (len == 86400) continue;
+    ++leaps;
+    ASSERT_EQ(len, 86401) << y << "-" << m << "-" << dd;
+    EXPECT_TRUE((m == 6 && dd == 30) || (m == 12 && dd == 31)) << y << "-" << m << "-" << dd;
+    // The leap second's own instants, formatted as second 60, and the next
+    // day's midnight one second after 23:59:60.
+    const std::int64_t t = *utc_ns_from_civil(y, m, dd, 86400'250'000'000LL);
+    char want[40];
+    std::snprintf(want, sizeof want, "%04d-%02d-%02dT23:59:60.250Z", y, m, dd);
+    EXPECT_EQ(format_iso8601_utc(t, 3), want);
+    const year_month_day next(d + days{1});
+    EXPECT_EQ(*utc_ns_from_civil(int(next.year()), int(unsigned(next.month())),
+                                 int(unsigned(next.day())), 0) -
+                  t,
+              750'000'000LL);
+  }
+  EXPECT_EQ(leaps, 27);
+}
+
 // The one grammar (utc_time.hpp): each accepted form, the same instant.
 TEST(UtcTime, OneGrammarAcceptedForms) {
   const std::int64_t t0 = unix_of(year{2026} / 12 / 12, 21 * 3600 + 19 * 60 + 47.125);

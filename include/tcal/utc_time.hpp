@@ -41,15 +41,16 @@
 
 namespace tcal {
 
-/// Days from 1970-01-01 to the civil (proleptic Gregorian) date y-m-d
-/// (H. Hinnant's days_from_civil algorithm; exact for all int dates).
+/// Days from 1970-01-01 to the civil (proleptic Gregorian) date y-m-d, by
+/// ERFA's eraCal2jd (years from −4799 on; a day past the month's end counts
+/// on into the next month, 2026-02-30 is 2026-03-02).
 std::int64_t days_from_civil(int year, int month, int day);
 
-/// The date of a day count since 1970-01-01 (H. Hinnant's civil_from_days,
-/// the inverse of days_from_civil()).
+/// The date of a day count since 1970-01-01 (ERFA's eraJd2cal, the inverse
+/// of days_from_civil()).
 void civil_from_days(std::int64_t days, int& year, int& month, int& day);
 
-/// Days in a month of the Gregorian calendar (`month` 1..12).
+/// Days in a month of the Gregorian calendar (`month` 1..12), by ERFA's calendar.
 int days_in_month(int year, int month);
 
 inline constexpr int kMinYear = 1970, kMaxYear = 2261;
@@ -63,6 +64,12 @@ std::string years_outside_text();
 /// the date is not one or lies outside kMinYear..kMaxYear, or `ns_of_day`
 /// is negative or beyond the day's length.
 std::optional<std::int64_t> utc_ns_from_civil(int year, int month, int day, std::int64_t ns_of_day);
+
+/// TAI − UTC in whole seconds on the UTC day year-month-day: ERFA's eraDat,
+/// the one leap-second table (37 s since 2017-01-01). Before 1972 UTC had no
+/// leap seconds but a drifting offset, which tcal does not model: 10 s, the
+/// value of 1972-01-01. Beyond ERFA's table (a "dubious year"), its last value.
+int tai_minus_utc_s(int year, int month, int day);
 
 /// Seconds in the UTC day year-month-day: 86401 when it ends with a leap
 /// second (ERFA's eraDat), else 86400.
