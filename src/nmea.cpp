@@ -6,6 +6,7 @@
 
 #include "tcal/number.hpp"
 #include "tcal/utc_time.hpp"
+#include "text_fields.hpp"
 
 namespace tcal::nmea {
 
@@ -22,24 +23,6 @@ int hex_value(char c) {
   if (c >= 'A' && c <= 'F') return c - 'A' + 10;
   if (c >= 'a' && c <= 'f') return c - 'a' + 10;
   return -1;
-}
-
-std::vector<std::string_view> split_fields(std::string_view body) {
-  std::vector<std::string_view> f;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i <= body.size(); ++i)
-    if (i == body.size() || body[i] == ',') {
-      f.push_back(body.substr(start, i - start));
-      start = i + 1;
-    }
-  return f;
-}
-
-// Numbers in number.hpp's one syntax (the CSV reader's): no "+-0.5", no hex.
-std::optional<double> number(std::string_view s) {
-  const ParsedNumber p = parse_number(s);
-  if (p.status != NumberStatus::ok) return std::nullopt;
-  return p.value;
 }
 
 std::optional<int> integer(std::string_view s) {
@@ -65,7 +48,7 @@ std::optional<double> time_of_day(std::string_view s) {
   if (s.size() < 6 || !fixed_point(s) || s.find('.') < 6) return std::nullopt;
   const int h = (s[0] - '0') * 10 + (s[1] - '0');
   const int m = (s[2] - '0') * 10 + (s[3] - '0');
-  const auto sec = number(s.substr(4));
+  const auto sec = number_or_nullopt(s.substr(4));
   if (!sec || h > 23 || m > 59 || *sec < 0 || *sec >= 61) return std::nullopt;
   if (*sec >= 60 && !(h == 23 && m == 59)) return std::nullopt;
   return h * 3600.0 + m * 60.0 + *sec;
@@ -77,7 +60,7 @@ std::optional<double> angle_dm(std::string_view v, std::string_view hemi, int de
   if (v.size() < static_cast<std::size_t>(deg_digits) + 2 || hemi.size() != 1) return std::nullopt;
   if (!fixed_point(v)) return std::nullopt;
   const auto d = integer(v.substr(0, static_cast<std::size_t>(deg_digits)));
-  const auto m = number(v.substr(static_cast<std::size_t>(deg_digits)));
+  const auto m = number_or_nullopt(v.substr(static_cast<std::size_t>(deg_digits)));
   if (!d || !m || *d < 0 || *m < 0 || *m >= 60) return std::nullopt;
   const double a = *d + *m / 60.0;
   if (a > limit) return std::nullopt;
@@ -134,9 +117,9 @@ ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   if (f[2].empty() || f[4].empty() || f[5].empty()) return no_data("PASHR", "empty attitude");
   Pashr p;
   const auto t = time_of_day(f[1]);
-  const auto h = number(f[2]);
-  const auto r = number(f[4]);
-  const auto pi = number(f[5]);
+  const auto h = number_or_nullopt(f[2]);
+  const auto r = number_or_nullopt(f[4]);
+  const auto pi = number_or_nullopt(f[5]);
   if (!t) return corrupt("PASHR", "bad time");
   if (!h || *h < 0 || *h > 360) return corrupt("PASHR", "bad heading");
   if (f[3] != "T") return corrupt("PASHR", "heading not true ('T' expected)");
@@ -146,7 +129,7 @@ ParseResult parse_pashr(const std::vector<std::string_view>& f) {
   p.heading_deg = *h;
   p.roll_deg = *r;
   p.pitch_deg = *pi;
-  auto opt = [&](std::size_t k) { return k < f.size() ? number(f[k]) : std::nullopt; };
+  auto opt = [&](std::size_t k) { return k < f.size() ? number_or_nullopt(f[k]) : std::nullopt; };
   p.heave_m = opt(6);
   p.roll_sigma_deg = opt(7);
   p.pitch_sigma_deg = opt(8);
@@ -191,7 +174,7 @@ ParseResult parse_gga(const std::vector<std::string_view>& f) {
   // them empty); the fix keeps its latitude and longitude, height unknown.
   auto metres = [&](std::size_t v, std::size_t unit, std::optional<double>& out) {
     if (f[v].empty()) return f[unit].empty() || f[unit] == "M";
-    out = number(f[v]);
+    out = number_or_nullopt(f[v]);
     return out.has_value() && f[unit] == "M" && std::abs(*out) <= 1e5;
   };
   if (!metres(9, 10, g.altitude_m)) return corrupt("GGA", "bad altitude");
@@ -241,7 +224,7 @@ ParseResult parse_rmc(const std::vector<std::string_view>& f) {
 ParseResult parse_hdt(const std::vector<std::string_view>& f) {
   if (f.size() != 3) return corrupt("HDT", "wrong number of fields");
   if (f[1].empty()) return no_data("HDT", "empty heading");
-  const auto h = number(f[1]);
+  const auto h = number_or_nullopt(f[1]);
   if (!h || *h < 0 || *h > 360 || f[2] != "T") return corrupt("HDT", "bad heading");
   return ok("HDT", Hdt{*h});
 }
@@ -301,7 +284,7 @@ ParseResult parse_sentence(std::string_view line) {
   if (hi < 0 || lo < 0) return corrupt(type, "no checksum");
   if (checksum(body) != hi * 16 + lo) return corrupt(type, "bad checksum");
   if (line.front() == '!') return unsupported(type);
-  const auto fields = split_fields(body);
+  const auto fields = split_fields(body, ',');
   if (address == "PASHR") return parse_pashr(fields);
   if (approved && address[0] >= 'A' && address[0] <= 'Z' && address[1] >= 'A' &&
       address[1] <= 'Z') {

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <vector>
 
+#include "tcal/number.hpp"
 #include "tcal/utc_time.hpp"
+#include "text_fields.hpp"
 
 namespace tcal::novatel {
 
@@ -22,26 +24,6 @@ constexpr std::array<std::uint32_t, 256> make_table() {
   return t;
 }
 constexpr auto kCrcTable = make_table();
-
-std::vector<std::string_view> split(std::string_view s, char sep) {
-  std::vector<std::string_view> f;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i <= s.size(); ++i)
-    if (i == s.size() || s[i] == sep) {
-      f.push_back(s.substr(start, i - start));
-      start = i + 1;
-    }
-  return f;
-}
-
-std::optional<double> number(std::string_view s) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty()) return std::nullopt;
-  double v = 0;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || p != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
-  return v;
-}
 
 ParseResult corrupt(std::string type, std::string problem) {
   ParseResult r;
@@ -100,24 +82,21 @@ ParseResult parse_line(std::string_view line) {
   }
   const std::size_t semi = covered.find(';');
   if (semi == std::string_view::npos) return corrupt(type, "no ';' after the header");
-  const auto header = split(covered.substr(0, semi), ',');
+  const auto header = split_fields(covered.substr(0, semi), ',');
   // Long header: name, port, sequence, idle, time status, week, seconds,
   // receiver status, reserved, software version (10 fields); short: name,
   // week, seconds (3).
   if (header.size() != (long_header ? 10u : 3u)) return corrupt(type, "bad header");
-  const auto f = split(covered.substr(semi + 1), ',');
+  const auto f = split_fields(covered.substr(semi + 1), ',');
   if (f.size() != 12) return corrupt(type, "wrong number of fields");
   Inspva v;
-  int week = -1;
-  {
-    const auto [q, e] = std::from_chars(f[0].data(), f[0].data() + f[0].size(), week);
-    if (e != std::errc() || q != f[0].data() + f[0].size() || week < 0 || week > 10000)
-      return corrupt(type, "bad GPS week");
-  }
-  v.week = week;
+  const ParsedInteger week = parse_integer(f[0]);
+  if (week.status != NumberStatus::ok || week.value < 0 || week.value > 10000)
+    return corrupt(type, "bad GPS week");
+  v.week = static_cast<int>(week.value);
   double vals[10];
   for (int k = 0; k < 10; ++k) {
-    const auto x = number(f[static_cast<std::size_t>(k + 1)]);
+    const auto x = number_or_nullopt(f[static_cast<std::size_t>(k + 1)]);
     if (!x) return corrupt(type, "bad number in field " + std::to_string(k + 2));
     vals[k] = *x;
   }

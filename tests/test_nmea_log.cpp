@@ -12,18 +12,19 @@
 #include <sstream>
 #include <string>
 
+#include "nmea_test_lines.hpp"
 #include "tcal/error.hpp"
 #include "tcal/ins_log.hpp"
 #include "tcal/utc_time.hpp"
-#include "nmea_test_lines.hpp"
 
 namespace tcal {
 namespace {
 
-std::string line(const std::string& body) { return test::framed(body) + "\r\n"; }
+std::string line(const std::string& body) {
+  return test::framed(body) + "\r\n";
+}
 using test::framed;
 using test::hhmmss;
-
 
 std::string pashr(double tod, double heading, int status = 1) {
   char body[160];
@@ -138,6 +139,28 @@ TEST(NmeaLog, NullFieldsAreCountedApartFromCorruptLines) {
   EXPECT_EQ(log.ignored.at("HDT: no data (empty heading)"), 1u);
 }
 
+// Text after a sentence's "*hh" (issue 30: a breakage that accepted it
+// passed the suite): the reader counts such a line corrupt and takes none
+// of its data, whatever follows (blanks, digits, words), while a second
+// sentence after it ('$' starts one) is read as its own.
+TEST(NmeaLog, TextAfterTheChecksumIsRefused) {
+  std::string text = zda(100.0, 2, 3, 2026);
+  for (const char* after : {" junk", "0", "1F", ",x", " 0"}) {
+    std::string s = pashr(100.5, 7.0);
+    s.insert(s.size() - 2, after);  // before the CR LF
+    text += s;
+  }
+  text += pashr(101.0, 1.0) + pashr(101.5, 2.0);
+  std::string two = pashr(102.0, 3.0);
+  two.insert(two.size() - 2, pashr(102.5, 4.0).substr(0, pashr(102.5, 4.0).size() - 2));
+  text += two;
+  const InsLog log = read(text);
+  EXPECT_EQ(log.corrupt.at("PASHR: text after the checksum"), 5u) << counts(log);
+  EXPECT_EQ(log.corrupt_total(), 5u) << counts(log);
+  ASSERT_EQ(log.attitude.size(), 4u) << counts(log);
+  for (const auto& a : log.attitude) EXPECT_NE(a.attitude.heading_deg, 7.0);
+}
+
 TEST(NmeaLog, CommentsAndEncapsulatedSentencesAreNotCorrupt) {
   // A logger's '#' header, and an AIS sentence from the same multiplexer.
   std::string text = "# Name: a drive\n# Chipset: SPAN\n" + zda(100.0, 2, 3, 2026);
@@ -247,8 +270,8 @@ TEST(NmeaLog, LeapSecondLinesHaveTheirOwnInstants) {
   for (std::size_t k = 1; k < 5; ++k)
     EXPECT_EQ(log.attitude[k].t_utc_ns - log.attitude[k - 1].t_utc_ns, 500000000) << k;
   EXPECT_DOUBLE_EQ(log.attitude[3].attitude.heading_deg, 4.0);
-  std::string other = zda(86399.0, 30, 12, 2016) + pashr(86399.5, 1.0) + pashr(86400.0, 2.0) +
-                      pashr(0.0, 3.0);
+  std::string other =
+      zda(86399.0, 30, 12, 2016) + pashr(86399.5, 1.0) + pashr(86400.0, 2.0) + pashr(0.0, 3.0);
   const InsLog o = read(other);
   EXPECT_EQ(o.attitude.size(), 2u) << counts(o);
   EXPECT_EQ(o.corrupt.count("PASHR: second 60 on a day without a leap second"), 1u) << counts(o);

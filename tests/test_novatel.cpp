@@ -100,6 +100,25 @@ TEST(Novatel, CorruptAndOther) {
   EXPECT_FALSE(aligning.inspva->attitude_valid());
 }
 
+// number.hpp's one syntax in every field (the CSV reader's): one sign, no
+// second one, no hexadecimal, nothing not finite; the week a whole number.
+TEST(Novatel, OneNumberSyntax) {
+  auto with = [](const std::string& week, const std::string& roll) {
+    return parse_line(framed('%', "INSPVASA,2200,302400.000;" + week +
+                                      ",302400.010000000,43.88,125.35,220.5,1.0,2.0,0.1," + roll +
+                                      ",2.25,359.5,INS_SOLUTION_GOOD"));
+  };
+  ASSERT_EQ(with("2200", "-1.5").status, Status::ok);
+  EXPECT_DOUBLE_EQ(with("2200", "+1.5").inspva->roll_deg, 1.5);
+  EXPECT_DOUBLE_EQ(with("2200", "-.5e1").inspva->roll_deg, -5.0);
+  EXPECT_EQ(with("+2200", "1.5").inspva->week, 2200);
+  for (const char* bad :
+       {"+-1.5", "-+1.5", "++1.5", "0x10", "1e", "1.5x", "nan", "inf", "", " 1.5"})
+    EXPECT_EQ(with("2200", bad).problem, "bad number in field 9") << bad;
+  for (const char* bad : {"+-2200", "2200.0", "2.2e3", "0x898", "-1", "10001", ""})
+    EXPECT_EQ(with(bad, "1.5").problem, "bad GPS week") << bad;
+}
+
 // NovAtel's own definition, built with active right-handed rotations: from
 // local level (ENU) to the SPAN vehicle frame (X right, Y forward, Z up),
 // azimuth is a left-handed (clockwise) turn about z, then pitch a

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string_view>
 
 namespace tcal {
@@ -37,6 +38,11 @@ struct ParsedInteger {
 /// Parses the whole of `s` as a decimal integer (optional sign, digits):
 /// "2.5", "1e3" and "0x10" are not integers.
 inline ParsedInteger parse_integer(std::string_view s);
+
+/// parse_number()'s value when `s` is a number, else nullopt: for readers
+/// that count a bad field rather than name what is wrong with it (the NMEA
+/// and NovAtel sentences).
+inline std::optional<double> number_or_nullopt(std::string_view s);
 
 /// What is wrong with a number, for messages: "is not a number", ...
 const char* describe(NumberStatus status);
@@ -71,8 +77,15 @@ inline ParsedNumber parse_number(std::string_view s) {
   if (ec != std::errc() || ptr != s.data() + s.size()) return {0, NumberStatus::not_a_number};
   // from_chars also reads "inf", "infinity" and "nan(...)": finite numbers
   // start with a digit or a point.
-  if (!std::isfinite(v) || !number_detail::starts_like_a_number(s)) return {0, NumberStatus::not_finite};
+  if (!std::isfinite(v) || !number_detail::starts_like_a_number(s))
+    return {0, NumberStatus::not_finite};
   return {v, NumberStatus::ok};
+}
+
+inline std::optional<double> number_or_nullopt(std::string_view s) {
+  const ParsedNumber p = parse_number(s);
+  if (p.status != NumberStatus::ok) return std::nullopt;
+  return p.value;
 }
 
 inline ParsedInteger parse_integer(std::string_view s) {
@@ -84,7 +97,5 @@ inline ParsedInteger parse_integer(std::string_view s) {
   if (ec != std::errc() || ptr != s.data() + s.size()) return {0, NumberStatus::not_a_number};
   return {v, NumberStatus::ok};
 }
-
-
 
 }  // namespace tcal
