@@ -23,6 +23,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# Debian's libraries for what tcal once wrote by hand (issue 28): SHA-256
+# from libcrypto, NovAtel's CRC-32 from zlib.
+find_package(OpenSSL 1.1 REQUIRED COMPONENTS Crypto)
+find_package(ZLIB REQUIRED)
 
 add_library(tcal_warnings INTERFACE)
 target_compile_options(tcal_warnings INTERFACE -Wall -Wextra -Wpedantic
@@ -52,7 +56,7 @@ target_include_directories(tcal PUBLIC
 target_link_libraries(tcal
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE GeographicLib::GeographicLib ERFA::erfa Ceres::ceres fmt::fmt Threads::Threads
-          $<BUILD_INTERFACE:tcal_warnings>)
+          OpenSSL::Crypto ZLIB::ZLIB $<BUILD_INTERFACE:tcal_warnings>)
 set_target_properties(tcal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 file(GLOB TCAL_APP_SOURCES CONFIGURE_DEPENDS apps/*.cpp)

@@ -1,7 +1,7 @@
 #include "tcal/novatel.hpp"
 
-#include <algorithm>
-#include <array>
+#include <zlib.h>
+
 #include <charconv>
 #include <cmath>
 #include <vector>
@@ -14,17 +14,6 @@ namespace tcal::novatel {
 
 namespace {
 
-constexpr std::array<std::uint32_t, 256> make_table() {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? (c >> 1) ^ 0xEDB88320u : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
-constexpr auto kCrcTable = make_table();
-
 ParseResult corrupt(std::string type, std::string problem) {
   ParseResult r;
   r.type = std::move(type);
@@ -35,10 +24,11 @@ ParseResult corrupt(std::string type, std::string problem) {
 }  // namespace
 
 std::uint32_t crc32(std::string_view data) {
-  std::uint32_t crc = 0;
-  for (const char c : data)
-    crc = (crc >> 8) ^ kCrcTable[(crc ^ static_cast<std::uint8_t>(c)) & 0xFFu];
-  return crc;
+  // NovAtel's CRC is the reflected CRC-32 (polynomial 0xEDB88320) from 0
+  // without the final inversion; zlib's crc32 inverts on entry and exit:
+  // entering with ~0 starts its register at 0, and ~ undoes the exit's.
+  return ~static_cast<std::uint32_t>(
+      ::crc32_z(0xFFFFFFFFul, reinterpret_cast<const Bytef*>(data.data()), data.size()));
 }
 
 std::int64_t Inspva::utc_ns() const {

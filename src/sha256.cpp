@@ -1,95 +1,58 @@
 #include "tcal/sha256.hpp"
 
-#include <algorithm>
+#include <openssl/evp.h>
+
 #include <array>
-#include <cstdint>
 #include <fstream>
 #include <iostream>
 #include <streambuf>
 
+#include "tcal/error.hpp"
 #include "tcal/json_file.hpp"
 
 namespace tcal {
+
+// The digest is libcrypto's (OpenSSL's EVP interface, the one not deprecated
+// in OpenSSL 3): Debian's, maintained and fast, rather than tcal's own.
+struct Sha256::State {
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  ~State() { EVP_MD_CTX_free(ctx); }
+};
+
 namespace {
-constexpr std::array<std::uint32_t, 64> kK = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
-
-std::uint32_t rotr(std::uint32_t x, int n) {
-  return (x >> n) | (x << (32 - n));
-}
-
-void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
-  std::uint32_t w[64];
-  for (int i = 0; i < 16; ++i)
-    w[i] = (std::uint32_t(block[4 * i]) << 24) | (std::uint32_t(block[4 * i + 1]) << 16) |
-           (std::uint32_t(block[4 * i + 2]) << 8) | std::uint32_t(block[4 * i + 3]);
-  for (int i = 16; i < 64; ++i) {
-    const std::uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
-    const std::uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
-    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
-  }
-  std::uint32_t a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5], g = h[6], k = h[7];
-  for (int i = 0; i < 64; ++i) {
-    const std::uint32_t t1 =
-        k + (rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25)) + ((e & f) ^ (~e & g)) + kK[i] + w[i];
-    const std::uint32_t t2 =
-        (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
-    k = g;
-    g = f;
-    f = e;
-    e = d + t1;
-    d = c;
-    c = b;
-    b = a;
-    a = t1 + t2;
-  }
-  h[0] += a, h[1] += b, h[2] += c, h[3] += d, h[4] += e, h[5] += f, h[6] += g, h[7] += k;
+// libcrypto fails only when it cannot allocate or finds no SHA-256.
+void check(int ok, const char* what) {
+  if (ok != 1) throw Error(std::string("SHA-256 (OpenSSL): ") + what + " failed");
 }
 }  // namespace
 
-Sha256::Sha256()
-    : h_{0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-         0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19} {}
+Sha256::Sha256() : state_(std::make_unique<State>()) {
+  check(state_->ctx != nullptr, "EVP_MD_CTX_new");
+  check(EVP_DigestInit_ex(state_->ctx, EVP_sha256(), nullptr), "EVP_DigestInit_ex");
+}
+
+Sha256::~Sha256() = default;
+Sha256::Sha256(Sha256&&) noexcept = default;
+Sha256& Sha256::operator=(Sha256&&) noexcept = default;
 
 void Sha256::update(const void* data, std::size_t n) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  length_ += n;
-  if (used_ > 0) {  // fill the pending block first
-    const std::size_t take = std::min(n, block_.size() - used_);
-    std::copy(p, p + take, block_.begin() + static_cast<std::ptrdiff_t>(used_));
-    used_ += take;
-    p += take;
-    n -= take;
-    if (used_ < block_.size()) return;
-    compress(h_, block_.data());
-    used_ = 0;
-  }
-  for (; n >= 64; p += 64, n -= 64) compress(h_, p);
-  std::copy(p, p + n, block_.begin());
-  used_ = n;
+  check(EVP_DigestUpdate(state_->ctx, data, n), "EVP_DigestUpdate");
 }
 
 std::string Sha256::hex() const {
-  std::array<std::uint32_t, 8> h = h_;
-  unsigned char tail[128] = {};
-  std::copy(block_.begin(), block_.begin() + static_cast<std::ptrdiff_t>(used_), tail);
-  tail[used_] = 0x80;
-  const std::size_t len = used_ + 9 <= 64 ? 64 : 128;
-  const std::uint64_t bits = length_ * 8;
-  for (int k = 0; k < 8; ++k) tail[len - 1 - k] = static_cast<unsigned char>(bits >> (8 * k));
-  compress(h, tail);
-  if (len == 128) compress(h, tail + 64);
+  // The digest of the bytes so far, from a copy: more may follow.
+  State copy;
+  check(copy.ctx != nullptr, "EVP_MD_CTX_new");
+  check(EVP_MD_CTX_copy_ex(copy.ctx, state_->ctx), "EVP_MD_CTX_copy_ex");
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  check(EVP_DigestFinal_ex(copy.ctx, md, &len), "EVP_DigestFinal_ex");
   static const char* hex = "0123456789abcdef";
   std::string out;
-  for (std::uint32_t v : h)
-    for (int s = 28; s >= 0; s -= 4) out += hex[(v >> s) & 0xF];
+  for (unsigned int k = 0; k < len; ++k) {
+    out += hex[md[k] >> 4];
+    out += hex[md[k] & 0xF];
+  }
   return out;
 }
 

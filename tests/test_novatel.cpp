@@ -65,6 +65,20 @@ TEST(Novatel, PublishedCrcsAndFields) {
   EXPECT_EQ(crc32(body), crc_bitwise(body));
 }
 
+// zlib's CRC-32 as NovAtel's: the bitwise definition on every length from
+// 0 to 300 bytes of every byte value, and on a megabyte.
+TEST(Novatel, CrcIsTheManualsOnAnyBytes) {
+  EXPECT_EQ(crc32(""), 0u);
+  std::string data;
+  for (int k = 0; k < 300; ++k) {
+    EXPECT_EQ(crc32(data), crc_bitwise(data)) << k;
+    data += static_cast<char>((k * 151 + 7) & 0xFF);
+  }
+  std::string big(1 << 20, '\0');
+  for (std::size_t k = 0; k < big.size(); ++k) big[k] = static_cast<char>((k * 2654435761u) >> 13);
+  EXPECT_EQ(crc32(big), crc_bitwise(big));
+}
+
 TEST(Novatel, ShortHeaderAndUtc) {
   const std::string line =
       framed('%',

@@ -37,7 +37,8 @@
 
 namespace tcal::novatel {
 
-/// NovAtel's 32-bit CRC of `data` (OEM7 manual, "32-Bit CRC").
+/// NovAtel's 32-bit CRC of `data` (OEM7 manual, "32-Bit CRC"): zlib's CRC-32
+/// (reflected, polynomial 0xEDB88320) without its initial and final inversion.
 std::uint32_t crc32(std::string_view data);
 
 /// The body of INSPVA / INSPVAS.

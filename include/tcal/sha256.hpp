@@ -1,11 +1,10 @@
 #pragma once
 /// @file sha256.hpp
 /// SHA-256 (FIPS 180-4) of a byte string, for the provenance of calibration
-/// files (which input produced them). Checked against the FIPS test vectors.
+/// files (which input produced them): OpenSSL's libcrypto (EVP), kept out of
+/// this header. Checked against the FIPS test vectors.
 
-#include <array>
 #include <cstddef>
-#include <cstdint>
 #include <istream>
 #include <memory>
 #include <string>
@@ -18,14 +17,15 @@ namespace tcal {
 class Sha256 {
  public:
   Sha256();
+  ~Sha256();
+  Sha256(Sha256&&) noexcept;
+  Sha256& operator=(Sha256&&) noexcept;
   void update(const void* data, std::size_t n);
   std::string hex() const;
 
  private:
-  std::array<std::uint32_t, 8> h_;
-  std::array<unsigned char, 64> block_{};
-  std::size_t used_ = 0;
-  std::uint64_t length_ = 0;
+  struct State;  // libcrypto's digest context (src/sha256.cpp)
+  std::unique_ptr<State> state_;
 };
 
 /// An input file ("-": standard input) read through a stream that hashes
