@@ -14,7 +14,7 @@
 #include "tcal/celestial.hpp"
 #include "tcal/error.hpp"
 #include "tcal/geodesy.hpp"
-#include "tcal/json_file.hpp"
+#include "tcal/input_file.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/number.hpp"
 #include "tcal/sightings.hpp"

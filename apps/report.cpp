@@ -9,7 +9,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/error.hpp"
-#include "tcal/json_file.hpp"
+#include "tcal/input_file.hpp"
 
 namespace tcal::cli {
 

@@ -13,6 +13,7 @@
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/utc_time.hpp"
+#include "tcal/input_file.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/version.hpp"
 

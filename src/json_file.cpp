@@ -1,17 +1,13 @@
 #include "tcal/json_file.hpp"
 
-#include <sys/stat.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <sstream>
 #include <unordered_set>
 #include <vector>
 
 #include "tcal/error.hpp"
+#include "tcal/input_file.hpp"
 
 namespace tcal {
 
@@ -147,24 +143,6 @@ nlohmann::json parse_json(const std::string& text, const std::string& source,
     }
     throw InputError(source, p.line, p.column, "malformed JSON: number out of range");
   }
-}
-
-std::ifstream open_input_file(const std::string& path) {
-  // An ifstream opens a directory on Linux and then reads nothing, which
-  // would be reported as an empty or malformed file.
-  struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
-    throw InputError(path, 0, 0, "is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, 0, std::string("cannot open file: ") + std::strerror(errno));
-  return in;
-}
-
-std::string read_text_file(const std::string& path) {
-  std::ifstream in = open_input_file(path);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 nlohmann::json read_json_file(const std::string& path, JsonKeyPositions* positions) {

@@ -8,7 +8,7 @@
 #include <streambuf>
 
 #include "tcal/error.hpp"
-#include "tcal/json_file.hpp"
+#include "tcal/input_file.hpp"
 
 namespace tcal {
 

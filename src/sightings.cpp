@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "tcal/error.hpp"
-#include "tcal/json_file.hpp"
+#include "tcal/input_file.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/utc_time.hpp"
 

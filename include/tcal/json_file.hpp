@@ -5,13 +5,12 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <fstream>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <vector>
 #include <string_view>
 #include <unordered_map>
+#include <vector>
 
 namespace tcal {
 
@@ -41,14 +40,7 @@ using JsonKeyPositions = std::unordered_map<std::string, TextPosition>;
 nlohmann::json parse_json(const std::string& text, const std::string& source,
                           JsonKeyPositions* positions = nullptr);
 
-/// Opens a file for reading in binary mode; throws tcal::InputError "PATH:
-/// is a directory" or "PATH: cannot open file: REASON".
-std::ifstream open_input_file(const std::string& path);
-
-/// Reads the whole file; throws tcal::InputError when it cannot be opened.
-std::string read_text_file(const std::string& path);
-
-/// read_text_file then parse_json.
+/// read_text_file() (input_file.hpp) then parse_json.
 nlohmann::json read_json_file(const std::string& path, JsonKeyPositions* positions = nullptr);
 
 /// Reads the members of a configuration object (campaign descriptions,
