@@ -8,6 +8,7 @@
 #include "tcal/error.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/sightings.hpp"
+#include "tcal/utc_time.hpp"
 
 using namespace tcal;
 
@@ -255,8 +256,34 @@ TEST(Sightings, AVehicleFixWithoutHeightServesAngleTargetsOnly) {
   EXPECT_EQ(error_of(head + "33,2,-3,45,7,,,,45.003,7.002,110\n"),
             "c.csv:2:14: the vehicle height is empty (the INS log's fix had no altitude or geoid "
             "separation): a target given by position or a celestial target needs it");
-  EXPECT_EQ(error_of(head + "33,2,-3,95,7,,120,1,,,\n").rfind("c.csv:2:9: column 'vehicle_lat_deg'", 0),
-            0u);
+  EXPECT_EQ(
+      error_of(head + "33,2,-3,95,7,,120,1,,,\n").rfind("c.csv:2:9: column 'vehicle_lat_deg'", 0),
+      0u);
   // Half a position is still an error.
-  EXPECT_EQ(error_of(head + "33,2,-3,45,,,120,1,,,\n"), "c.csv:2:12: the vehicle position is incomplete");
+  EXPECT_EQ(error_of(head + "33,2,-3,45,,,120,1,,,\n"),
+            "c.csv:2:12: the vehicle position is incomplete");
+}
+
+// The sightings' time column is read by the one grammar of utc_time.hpp for
+// both its uses (the row's instant and the celestial target's quasi-JD): an
+// hh:mm time is exact on the integer scale (it came from the quasi-JD, to
+// ≈40 µs), and a refusal names what, where in the text and where in the file.
+TEST(Sightings, TimeColumnIsTheOneGrammar) {
+  const std::string h =
+      "ins_heading_deg,ins_pitch_deg,ins_roll_deg,vehicle_lat_deg,vehicle_lon_deg,vehicle_h_m,"
+      "time_utc,target_body\n";
+  const auto s =
+      read(h + "0,0,0,45,7,0,2024-01-01T01:00,sun\n0,0,0,45,7,0,2024-01-01t01:00:00-00:00,sun\n");
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_EQ(s[0].time_utc_ns, parse_iso8601_utc("2024-01-01T01:00:00Z"));
+  EXPECT_EQ(s[1].time_utc_ns, s[0].time_utc_ns);
+  EXPECT_EQ(s[1].target_n->az_deg, s[0].target_n->az_deg);
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00+01:00,sun\n"),
+            "c.csv:2:14: time '2024-01-01T01:00+01:00': offset +01:00 is not UTC (the time "
+            "columns are UTC by contract: give the time in UTC) at character 17 (expected ISO "
+            "8601 UTC, e.g. 2026-03-01T21:30:05.25Z)");
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00:00.5,sun\n"), "");
+  EXPECT_EQ(error_of(h + "0,0,0,45,7,0,2024-01-01T01:00.5,sun\n")
+                .rfind("c.csv:2:14: time '2024-01-01T01:00.5': unexpected '.5' after the time", 0),
+            0u);
 }
