@@ -24,9 +24,11 @@ constexpr std::int64_t kMjd1970 = 40587;
 std::int64_t days_from_civil(int year, int month, int day) {
   double djm0 = 0, mjd = 0;
   // ERFA computes the day count even when it flags the day (status -3, e.g.
-  // 2026-02-30 is 2026-03-02), as Hinnant's formula did; only years before
-  // −4799 (status −1) leave it unset: 0 then, never met (callers check years).
-  if (eraCal2jd(year, month, day, &djm0, &mjd) == -1) return 0;
+  // 2026-02-30 is 2026-03-02), as Hinnant's formula did; a year before −4799
+  // or a month outside 1..12 (status −1, −2) leaves it unset: 0 then, never
+  // met (callers check dates first).
+  const int status = eraCal2jd(year, month, day, &djm0, &mjd);
+  if (status == -1 || status == -2) return 0;
   return static_cast<std::int64_t>(mjd) - kMjd1970;
 }
 

@@ -45,6 +45,7 @@ TEST(UtcTime, ParsesIso8601) {
 // The civil calendar (ERFA's eraCal2jd/eraJd2cal) against <chrono>, every
 // day of the years the time scale takes.
 TEST(UtcTime, CivilCalendarMatchesChronoEveryDay) {
+  EXPECT_EQ(days_from_civil(2026, 2, 30), days_from_civil(2026, 3, 2));  // counts on, as documented
   for (sys_days d = sys_days(year{1970} / 1 / 1); d <= sys_days(year{2261} / 12 / 31);
        d += days{1}) {
     const year_month_day ymd(d);

@@ -43,7 +43,8 @@ namespace tcal {
 
 /// Days from 1970-01-01 to the civil (proleptic Gregorian) date y-m-d, by
 /// ERFA's eraCal2jd (years from −4799 on; a day past the month's end counts
-/// on into the next month, 2026-02-30 is 2026-03-02).
+/// on into the next month, 2026-02-30 is 2026-03-02; a month outside 1..12
+/// gives 0).
 std::int64_t days_from_civil(int year, int month, int day);
 
 /// The date of a day count since 1970-01-01 (ERFA's eraJd2cal, the inverse
