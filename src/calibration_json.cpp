@@ -10,6 +10,7 @@
 #include "tcal/atomic_file.hpp"
 #include "tcal/csv.hpp"  // format_fixed
 #include "tcal/error.hpp"
+#include "tcal/input_file.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/version.hpp"
 

@@ -65,6 +65,20 @@ TEST(Novatel, PublishedCrcsAndFields) {
   EXPECT_EQ(crc32(body), crc_bitwise(body));
 }
 
+// zlib's CRC-32 as NovAtel's: the bitwise definition on every length from
+// 0 to 300 bytes of every byte value, and on a megabyte.
+TEST(Novatel, CrcIsTheManualsOnAnyBytes) {
+  EXPECT_EQ(crc32(""), 0u);
+  std::string data;
+  for (int k = 0; k < 300; ++k) {
+    EXPECT_EQ(crc32(data), crc_bitwise(data)) << k;
+    data += static_cast<char>((k * 151 + 7) & 0xFF);
+  }
+  std::string big(1 << 20, '\0');
+  for (std::size_t k = 0; k < big.size(); ++k) big[k] = static_cast<char>((k * 2654435761u) >> 13);
+  EXPECT_EQ(crc32(big), crc_bitwise(big));
+}
+
 TEST(Novatel, ShortHeaderAndUtc) {
   const std::string line =
       framed('%',
@@ -98,6 +112,25 @@ TEST(Novatel, CorruptAndOther) {
                         "502500.794775700,0,0,0,0,0,0,0,0,0,INS_ALIGNING"));
   ASSERT_EQ(aligning.status, Status::ok);
   EXPECT_FALSE(aligning.inspva->attitude_valid());
+}
+
+// number.hpp's one syntax in every field (the CSV reader's): one sign, no
+// second one, no hexadecimal, nothing not finite; the week a whole number.
+TEST(Novatel, OneNumberSyntax) {
+  auto with = [](const std::string& week, const std::string& roll) {
+    return parse_line(framed('%', "INSPVASA,2200,302400.000;" + week +
+                                      ",302400.010000000,43.88,125.35,220.5,1.0,2.0,0.1," + roll +
+                                      ",2.25,359.5,INS_SOLUTION_GOOD"));
+  };
+  ASSERT_EQ(with("2200", "-1.5").status, Status::ok);
+  EXPECT_DOUBLE_EQ(with("2200", "+1.5").inspva->roll_deg, 1.5);
+  EXPECT_DOUBLE_EQ(with("2200", "-.5e1").inspva->roll_deg, -5.0);
+  EXPECT_EQ(with("+2200", "1.5").inspva->week, 2200);
+  for (const char* bad :
+       {"+-1.5", "-+1.5", "++1.5", "0x10", "1e", "1.5x", "nan", "inf", "", " 1.5"})
+    EXPECT_EQ(with("2200", bad).problem, "bad number in field 9") << bad;
+  for (const char* bad : {"+-2200", "2200.0", "2.2e3", "0x898", "-1", "10001", ""})
+    EXPECT_EQ(with(bad, "1.5").problem, "bad GPS week") << bad;
 }
 
 // NovAtel's own definition, built with active right-handed rotations: from
