@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "fine_fit.hpp"
+#include "tcal/closest_name.hpp"
 #include "tcal/error.hpp"
 #include "tcal/number.hpp"
 #include "tcal/wahba.hpp"
@@ -43,6 +44,15 @@ const char* to_string(FineMethod m) {
   return "?";
 }
 
+namespace {
+/// The mount term a misspelt name most likely means, or empty.
+std::string closest_term(const std::string& name) {
+  std::vector<std::string> names;
+  for (const auto& d : kMountTermTable) names.emplace_back(d.name);
+  return closest_key(name, names);
+}
+}  // namespace
+
 void parse_term_selection(const std::string& text, TermSelection& sel,
                           std::array<bool, kMountTermCount>& list, const std::string& flag) {
   list.fill(false);
@@ -55,9 +65,12 @@ void parse_term_selection(const std::string& text, TermSelection& sel,
   int count = 0;
   while (std::getline(ss, name, ',')) {
     const auto t = mount_term_from_name(name);
-    if (!t)
-      throw InputError(flag + ": unknown term '" + name + "' (use auto, none, all or a list of " +
-                       mount_term_names() + ")");
+    if (!t) {
+      const std::string guess = closest_term(name);
+      throw InputError(flag + ": unknown term '" + name + "'" +
+                       (guess.empty() ? "" : " (did you mean '" + guess + "'?)") +
+                       "; use auto, none, all or a list of " + mount_term_names());
+    }
     if (list[static_cast<int>(*t)]) throw InputError(flag + ": term '" + name + "' given twice");
     list[static_cast<int>(*t)] = true;
     ++count;
@@ -71,9 +84,12 @@ void parse_term_prior(const std::string& text, std::array<double, kMountTermCoun
   const auto eq = text.find('=');
   const std::string name = text.substr(0, eq);
   const auto t = mount_term_from_name(name);
-  if (eq == std::string::npos || !t)
-    throw InputError(fmt::format("{}: expected TERM=DEG or TERM=none with TERM one of {}, got '{}'",
-                                 flag, mount_term_names(), text));
+  if (eq == std::string::npos || !t) {
+    const std::string guess = t ? std::string() : closest_term(name);
+    throw InputError(fmt::format("{}: expected TERM=DEG or TERM=none with TERM one of {}, got '{}'{}",
+                                 flag, mount_term_names(), text,
+                                 guess.empty() ? "" : " (did you mean '" + guess + "'?)"));
+  }
   const int i = static_cast<int>(*t);
   if (seen[i]) throw InputError(fmt::format("{}: term '{}' given twice", flag, name));
   const std::string v = text.substr(eq + 1);

@@ -150,37 +150,6 @@ nlohmann::json read_json_file(const std::string& path, JsonKeyPositions* positio
   return parse_json(read_text_file(path), path, positions);
 }
 
-std::string closest_key(std::string_view word, std::initializer_list<std::string_view> known) {
-  return closest_key(word, std::vector<std::string>(known.begin(), known.end()));
-}
-
-std::string closest_key(std::string_view word, const std::vector<std::string>& known) {
-  std::string best;
-  std::size_t best_d = std::string::npos;
-  for (const std::string_view k : known) {
-    // Levenshtein distance, one row.
-    std::vector<std::size_t> row(k.size() + 1);
-    for (std::size_t j = 0; j <= k.size(); ++j) row[j] = j;
-    for (std::size_t i = 1; i <= word.size(); ++i) {
-      std::size_t diag = row[0];
-      row[0] = i;
-      for (std::size_t j = 1; j <= k.size(); ++j) {
-        const std::size_t up = row[j];
-        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (word[i - 1] != k[j - 1])});
-        diag = up;
-      }
-    }
-    // A key written without its unit suffix ("heading" for "heading_deg").
-    if (word.size() >= 3 && k.substr(0, word.size()) == word) row[k.size()] = 1;
-    if (row[k.size()] < best_d) {
-      best_d = row[k.size()];
-      best = std::string(k);
-    }
-  }
-  // A misspelling changes a few letters, not half the word.
-  return best_d <= std::max<std::size_t>(2, word.size() / 3) ? best : std::string();
-}
-
 void JsonChecker::fail(const std::string& pointer, const std::string& message) const {
   std::string p = pointer;
   while (!p.empty()) {

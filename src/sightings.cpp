@@ -2,11 +2,14 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <fstream>
 #include <iostream>
 
 #include "tcal/error.hpp"
+#include "tcal/closest_name.hpp"
 #include "tcal/input_file.hpp"
 #include "tcal/lever_arm.hpp"
 #include "tcal/utc_time.hpp"
@@ -41,6 +44,58 @@ Attitude attitude_at(const Sighting& s, double latency_s) {
           s.attitude.roll_deg + r[2] * latency_s};
 }
 
+namespace {
+
+/// Every column a sightings file can have (SPEC section 3).
+const std::vector<std::string>& sighting_columns() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v = {"id",
+                                  "ins_heading_deg",
+                                  "ins_pitch_deg",
+                                  "ins_roll_deg",
+                                  "encoder_az_deg",
+                                  "encoder_el_deg",
+                                  "target_az_deg",
+                                  "target_el_deg",
+                                  "target_ra_deg",
+                                  "target_dec_deg",
+                                  "target_pm_ra_mas_yr",
+                                  "target_pm_dec_mas_yr",
+                                  "target_parallax_mas",
+                                  "target_epoch",
+                                  "target_body",
+                                  "time_utc",
+                                  "dut1_s",
+                                  "pressure_hpa",
+                                  "temperature_c",
+                                  "relative_humidity",
+                                  "wavelength_um"};
+    v.insert(v.end(), std::begin(kPositionColumns), std::end(kPositionColumns));
+    v.insert(v.end(), std::begin(kRateColumns), std::end(kRateColumns));
+    return v;
+  }();
+  return names;
+}
+
+}  // namespace
+
+// A column tcal does not read is left alone, unless it looks like one it
+// reads that the file lacks: then it is a misspelling ("pressure_hPa",
+// "dut1", "target_pmra_mas_yr"), and reading on without it would change
+// the result silently (an optional column's default taken instead).
+void SightingParser::refuse_near_misses() const {
+  const std::vector<std::string>& known = sighting_columns();
+  const auto& header = r_.header();
+  for (std::size_t c = 0; c < header.size(); ++c) {
+    if (std::find(known.begin(), known.end(), header[c]) != known.end()) continue;
+    const std::string guess = closest_key(header[c], known);
+    if (!guess.empty() && !r_.find(guess))
+      r_.fail_header(c, "column '" + header[c] + "' is not a sightings column: did you mean '" +
+                            guess + "'? (rename it; a column tcal does not read must not look like "
+                            "one it does)");
+  }
+}
+
 SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req)
     : r_(reader), req_(std::move(req)) {
   id_ = r_.find("id");
@@ -68,6 +123,7 @@ SightingParser::SightingParser(const CsvReader& reader, SightingRequirements req
   humidity_ = r_.find("relative_humidity");
   wavelength_ = r_.find("wavelength_um");
   for (int k = 0; k < 3; ++k) rate_[k] = r_.find(kRateColumns[k]);
+  refuse_near_misses();
 
   auto header_error = [&](const std::string& msg) { r_.fail_header(CsvReader::kNoColumn, msg); };
   const bool has_attitude = heading_ || pitch_ || roll_;

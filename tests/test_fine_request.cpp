@@ -180,3 +180,19 @@ TEST(FineRequest, EveryValueLandsWhereItBelongs) {
   EXPECT_FALSE(t.options.robust);
   EXPECT_EQ(t.options.terms, TermSelection::automatic);
 }
+
+// Issue 28: a misspelt term name gets the term it most likely means.
+TEST(FineRequest, AMisspeltTermIsNamed) {
+  FineRequest r;
+  r.terms = "IE,NPEA";
+  EXPECT_NE(refusal(r, OptionFace::flag).find("--terms: unknown term 'NPEA' (did you mean 'NPAE'?)"),
+            std::string::npos)
+      << refusal(r, OptionFace::flag);
+  r = {};
+  r.term_prior = {"HSAA=0.1"};
+  EXPECT_NE(refusal(r, OptionFace::keyword).find("(did you mean 'HASA'?)"), std::string::npos)
+      << refusal(r, OptionFace::keyword);
+  r = {};
+  r.terms = "IE,QQQQQQ";  // nothing like a term: no guess
+  EXPECT_EQ(refusal(r, OptionFace::flag).find("did you mean"), std::string::npos);
+}

@@ -287,3 +287,31 @@ TEST(Sightings, TimeColumnIsTheOneGrammar) {
                 .rfind("c.csv:2:14: time '2024-01-01T01:00.5': unexpected '.5' after the time", 0),
             0u);
 }
+
+// Issue 28: a misspelt optional column was ignored, and its default taken
+// silently (pressure_hPa moved IE by 1.8σ). A column that looks like one
+// the file lacks is refused at its header cell; other extra columns, and
+// look-alikes of columns that are there, are left alone.
+TEST(Sightings, AColumnThatLooksLikeAMissingOneIsRefused) {
+  const std::string att = "ins_heading_deg,ins_pitch_deg,ins_roll_deg,target_az_deg,target_el_deg";
+  const std::string row = "0,0,0,10,5";
+  const std::string after = "c.csv:1:" + std::to_string(att.size() + 2) + ": ";  // the next cell
+  EXPECT_EQ(error_of(att + ",pressure_hPa\n" + row + ",900\n"),
+            after + "column 'pressure_hPa' is not a sightings column: did you mean "
+            "'pressure_hpa'? (rename it; a column tcal does not read must not look like one it "
+            "does)");
+  EXPECT_NE(error_of(att + ",dut1\n" + row + ",0.1\n").find(after + "column 'dut1' is not a sightings column: did you mean 'dut1_s'?"),
+            std::string::npos);
+  EXPECT_NE(error_of("target_pmra_mas_yr," + att + "\n1," + row + "\n")
+                .find("c.csv:1:1: column 'target_pmra_mas_yr' is not a sightings column: did you "
+                      "mean 'target_pm_ra_mas_yr'?"),
+            std::string::npos);
+  EXPECT_NE(error_of(att + ",ins_rol_rate_deg_s\n" + row + ",1\n").find("'ins_roll_rate_deg_s'"),
+            std::string::npos);
+  // Left alone: unrelated columns, a name that begins several ("target"),
+  // and a look-alike of a column the file has.
+  EXPECT_EQ(error_of(att + ",target,locked,tracker_x_deg,note\n" + row + ",t1,1,0.1,ok\n"), "");
+  EXPECT_EQ(error_of(att + ",raw_target_az_deg\n" + row + ",10.1\n"), "");
+  EXPECT_EQ(error_of(att + ",pressure_hpa,pressure_hPa\n0,0,0,10,5,900,900\n").find("pressure_hPa"),
+            std::string::npos);
+}

@@ -12,6 +12,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "tcal/closest_name.hpp"
+
 namespace tcal {
 
 /// 1-based line and column (in bytes) of a byte offset in a text.
@@ -77,9 +79,5 @@ class JsonChecker {
   JsonKeyPositions positions_;
 };
 
-/// The closest of `known` to `word` (edit distance), when close enough to be
-/// a likely misspelling; empty otherwise.
-std::string closest_key(std::string_view word, std::initializer_list<std::string_view> known);
-std::string closest_key(std::string_view word, const std::vector<std::string>& known);
 
 }  // namespace tcal

@@ -121,6 +121,9 @@ class SightingParser {
 
  private:
   void parse_celestial(const CsvRow& row, Sighting& s) const;
+  /// Throws at a header column that is not a sightings column but is a
+  /// likely misspelling of one the file lacks.
+  void refuse_near_misses() const;
 
   const CsvReader& r_;
   SightingRequirements req_;
