@@ -18,6 +18,7 @@
 #include <cmath>
 #include <limits>
 
+#include "check_model.hpp"
 #include "fine_fit.hpp"
 #include "tcal/angle.hpp"
 #include "tcal/error.hpp"
@@ -445,110 +446,92 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
   return u;
 }
 
-CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& su,
-                              const std::vector<Sighting>& sightings, const CheckOptions& opt) {
-  refuse_coarse(cal, "check");
-  if (sightings.size() < 3)
-    throw InputError(fmt::format("check: {} sightings; at least 3 are needed", sightings.size()));
-  CheckResult out;
-  out.level = opt.level;
-  out.sightings = sightings.size();
-  out.noise_source = su.noise_source;
-  if (su.noise_source == "default")
-    out.notes.push_back("the calibration has no noise figures: the default noise model is used");
-  if (su.names.empty())
-    out.notes.push_back("the calibration has no covariance: it is taken as exact");
+namespace check_detail {
 
+CheckModel check_model(const Calibration& cal, const StoredUncertainty& su,
+                       const CheckOptions& opt, std::vector<std::string>& notes) {
+  CheckModel m;
   // The null's parameters (the stored covariance) and the correction's
   // (those and the extra terms, each with its tolerance prior).
   FreeSet stored;
   std::string bad;
   free_set_of(su.names, stored, bad);
-  FreeSet ext = stored;
-  std::vector<bool> extra_term(kMountTermCount, false);
+  FreeSet& ext = m.ext;
+  ext = stored;
+  std::vector<bool>& extra_term = m.extra_term;
+  extra_term.assign(kMountTermCount, false);
   for (const std::string& t : opt.extra_terms) {
     const auto id = mount_term_from_name(t);
     if (!id) throw InputError("check: unknown mount term '" + t + "'");
     const int k = static_cast<int>(*id);
     if (!ext.terms[k]) ext.terms[k] = true, extra_term[static_cast<std::size_t>(k)] = true;
   }
-  const std::vector<FreeParameter> fp = fine_detail::free_parameters(ext);
+  m.fp = fine_detail::free_parameters(ext);
+  const std::vector<FreeParameter>& fp = m.fp;
   const int u = static_cast<int>(fp.size());
-  Eigen::MatrixXd C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
-                                        : internal_covariance(su.names, su.covariance, ext);
-  const Params p = params_of(cal);
-  fine_detail::NoiseScale scale{{su.variance_factors[0], su.variance_factors[1]},
-                                su.position_factor};
+  Eigen::MatrixXd& C0 = m.C0;
+  C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
+                       : internal_covariance(su.names, su.covariance, ext);
+  m.p = params_of(cal);
+  fine_detail::NoiseScale& scale = m.scale;
+  scale = fine_detail::NoiseScale{{su.variance_factors[0], su.variance_factors[1]},
+                                  su.position_factor};
   // The calibration's excluded sightings counted at the threshold in its
   // factors (CheckOptions::count_excluded): ν → ν + 2m, θ → θ (ν + m c)/(ν + 2m),
   // the stored covariance (at θ) with them.
-  StoredUncertainty sx = su;
+  StoredUncertainty& sx = m.sx;
+  sx = su;
   if (const ScaleInfo si = scale_info(su, opt.count_excluded); si.scale != 1.0) {
-    out.excluded_scale = si.scale;
+    m.excluded_scale = si.scale;
     scale.scale_by(si.scale);
     C0 *= si.scale;
     for (double& r : sx.redundancy) r *= si.grow;
     sx.position_redundancy *= si.grow;
-    out.notes.push_back(fmt::format(
+    notes.push_back(fmt::format(
         "the calibration excluded {} sighting(s): counted at the exclusion threshold, its "
         "variance factors and covariance ×{:.3f}",
         su.excluded, si.scale));
   }
-  Eigen::MatrixXd Cx = C0;
+  Eigen::MatrixXd& Cx = m.Cx;
+  Cx = C0;
   const double tol = deg_to_rad(fine_detail::kTermToleranceDeg);
   for (int i = 3; i < u; ++i)
     if (const auto id = mount_term_from_name(fp[static_cast<std::size_t>(i)].name);
         id && extra_term[static_cast<std::size_t>(*id)])
       Cx(i, i) = tol * tol;
+  return m;
+}
 
-  fine_detail::FineProblem prob(
-      fine_detail::prepare(sightings, su.noise_given, cal.latency_s, cal.lever_arm_i_m),
-      su.noise_given);
-  prob.whiten(p, scale);
-  const ObsList& obs = prob.sightings();
-  const Eigen::Matrix3d R = p.R();
-
-  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(u, u);
-  Eigen::VectorXd b = Eigen::VectorXd::Zero(u);
-  double e2 = 0;
+SightingTerms sighting_terms(const CheckModel& m, const fine_detail::Obs& o,
+                             const Eigen::Matrix3d& R) {
   Eigen::Vector2d r;
   fine_detail::JacobianRows J;
-  for (std::size_t k = 0; k < obs.size(); ++k) {
-    const auto& o = obs[k];
-    fine_detail::residual_and_jacobian(o, p, R, ext, r, J);
-    const Eigen::Matrix2d W = o.W();
-    const Eigen::MatrixXd A = W * J;
-    const Eigen::Vector2d e = W * r;
-    F += A.transpose() * A;
-    b += A.transpose() * e;
-    e2 += e.squaredNorm();
-    // The sighting alone under its own covariance Σ_k + J_k C J_kᵀ.
-    const Eigen::Matrix2d Winv = W.inverse();
-    const Eigen::Matrix2d S = Winv * Winv.transpose() + J * C0 * J.transpose();
-    out.ids.emplace_back(obs.id(k));
-    out.normalized2.push_back(r.dot(S.ldlt().solve(r)));
-  }
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(u, u);
-  // (Σ + J C Jᵀ)⁻¹ = Σ⁻¹ − Σ⁻¹ J (I + C F)⁻¹ C Jᵀ Σ⁻¹ (Woodbury, C may be singular).
-  const Eigen::MatrixXd G0 = (I + C0 * F).partialPivLu().solve(C0);
-  out.chi2 = std::max(0.0, e2 - b.dot(G0 * b));
-  out.dof = 2 * static_cast<int>(obs.size());
-  out.noise_dof = noise_dof(obs, sx, scale);
-  if (std::isinf(out.noise_dof)) {
-    out.statistic = "chi2";
-    out.value = out.chi2;
-    chi2_verdict(out.chi2, out.dof, opt.level, out.p_value, out.threshold);
-    out.threshold_chi2 = out.threshold;
-  } else {
-    out.statistic = "F";
-    out.value = out.chi2 / out.dof;
-    out.p_value = f_upper_tail(out.value, out.dof, out.noise_dof);
-    out.threshold = f_quantile_upper(opt.level, out.dof, out.noise_dof);
-    out.threshold_chi2 = out.threshold * out.dof;
-  }
-  out.holds = out.p_value >= opt.level;
+  fine_detail::residual_and_jacobian(o, m.p, R, m.ext, r, J);
+  const Eigen::Matrix2d W = o.W();
+  SightingTerms t;
+  t.A = W * J;
+  t.e = W * r;
+  // The sighting alone under its own covariance Σ_k + J_k C J_kᵀ.
+  const Eigen::Matrix2d Winv = W.inverse();
+  const Eigen::Matrix2d S = Winv * Winv.transpose() + J * m.C0 * J.transpose();
+  t.normalized2 = r.dot(S.ldlt().solve(r));
+  return t;
+}
 
+std::vector<CheckParameter> correction_of(const CheckModel& m, const Eigen::MatrixXd& F,
+                                          const Eigen::VectorXd& b,
+                                          std::optional<std::size_t>& moved_most,
+                                          std::vector<std::string>& notes, Eigen::MatrixXd* P_out,
+                                          Eigen::VectorXd* delta_out) {
+  const int u = m.size();
+  const Eigen::MatrixXd& C0 = m.C0;
+  const Eigen::MatrixXd& Cx = m.Cx;
+  const std::vector<FreeParameter>& fp = m.fp;
+  const std::vector<bool>& extra_term = m.extra_term;
+  std::vector<CheckParameter> out;
+  moved_most.reset();
   // The correction: min |e + A δ|² + δᵀ Cx⁻¹ δ, δ = −P b, P = (I + Cx F)⁻¹ Cx.
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(u, u);
   Eigen::MatrixXd P = (I + Cx * F).partialPivLu().solve(Cx);
   P = 0.5 * (P + P.transpose());
   const Eigen::VectorXd delta = -P * b;
@@ -572,7 +555,7 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
                es.eigenvectors().transpose() * sc.asDiagonal();
     }
     if (!Finv)
-      out.notes.push_back(
+      notes.push_back(
           "the sightings alone do not determine every correction parameter: no step estimate");
   }
   const Eigen::VectorXd step = Finv ? Eigen::VectorXd(-*Finv * b) : Eigen::VectorXd();
@@ -597,11 +580,84 @@ CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& s
     }
     if (std::abs(cp.z) > best && Cx(i, i) > 0) {
       best = std::abs(cp.z);
-      out.moved_most = out.correction.size();
+      moved_most = out.size();
     }
-    out.correction.push_back(cp);
+    out.push_back(cp);
   }
-  if (best <= 0) out.moved_most.reset();
+  if (best <= 0) moved_most.reset();
+  if (P_out) *P_out = P;
+  if (delta_out) *delta_out = delta;
+  return out;
+}
+
+}  // namespace check_detail
+
+CheckResult check_calibration(const Calibration& cal, const StoredUncertainty& su,
+                              const std::vector<Sighting>& sightings, const CheckOptions& opt) {
+  refuse_coarse(cal, "check");
+  if (sightings.size() < 3)
+    throw InputError(fmt::format("check: {} sightings; at least 3 are needed", sightings.size()));
+  CheckResult out;
+  out.level = opt.level;
+  out.sightings = sightings.size();
+  out.noise_source = su.noise_source;
+  if (su.noise_source == "default")
+    out.notes.push_back("the calibration has no noise figures: the default noise model is used");
+  if (su.names.empty())
+    out.notes.push_back("the calibration has no covariance: it is taken as exact");
+
+  check_detail::CheckModel m = check_detail::check_model(cal, su, opt, out.notes);
+  out.excluded_scale = m.excluded_scale;
+  const int u = m.size();
+  const FreeSet& ext = m.ext;
+  const Eigen::MatrixXd& C0 = m.C0;
+  const Params& p = m.p;
+  const fine_detail::NoiseScale& scale = m.scale;
+  const StoredUncertainty& sx = m.sx;
+
+  fine_detail::FineProblem prob(
+      fine_detail::prepare(sightings, su.noise_given, cal.latency_s, cal.lever_arm_i_m),
+      su.noise_given);
+  prob.whiten(p, scale);
+  const ObsList& obs = prob.sightings();
+  const Eigen::Matrix3d R = p.R();
+
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(u, u);
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(u);
+  double e2 = 0;
+  for (std::size_t k = 0; k < obs.size(); ++k) {
+    const check_detail::SightingTerms t = check_detail::sighting_terms(m, obs[k], R);
+    F += t.A.transpose() * t.A;
+    b += t.A.transpose() * t.e;
+    e2 += t.e.squaredNorm();
+    out.ids.emplace_back(obs.id(k));
+    out.normalized2.push_back(t.normalized2);
+  }
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(u, u);
+  // (Σ + J C Jᵀ)⁻¹ = Σ⁻¹ − Σ⁻¹ J (I + C F)⁻¹ C Jᵀ Σ⁻¹ (Woodbury, C may be singular).
+  const Eigen::MatrixXd G0 = (I + C0 * F).partialPivLu().solve(C0);
+  out.chi2 = std::max(0.0, e2 - b.dot(G0 * b));
+  out.dof = 2 * static_cast<int>(obs.size());
+  out.noise_dof = noise_dof(obs, sx, scale);
+  if (std::isinf(out.noise_dof)) {
+    out.statistic = "chi2";
+    out.value = out.chi2;
+    chi2_verdict(out.chi2, out.dof, opt.level, out.p_value, out.threshold);
+    out.threshold_chi2 = out.threshold;
+  } else {
+    out.statistic = "F";
+    out.value = out.chi2 / out.dof;
+    out.p_value = f_upper_tail(out.value, out.dof, out.noise_dof);
+    out.threshold = f_quantile_upper(opt.level, out.dof, out.noise_dof);
+    out.threshold_chi2 = out.threshold * out.dof;
+  }
+  out.holds = out.p_value >= opt.level;
+
+  Eigen::MatrixXd P;
+  Eigen::VectorXd delta;
+  out.correction = check_detail::correction_of(m, F, b, out.moved_most, out.notes, &P, &delta);
+  Eigen::Vector2d r;
+  fine_detail::JacobianRows J;
 
   // Pointing over the domain.
   if (su.domain_el_deg && su.domain_az_deg) {
