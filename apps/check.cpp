@@ -21,21 +21,6 @@ namespace {
 /// that differ (`compare`): distinct from 1 (failure) and 2 (bad input).
 constexpr int kRecalibrate = 3;
 
-struct ReadCalibration {
-  Calibration cal;
-  StoredUncertainty u;
-};
-ReadCalibration read_with_uncertainty(const std::string& path) {
-  const std::string text = read_text_file(path);
-  ReadCalibration r{parse_calibration(text, path), {}};
-  if (r.cal.kind != CalibrationKind::fine)
-    throw InputError(path, 0, 0,
-                     "a coarse calibration has no covariance to test against: check and compare "
-                     "take fine ones");
-  r.u = stored_uncertainty(r.cal, path, text);
-  return r;
-}
-
 /// The JSON to `-o` (atomically) or, with --json, to standard output.
 void emit_json(const nlohmann::ordered_json& j, const std::optional<std::string>& output,
                bool to_stdout) {
@@ -48,6 +33,17 @@ void emit_json(const nlohmann::ordered_json& j, const std::optional<std::string>
 }
 
 }  // namespace
+
+ReadCalibration read_with_uncertainty(const std::string& path) {
+  const std::string text = read_text_file(path);
+  ReadCalibration r{parse_calibration(text, path), {}};
+  if (r.cal.kind != CalibrationKind::fine)
+    throw InputError(path, 0, 0,
+                     "a coarse calibration has no covariance to test against: check, compare and "
+                     "monitor take fine ones");
+  r.u = stored_uncertainty(r.cal, path, text);
+  return r;
+}
 
 void register_check(CLI::App& app, Action& action) {
   struct Opts {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "tcal/calibration.hpp"
+#include "tcal/check.hpp"
 #include "tcal/csv.hpp"
 
 namespace tcal::cli {
@@ -33,6 +34,17 @@ void register_report(CLI::App& app, Action& action);
 void register_plan(CLI::App& app, Action& action);
 void register_check(CLI::App& app, Action& action);
 void register_compare(CLI::App& app, Action& action);
+void register_monitor(CLI::App& app, Action& action);
+
+/// A fine calibration and the uncertainty its file states (check, compare,
+/// monitor).
+struct ReadCalibration {
+  Calibration cal;
+  StoredUncertainty u;
+};
+/// Reads `path` as a fine calibration with its uncertainty; throws
+/// tcal::InputError naming the file (and the key's line and column).
+ReadCalibration read_with_uncertainty(const std::string& path);
 
 /// Opens a file for reading; throws InputError.
 std::unique_ptr<std::istream> open_input(const std::string& path);

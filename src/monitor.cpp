@@ -66,6 +66,7 @@ struct Monitor::State {
   // The detector.
   double h = 0.0, S = 0.0, max_S = 0.0;
   std::size_t count = 0, alarms = 0;
+  bool in_alarm = false;
   std::optional<std::size_t> first_alarm;
   std::string first_alarm_id;
   double sum_d2 = 0.0;
@@ -155,7 +156,11 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
   ev.statistic = s.S;
   ev.alarm = s.alarms;
   events.push_back(ev);
-  const bool alarm = s.S > s.h;
+  // One alarm an episode: the next needs the statistic back at 0 first
+  // (the residuals in control again), so that a lasting change raises one
+  // alarm and not one every few sightings.
+  if (s.in_alarm && s.S == 0.0) s.in_alarm = false;
+  const bool alarm = !s.in_alarm && s.S > s.h;
   if (alarm) {
     ++s.alarms;
     if (!s.first_alarm) s.first_alarm = s.count, s.first_alarm_id = sg.id;
@@ -164,7 +169,7 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
     a.alarm = s.alarms;
     a.estimate = estimate();
     events.push_back(a);
-    s.S = 0.0;
+    s.in_alarm = true;
   }
   if (alarm || (s.opt.every > 0 && s.count % s.opt.every == 0)) {
     MonitorEvent e = ev;
@@ -279,6 +284,7 @@ nlohmann::ordered_json Monitor::summary() const {
                    {"arl0", s.opt.arl0},
                    {"threshold", s.h},
                    {"statistic", s.S},
+                   {"in_alarm", s.in_alarm},
                    {"max_statistic", s.max_S}};
   j["mean_normalized2"] = s.count ? s.sum_d2 / static_cast<double>(s.count) : 0.0;
   const WindowEstimate w = estimate();

@@ -67,7 +67,7 @@ struct MonitorEvent {
   std::size_t index = 0;  ///< 1-based count of the sighting in the stream
   std::string id;
   double normalized2 = 0.0;  ///< d² of the sighting
-  double statistic = 0.0;    ///< the CUSUM after it (before a reset at the alarm)
+  double statistic = 0.0;    ///< the CUSUM after it
   std::size_t alarm = 0;     ///< alarms so far (an alarm event: its number)
   std::optional<WindowEstimate> estimate;  ///< alarm and estimate events
 };
@@ -89,7 +89,8 @@ class Monitor {
   Monitor& operator=(Monitor&&) noexcept;
 
   /// Feeds one sighting. Returns its events: the sighting's own (always
-  /// first), then an alarm when the CUSUM passed h (it restarts from 0),
+  /// first), then an alarm when the CUSUM passed h (one an episode: the
+  /// next alarm needs the CUSUM back at 0 first),
   /// then an estimate at an alarm or every `every` sightings. Throws
   /// tcal::InputError for a sighting without encoder or target.
   std::vector<MonitorEvent> feed(const Sighting& s);
