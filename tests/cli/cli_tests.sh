@@ -1797,5 +1797,102 @@ P
   expect_err "nosuch.json"
 }
 
+monitor_campaign() { # monitor_campaign DIR ALPHA_DEG SEED N: 30 calibration sightings, N verification
+  printf '{"truth": {"alpha_deg": %s}, "sightings": 30, "verification": %s}\n' "$2" "$4" > "cfg_$1.json"
+  expect_exit 0 "$TCAL" simulate --config "cfg_$1.json" -o "$1" --seed "$3"
+}
+
+case_monitor_stream_and_step() {
+  monitor_campaign a -1.088 5 600
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  expect_exit 0 "$TCAL" monitor -c cal.json a/verify.csv --every 200 -o sum.json
+  cp out file.out
+  /usr/bin/python3 - <<'P'
+import json
+lines = [json.loads(l) for l in open("file.out")]
+assert [l["event"] for l in lines] == ["estimate"] * 3 + ["summary"], [l["event"] for l in lines]
+assert [l["index"] for l in lines[:3]] == [200, 400, 600], lines[:3]
+assert [l["window"] for l in lines[:3]] == [200, 400, 600], "the window grows to 600"
+s = lines[-1]
+assert s["alarms"] == 0 and s["exit_status"] == 0 and s["sightings"] == 600, s
+assert s["detector"]["arl0"] == 1e7 and s["detector"]["k"] == 1.0 and s["detector"]["threshold"] > 10, s
+assert [p["name"] for p in s["estimate"]["correction"]] == ["rot_x", "rot_y", "rot_z", "IE"], s
+assert json.load(open("sum.json")) == s, "-o holds the summary line"
+P
+  # From a pipe, '-' or no file: the same lines.
+  cat a/verify.csv | "$TCAL" monitor -c cal.json --every 200 > pipe.out || fail "monitor from a pipe"
+  cmp -s file.out pipe.out || fail "a pipe gives what the file gives"
+  cat a/verify.csv | "$TCAL" monitor -c cal.json - --every 200 > dash.out || fail "monitor -"
+  cmp -s file.out dash.out || fail "'-' gives what the file gives"
+  # Rows are read as they arrive: the first rows' events come out while the
+  # writer still holds the pipe open.
+  mkfifo fifo
+  : > live.out
+  "$TCAL" monitor -c cal.json --residuals > live.out < fifo &
+  local pid=$!
+  exec 3> fifo
+  head -4 a/verify.csv >&3
+  local n=0
+  while [ "$(wc -l < live.out)" -lt 3 ] && [ $n -lt 100 ]; do sleep 0.1; n=$((n + 1)); done
+  [ "$(wc -l < live.out)" -eq 3 ] || { exec 3>&-; wait $pid; fail "events not flushed as rows arrive"; }
+  exec 3>&-
+  wait $pid || fail "monitor on a FIFO"
+  /usr/bin/python3 - <<'P'
+import json
+lines = [json.loads(l) for l in open("live.out")]
+assert [l["event"] for l in lines] == ["sighting"] * 3 + ["summary"], lines
+assert all(l["normalized2"] >= 0 and l["statistic"] >= 0 for l in lines[:3]), lines
+P
+  # The turntable turned by 0.3° about its azimuth axis after 600 sightings:
+  # one alarm within 10 sightings, and the window of the 200 after it names
+  # rot_z with the step.
+  monitor_campaign b -0.788 6 200
+  { cat a/verify.csv; tail -n +2 b/verify.csv; } > step.csv
+  expect_exit 3 "$TCAL" monitor -c cal.json step.csv --window 200
+  /usr/bin/python3 - <<'P'
+import json
+lines = [json.loads(l) for l in open("out")]
+alarms = [l for l in lines if l["event"] == "alarm"]
+assert len(alarms) == 1 and 600 < alarms[0]["index"] <= 610, alarms
+assert alarms[0]["statistic"] > alarms[0]["threshold"], alarms[0]
+s = lines[-1]
+assert s["event"] == "summary" and s["exit_status"] == 3 and s["first_alarm"]["index"] == alarms[0]["index"], s
+m = s["estimate"]["moved_most"]
+assert s["estimate"]["window"] == 200 and m["name"] == "rot_z", s["estimate"]
+assert abs(abs(m["step"]) - 0.3) < 3 * m["step_sigma"], m
+P
+}
+
+case_monitor_bad_input() {
+  monitor_campaign a -1.088 5 50
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  # A bad cell in row 20: file:line:col, no summary, nothing written.
+  /usr/bin/python3 - <<'P'
+rows = open("a/verify.csv").read().splitlines()
+head = rows[0].split(",")
+c = head.index("encoder_el_deg")
+cells = rows[20].split(","); cells[c] = "x"; rows[20] = ",".join(cells)
+open("bad.csv", "w").write("\n".join(rows) + "\n")
+P
+  expect_exit 2 "$TCAL" monitor -c cal.json bad.csv -o sum.json
+  grep -Eq "^tcal: error: bad.csv:21:[0-9]+:" err || { cat err; fail "file:line:col"; }
+  ! grep -q '"summary"' out || fail "no summary on bad input"
+  [ ! -e sum.json ] || fail "nothing written on bad input"
+  cat bad.csv | "$TCAL" monitor -c cal.json > /dev/null 2> err && fail "bad row on a pipe"
+  grep -Eq "^tcal: error: <stdin>:21:[0-9]+:" err || { cat err; fail "<stdin>:line:col"; }
+  expect_exit 2 "$TCAL" monitor a/verify.csv
+  expect_err "--calibration"
+  expect_exit 2 "$TCAL" monitor -c cal.json a/verify.csv --window 2
+  expect_err "--window"
+  expect_exit 2 "$TCAL" monitor -c cal.json a/verify.csv --arl 1
+  expect_err "--arl"
+  expect_exit 2 "$TCAL" monitor -c cal.json a/verify.csv -o -
+  expect_exit 2 "$TCAL" monitor -c nosuch.json a/verify.csv
+  expect_err "nosuch.json"
+  head -1 a/verify.csv > empty.csv
+  expect_exit 2 "$TCAL" monitor -c cal.json empty.csv
+  expect_err "empty.csv"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
