@@ -1,6 +1,7 @@
 // The in-service monitor (monitor.hpp, issue 29 part 3): check()'s
-// per-sighting normalised residual, a CUSUM on it and a sliding window of
-// check()'s correction fit.
+// per-sighting normalised residual, its innovation against the stream's
+// posterior, a CUSUM on the innovations and a sliding window of check()'s
+// correction fit.
 //
 // Conventions: degrees (s, m) at the interface, radians and the fit's
 // internal parameters inside (check_model.hpp). The window is a ring of
@@ -16,6 +17,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "check_model.hpp"
 #include "fine_fit.hpp"
@@ -63,13 +65,19 @@ struct Monitor::State {
   Eigen::MatrixXd F;
   Eigen::VectorXd b;
   double e2 = 0.0;
+  // The stream's posterior of the correction under the null (the stored
+  // error constant, prior C0): information sums over every sighting so far.
+  Eigen::MatrixXd Fs;
+  Eigen::VectorXd bs;
+  // The dof of the calibration's noise scale (+inf when given).
+  double nu0 = std::numeric_limits<double>::infinity();
   // The detector.
   double h = 0.0, S = 0.0, max_S = 0.0;
   std::size_t count = 0, alarms = 0;
   bool in_alarm = false;
   std::optional<std::size_t> first_alarm;
   std::string first_alarm_id;
-  double sum_d2 = 0.0;
+  double sum_d2 = 0.0, sum_i2 = 0.0;
 
   std::size_t row() const { return static_cast<std::size_t>(2 * u + 2); }
   void add_row(const double* x, double sign) {
@@ -126,7 +134,20 @@ Monitor::Monitor(const Calibration& cal, const StoredUncertainty& u, MonitorOpti
   s.ring.assign(s.capacity * s.row(), 0.0);
   s.F = Eigen::MatrixXd::Zero(s.u, s.u);
   s.b = Eigen::VectorXd::Zero(s.u);
+  s.Fs = Eigen::MatrixXd::Zero(s.u, s.u);
+  s.bs = Eigen::VectorXd::Zero(s.u);
   s.h = cusum_threshold(s.opt.arl0, s.opt.k);
+  // ν0: check's noise dof from the file alone: the redundancy of a common
+  // factor, the total redundancy over variance components (the sightings'
+  // shares, Satterthwaite's weights in check(), are not known in advance).
+  const StoredUncertainty& sx = s.model.sx;
+  if (sx.noise_source == "noise_estimation") {
+    const double nu = sx.noise_method.rfind("common factor", 0) == 0 ? sx.redundancy[1]
+                      : sx.noise_method.rfind("variance components", 0) == 0
+                          ? sx.redundancy[0] + sx.redundancy[1] + sx.position_redundancy
+                          : 0.0;
+    if (nu > 0) s.nu0 = nu;
+  }
 }
 
 Monitor::~Monitor() = default;
@@ -142,10 +163,35 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
       nm);
   prob.whiten(s.model.p, s.model.scale);
   const check_detail::SightingTerms t = check_detail::sighting_terms(s.model, prob.sightings()[0], s.R);
+  // The innovation: the sighting against the stream's posterior so far,
+  // P = (I + C0 F)⁻¹ C0, δ̂ = −P b (C0 may be singular), ν = e + A δ̂ with
+  // covariance I + A P Aᵀ. Under the null the innovations are independent
+  // and ν'(I + A P Aᵀ)⁻¹ν is χ²₂ (the prediction-error decomposition); the
+  // first equals d².
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(s.u, s.u);
+  Eigen::MatrixXd P = (I + s.model.C0 * s.Fs).partialPivLu().solve(s.model.C0);
+  P = 0.5 * (P + P.transpose());
+  const Eigen::VectorXd dhat = -P * s.bs;
+  const Eigen::Vector2d nu = t.e + t.A * dhat;
+  const Eigen::Matrix2d Sn = Eigen::Matrix2d::Identity() + t.A * P * t.A.transpose();
+  const double innovation2 = nu.dot(Sn.ldlt().solve(nu));
+  // The noise scale is an estimate (ν0 dof from the calibration) that the
+  // stream refines: with the scale ratio ŝ = (ν0 + Σ innovation²) / (ν0 + 2n)
+  // over the sightings before, f = innovation² / (2 ŝ) is F(2, ν0 + 2n) and
+  // x = −ln P(F > f) = (ν/2) ln(1 + innovation² / (ν ŝ)) is Exp(1), the
+  // standardised recursive residuals of the conjugate model being
+  // independent; ν = ∞ (given noise): x = innovation² / 2.
+  const double nu_n = s.nu0 + 2.0 * static_cast<double>(s.count);
+  const double shat = std::isinf(nu_n) ? 1.0 : (s.nu0 + s.sum_i2) / nu_n;
+  const double x = std::isinf(nu_n) ? 0.5 * innovation2
+                                    : 0.5 * nu_n * std::log1p(innovation2 / (nu_n * shat));
+  s.Fs.noalias() += t.A.transpose() * t.A;
+  s.bs.noalias() += t.A.transpose() * t.e;
   s.push(t);
   ++s.count;
   s.sum_d2 += t.normalized2;
-  s.S = std::max(0.0, s.S + 0.5 * t.normalized2 - 1.0 - s.opt.k);
+  s.sum_i2 += innovation2;
+  s.S = std::max(0.0, s.S + x - 1.0 - s.opt.k);
   s.max_S = std::max(s.max_S, s.S);
 
   std::vector<MonitorEvent> events;
@@ -153,6 +199,9 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
   ev.index = s.count;
   ev.id = sg.id;
   ev.normalized2 = t.normalized2;
+  ev.innovation2 = innovation2;
+  ev.score = x;
+  ev.noise_scale = shat;
   ev.statistic = s.S;
   ev.alarm = s.alarms;
   events.push_back(ev);
@@ -257,6 +306,9 @@ nlohmann::ordered_json Monitor::to_json(const MonitorEvent& e) const {
   j["index"] = e.index;
   j["id"] = e.id;
   j["normalized2"] = e.normalized2;
+  j["innovation2"] = e.innovation2;
+  j["score"] = e.score;
+  j["noise_scale"] = e.noise_scale;
   j["statistic"] = e.statistic;
   j["threshold"] = st_->h;
   if (e.kind != MonitorEvent::Kind::sighting) j["alarms"] = e.alarm;
@@ -279,7 +331,8 @@ nlohmann::ordered_json Monitor::summary() const {
   j["first_alarm"] = s.first_alarm ? oj{{"index", *s.first_alarm}, {"id", s.first_alarm_id}}
                                    : oj(nullptr);
   j["detector"] = {{"kind", "cusum"},
-                   {"increment", "d2/2 - 1 - k"},
+                   {"increment", "score - 1 - k"},
+                   {"noise_dof", std::isinf(s.nu0) ? oj(nullptr) : oj(s.nu0)},
                    {"k", s.opt.k},
                    {"arl0", s.opt.arl0},
                    {"threshold", s.h},
@@ -287,6 +340,10 @@ nlohmann::ordered_json Monitor::summary() const {
                    {"in_alarm", s.in_alarm},
                    {"max_statistic", s.max_S}};
   j["mean_normalized2"] = s.count ? s.sum_d2 / static_cast<double>(s.count) : 0.0;
+  j["mean_innovation2"] = s.count ? s.sum_i2 / static_cast<double>(s.count) : 0.0;
+  j["noise_scale"] = std::isinf(s.nu0) ? 1.0
+                                       : (s.nu0 + s.sum_i2) /
+                                             (s.nu0 + 2.0 * static_cast<double>(s.count));
   const WindowEstimate w = estimate();
   j["estimate"] = estimate_json(w);
   j["notes"] = s.model_notes;

@@ -131,6 +131,10 @@ TEST(Monitor, ResidualIsCheckOfTheSighting) {
     ASSERT_FALSE(ev.empty());
     EXPECT_EQ(ev[0].kind, MonitorEvent::Kind::sighting);
     EXPECT_NEAR(ev[0].normalized2, r.normalized2[i], 1e-9 * (1 + r.normalized2[i]));
+    // The first innovation is against the prior alone: d² itself.
+    if (i == 0) {
+      EXPECT_NEAR(ev[0].innovation2, ev[0].normalized2, 1e-9 * (1 + r.normalized2[0]));
+    }
   }
   // The window over all of them is check()'s correction.
   const WindowEstimate w = m.estimate();
@@ -139,6 +143,27 @@ TEST(Monitor, ResidualIsCheckOfTheSighting) {
   for (std::size_t i = 0; i < w.correction.size(); ++i)
     EXPECT_NEAR(w.correction[i].moved, r.correction[i].moved,
                 1e-9 + 1e-7 * std::abs(r.correction[i].moved));
+}
+
+TEST(Monitor, NullScoresAreExponential) {
+  // On a null track the CUSUM's increments (score) are Exp(1): mean 1 and
+  // P(score > 3) = e⁻³, over 12 000 sightings, within 4σ of their sampling
+  // error; d² itself runs high (the stored error and noise scale shared).
+  const CampaignConfig cfg = config();
+  const Stored st = calibrate(cfg, 81);
+  const std::vector<Sighting> s = track(cfg.truth, cfg.noise, 600.0, 82);
+  Monitor m(st.cal, st.u);
+  double sum = 0;
+  int over = 0;
+  for (const Sighting& x : s) {
+    const double sc = m.feed(x)[0].score;
+    sum += sc;
+    over += sc > 3.0;
+  }
+  const double n = static_cast<double>(s.size());
+  EXPECT_NEAR(sum / n, 1.0, 4.0 / std::sqrt(n));
+  const double p = std::exp(-3.0);
+  EXPECT_NEAR(over / n, p, 4.0 * std::sqrt(p * (1 - p) / n));
 }
 
 TEST(Monitor, SlidingWindowEqualsFreshFitAndStaysBounded) {

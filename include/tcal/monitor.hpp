@@ -4,9 +4,13 @@
 /// stream of sightings (docs/in-service.md, "monitor"). Each sighting gets
 /// its squared normalised residual d² exactly as check() computes it (under
 /// the noise at the calibration's variance factors plus the stored
-/// covariance); a one-sided CUSUM on d²/2 − 1 − k raises an alarm when it
-/// passes the threshold h chosen for an in-control average run length
-/// ARL₀; a sliding window of the last N sightings carries the information
+/// covariance), and its squared normalised innovation: the residual
+/// against the posterior of the stored calibration's error given the
+/// stream so far (prior: the stored covariance; that error is constant
+/// while the calibration holds), which, unlike d², is independent from
+/// sighting to sighting under the null. A one-sided CUSUM on
+/// innovation²/2 − 1 − k raises an alarm when it passes the threshold h
+/// chosen for an in-control average run length ARL₀; a sliding window of the last N sightings carries the information
 /// sum of check()'s correction fit (added and removed one sighting at a
 /// time), so that the correction (rotation and terms) is re-estimated at
 /// every alarm and every M sightings. Memory is constant: nothing of a
@@ -32,13 +36,13 @@ struct MonitorOptions {
   /// number of sightings between false alarms when the calibration holds
   /// and the sightings are independent (docs/in-service.md).
   double arl0 = 1e7;
-  /// The CUSUM's reference value k (the allowance per sighting on d²/2 − 1).
-  /// d²/2 has mean 1 + λ/2 under a shift of non-centrality λ per sighting;
-  /// k is the allowance of the likelihood ratio of a scale change of d²/2
-  /// from 1 to s, ln s / (1 − 1/s) = 1 + k (s ≈ 5, λ ≈ 8 for k = 1). It also absorbs the stored
-  /// calibration's own error, which every sighting shares and which raises
-  /// the mean of d²/2 a little (docs/in-service.md): at k = 1 a rise of
-  /// 0.15 halves ARL₀, at k = 0.5 it divides it by 7.
+  /// The CUSUM's reference value k (the allowance per sighting on
+  /// innovation²/2 − 1), which has mean λ/2 under a shift of
+  /// non-centrality λ per sighting: k is the allowance of the likelihood
+  /// ratio of a scale change from 1 to s, ln s / (1 − 1/s) = 1 + k (s ≈ 5
+  /// for k = 1). A larger k tolerates more model error (correlated noise,
+  /// a mis-stated noise scale: docs/in-service.md) at the cost of small
+  /// steps' delay.
   double k = 1.0;
   /// Sightings in the sliding window of the correction estimate (≥ 3).
   std::size_t window = 600;
@@ -66,14 +70,22 @@ struct MonitorEvent {
   Kind kind = Kind::sighting;
   std::size_t index = 0;  ///< 1-based count of the sighting in the stream
   std::string id;
-  double normalized2 = 0.0;  ///< d² of the sighting
+  double normalized2 = 0.0;  ///< d² of the sighting (check()'s)
+  /// Its squared normalised innovation: χ²₂ and independent of the others
+  /// when the calibration holds (the first sighting's equals d²).
+  double innovation2 = 0.0;
+  /// What the CUSUM adds (before − 1 − k): −ln P(F(2, ν) > innovation² / 2ŝ),
+  /// Exp(1) under the null, ŝ the noise scale ratio the calibration's ν0
+  /// dof and the stream so far give (innovation² / 2 for given noise).
+  double score = 0.0;
+  double noise_scale = 1.0;  ///< ŝ before this sighting
   double statistic = 0.0;    ///< the CUSUM after it
   std::size_t alarm = 0;     ///< alarms so far (an alarm event: its number)
   std::optional<WindowEstimate> estimate;  ///< alarm and estimate events
 };
 
-/// The CUSUM's ARL from 0 for threshold `h` and reference `k` when d²/2 is
-/// Exp(1) (χ²₂ sightings): Brook & Evans' Markov chain on `states` states.
+/// The CUSUM's ARL from 0 for threshold `h` and reference `k` when its
+/// innovation²/2 are Exp(1) (χ²₂ sightings): Brook & Evans' Markov chain on `states` states.
 double cusum_arl(double h, double k, int states = 300);
 /// The threshold h whose cusum_arl() is `arl0` (bisection).
 double cusum_threshold(double arl0, double k);
