@@ -20,6 +20,7 @@
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/celestial.hpp"
+#include "tcal/check.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
@@ -27,6 +28,7 @@
 #include "tcal/geodesy.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/lever_arm.hpp"
+#include "tcal/monitor.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/noise_model.hpp"
 #include "tcal/number.hpp"
@@ -327,6 +329,83 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
   out.calibration = tcal::fine_calibration_file(out.result, fo, in.sightings.size(),
                                                 {"fine", in.source, in.sha256, ""});
   return out;
+}
+
+/// A JSON value as Python's json module reads it (dicts, lists, floats).
+py::object json_to_python(const nlohmann::ordered_json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+/// The calibration's uncertainty, or the CLI's refusal of a coarse one.
+tcal::StoredUncertainty fine_uncertainty(const Calibration& cal, const char* verb) {
+  if (cal.kind != tcal::CalibrationKind::fine)
+    throw tcal::InputError(std::string(verb) +
+                           ": a coarse calibration has no covariance to test against: check, "
+                           "compare and monitor take fine ones");
+  return tcal::stored_uncertainty(cal, "<calibration>");
+}
+
+tcal::SightingRequirements check_requirements(const Calibration& cal, double refraction_k,
+                                              const std::optional<std::array<double, 3>>& lever,
+                                              double wavelength_um) {
+  check_refraction_k(refraction_k);
+  check_wavelength(wavelength_um);
+  tcal::SightingRequirements req{true, true, refraction_k};
+  req.lever_arm_i_m = lever_arm_or(lever, cal.lever_arm_i_m);
+  req.wavelength_um = wavelength_um;
+  return req;
+}
+
+py::object check_py(const Calibration& cal, const py::object& input, double refraction_k,
+                    const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um) {
+  const tcal::StoredUncertainty u = fine_uncertainty(cal, "check");
+  const Input in = read_input(input, check_requirements(cal, refraction_k, lever_arm, wavelength_um));
+  if (in.sightings.size() < 3)
+    throw tcal::InputError(in.source, 0, 0,
+                           fmt::format("{} sightings; check needs at least 3", in.sightings.size()));
+  return json_to_python(tcal::to_json(tcal::check_calibration(cal, u, in.sightings)));
+}
+
+py::object compare_py(const Calibration& a, const Calibration& b) {
+  const tcal::StoredUncertainty ua = fine_uncertainty(a, "compare");
+  const tcal::StoredUncertainty ub = fine_uncertainty(b, "compare");
+  return json_to_python(tcal::to_json(tcal::compare_calibrations(a, ua, b, ub)));
+}
+
+/// tcal.Monitor: tcal::Monitor with the sightings' requirements.
+struct PyMonitor {
+  tcal::Monitor monitor;
+  tcal::SightingRequirements req;
+  bool residuals;
+  py::list feed(const py::object& input) {
+    const Input in = read_input(input, req);
+    py::list out;
+    for (const tcal::Sighting& s : in.sightings)
+      for (const tcal::MonitorEvent& e : monitor.feed(s))
+        if (residuals || e.kind != tcal::MonitorEvent::Kind::sighting)
+          out.append(json_to_python(monitor.to_json(e)));
+    return out;
+  }
+};
+
+PyMonitor make_monitor(const Calibration& cal, double arl, double k, std::int64_t window,
+                       std::int64_t every, bool residuals, double refraction_k,
+                       const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um) {
+  // The CLI's ranges, in its words after the argument's name.
+  check_flag(arl, 2, 1e15, "arl", false);
+  check_flag(k, 0, 100, "k", false);
+  if (window < 3 || window > 10'000'000)
+    throw tcal::InputError(fmt::format("window: {} is outside [3, 10000000]", window));
+  if (every < 0 || every > 1'000'000'000)
+    throw tcal::InputError(fmt::format("every: {} is outside [0, 1000000000]", every));
+  tcal::MonitorOptions mo;
+  mo.arl0 = arl;
+  mo.k = k;
+  mo.window = static_cast<std::size_t>(window);
+  mo.every = static_cast<std::size_t>(every);
+  const tcal::StoredUncertainty u = fine_uncertainty(cal, "monitor");
+  return PyMonitor{tcal::Monitor(cal, u, mo),
+                   check_requirements(cal, refraction_k, lever_arm, wavelength_um), residuals};
 }
 
 py::dict verify(const Calibration& cal, const py::object& input, double fov,
@@ -705,4 +784,32 @@ PYBIND11_MODULE(_tcal, m) {
         py::arg("refraction_k") = 0.0,
         "Azimuth, elevation (deg) and slant range (m) of target = (lat, lon, h) seen from\n"
         "vehicle = (lat, lon, h) on WGS84 (as `tcal target`); each element an array.");
+
+  m.def("check", &check_py, py::arg("calibration"), py::arg("sightings"), py::kw_only(),
+        py::arg("refraction_k") = 0.0, py::arg("lever_arm") = py::none(),
+        py::arg("wavelength_um") = tcal::kDefaultWavelengthUm,
+        "Tests a few sightings (a path or a dict of columns, at least 3) against a fine\n"
+        "calibration (as `tcal check --json`): a dict with the verdict, the test, the\n"
+        "correction, moved_most, the pointing and the residuals (docs/in-service.md).");
+  m.def("compare", &compare_py, py::arg("a"), py::arg("b"),
+        "Two fine calibrations of one system (as `tcal compare --json`): a dict with the\n"
+        "verdict, the test, every parameter's difference with sigma and z, the pointing.");
+  py::class_<PyMonitor>(m, "Monitor",
+                        "The in-service monitor (as `tcal monitor`): feed it sightings, get its\n"
+                        "events as dicts (docs/in-service.md).")
+      .def(py::init(&make_monitor), py::arg("calibration"), py::kw_only(), py::arg("arl") = 1e7,
+           py::arg("k") = 1.0, py::arg("window") = 600, py::arg("every") = 0,
+           py::arg("residuals") = false, py::arg("refraction_k") = 0.0,
+           py::arg("lever_arm") = py::none(), py::arg("wavelength_um") = tcal::kDefaultWavelengthUm)
+      .def("feed", &PyMonitor::feed, py::arg("sightings"),
+           "Feeds sightings (a path or a dict of columns, in order); returns their events\n"
+           "(alarm, estimate; also 'sighting' with residuals=True) as dicts.")
+      .def("summary", [](const PyMonitor& p) { return json_to_python(p.monitor.summary()); },
+           "The summary line of `tcal monitor` as a dict.")
+      .def_property_readonly("threshold", [](const PyMonitor& p) { return p.monitor.threshold(); })
+      .def_property_readonly("statistic", [](const PyMonitor& p) { return p.monitor.statistic(); })
+      .def_property_readonly("alarms", [](const PyMonitor& p) { return p.monitor.alarms(); })
+      .def_property_readonly("count", [](const PyMonitor& p) { return p.monitor.count(); })
+      .def_property_readonly("window_size",
+                             [](const PyMonitor& p) { return p.monitor.window_size(); });
 }

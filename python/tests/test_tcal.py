@@ -356,3 +356,62 @@ def test_fine_term_prior_equals_the_cli(campaign, tmp_path):
                          ({"CA": 1}, "term_prior: CA is not fitted")):
         with pytest.raises(ValueError, match=message):
             tcal.fine(str(campaign / "sightings.csv"), terms="IE,NPAE", term_prior=bad)
+
+
+def _json_lines(text):
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def test_check_and_compare_equal_the_cli(campaign):
+    cal = tcal.load_calibration(campaign / "fine.json")
+    d = tcal.check(cal, campaign / "verify.csv")
+    cli = json.loads(run("check", "-c", campaign / "fine.json", campaign / "verify.csv", "--json",
+                         expect=d["exit_status"]).stdout)
+    assert d["verdict"] == cli["verdict"] and d["test"]["dof"] == cli["test"]["dof"]
+    assert math.isclose(d["test"]["chi2"], cli["test"]["chi2"], rel_tol=1e-12)
+    assert [p["name"] for p in d["correction"]] == [p["name"] for p in cli["correction"]]
+    for a, b in zip(d["correction"], cli["correction"]):
+        assert math.isclose(a["moved"], b["moved"], rel_tol=1e-9, abs_tol=1e-15), (a, b)
+    c = tcal.compare(cal, cal)
+    cli = json.loads(run("compare", campaign / "fine.json", campaign / "fine.json", "--json").stdout)
+    assert c == cli
+    assert c["test"]["chi2"] == 0 and all(p["diff"] == 0 and p["z"] in (0, None) for p in c["parameters"])
+
+
+def test_monitor_equals_the_cli_fed_in_pieces(campaign):
+    cal = tcal.load_calibration(campaign / "fine.json")
+    cli = _json_lines(run("monitor", "-c", campaign / "fine.json", campaign / "verify.csv",
+                          "--every", "5", "--window", "10").stdout)
+    m = tcal.Monitor(cal, every=5, window=10)
+    cols = read_csv(campaign / "verify.csv")
+    n = len(cols["id"])
+    events = []
+    for a in range(0, n, 7):  # arrays of a few rows at a time
+        events += m.feed({k: v[a:a + 7] for k, v in cols.items()})
+    assert events == cli[:-1]
+    assert m.summary() == cli[-1]
+    assert m.count == n and m.window_size == min(n, 10) and m.threshold > 10
+    # A file, and the per-sighting events on request.
+    r = tcal.Monitor(cal, residuals=True).feed(campaign / "verify.csv")
+    assert [e["event"] for e in r] == ["sighting"] * n
+    assert all(e["normalized2"] >= 0 and e["score"] >= 0 for e in r)
+
+
+def test_check_compare_monitor_bad_values_raise_value_error(campaign):
+    cal = tcal.load_calibration(campaign / "fine.json")
+    coarse = tcal.load_calibration(campaign / "coarse.json")
+    with pytest.raises(ValueError, match="a coarse calibration has no covariance"):
+        tcal.check(coarse, campaign / "verify.csv")
+    with pytest.raises(ValueError, match="a coarse calibration has no covariance"):
+        tcal.compare(cal, coarse)
+    with pytest.raises(ValueError, match="window: 2 is outside"):
+        tcal.Monitor(cal, window=2)
+    with pytest.raises(ValueError, match="arl: "):
+        tcal.Monitor(cal, arl=1)
+    with pytest.raises(ValueError, match="k: "):
+        tcal.Monitor(cal, k=-1)
+    cols = read_csv(campaign / "verify.csv")
+    with pytest.raises(ValueError, match="3 sightings|2 sightings; check needs at least 3"):
+        tcal.check(cal, {k: v[:2] for k, v in cols.items()})
+    for f in (tcal.check, tcal.compare, tcal.Monitor.feed, tcal.Monitor.summary):
+        assert f.__doc__ and len(f.__doc__) > 30, f
