@@ -13,8 +13,8 @@
 
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
-#include "tcal/json_file.hpp"
 #include "tcal/error.hpp"
+#include "tcal/json_file.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal::cli {
@@ -62,8 +62,8 @@ int main(int argc, char** argv) {
        {tcal::cli::register_coarse, tcal::cli::register_fine, tcal::cli::register_guide,
         tcal::cli::register_display, tcal::cli::register_target, tcal::cli::register_verify,
         tcal::cli::register_simulate, tcal::cli::register_study, tcal::cli::register_sightings,
-        tcal::cli::register_report, tcal::cli::register_plan,
-        tcal::cli::register_check, tcal::cli::register_compare, tcal::cli::register_monitor})
+        tcal::cli::register_report, tcal::cli::register_plan, tcal::cli::register_check,
+        tcal::cli::register_compare, tcal::cli::register_monitor})
     reg(app, action);
   // An empty value is no file name and no number: refused at its flag
   // ("--calibration: ..."), where a file error would name neither.

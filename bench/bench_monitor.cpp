@@ -109,7 +109,8 @@ int main(int argc, char** argv) {
   if (argc > 3) mo.k = std::atof(argv[3]);
   const CampaignConfig cfg = config();
   std::vector<Stored> cals;
-  for (int i = 0; i < ncal; ++i) cals.push_back(calibrate(cfg, seed * 1000 + static_cast<unsigned>(i)));
+  for (int i = 0; i < ncal; ++i)
+    cals.push_back(calibrate(cfg, seed * 1000 + static_cast<unsigned>(i)));
 
   // 1. In-control ARL: the CUSUM's recursion on the d² of null tracks (50 000
   //    sightings per calibration), at the h of ARL₀ 10³ and 10⁴; and on
@@ -138,8 +139,8 @@ int main(int argc, char** argv) {
     runs(d2, h, 1.0, a, n);
     runs(ideal, h, 1.0, ai, ni);
     fmt::print("{:>8.0e} {:>8.3f} {:>14.0f} {:>14.0f} {:>14}\n", arl0, h,
-               a ? static_cast<double>(n) / a : INFINITY, ai ? static_cast<double>(ni) / ai : INFINITY,
-               a);
+               a ? static_cast<double>(n) / a : INFINITY,
+               ai ? static_cast<double>(ni) / ai : INFINITY, a);
   }
 
   // 2. The case: a 3-hour track at 20 Hz (216 000 sightings) per

@@ -291,7 +291,8 @@ FineOutput fine(const py::object& input, const std::string& method, const std::s
       } else if (py::isinstance<py::float_>(v) || py::isinstance<py::int_>(v)) {
         r.term_prior.push_back(fmt::format("{}={}", name, v.cast<double>()));
       } else {
-        throw InputError("term_prior: the prior sigma of " + name + " must be a number of degrees or None");
+        throw InputError("term_prior: the prior sigma of " + name +
+                         " must be a number of degrees or None");
       }
     }
   } else if (!term_prior.is_none()) {
@@ -359,10 +360,11 @@ tcal::SightingRequirements check_requirements(const Calibration& cal, double ref
 py::object check_py(const Calibration& cal, const py::object& input, double refraction_k,
                     const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um) {
   const tcal::StoredUncertainty u = fine_uncertainty(cal, "check");
-  const Input in = read_input(input, check_requirements(cal, refraction_k, lever_arm, wavelength_um));
+  const Input in =
+      read_input(input, check_requirements(cal, refraction_k, lever_arm, wavelength_um));
   if (in.sightings.size() < 3)
-    throw tcal::InputError(in.source, 0, 0,
-                           fmt::format("{} sightings; check needs at least 3", in.sightings.size()));
+    throw tcal::InputError(
+        in.source, 0, 0, fmt::format("{} sightings; check needs at least 3", in.sightings.size()));
   return json_to_python(tcal::to_json(tcal::check_calibration(cal, u, in.sightings)));
 }
 
@@ -390,7 +392,8 @@ struct PyMonitor {
 
 PyMonitor make_monitor(const Calibration& cal, double arl, double k, std::int64_t window,
                        std::int64_t every, bool residuals, double refraction_k,
-                       const std::optional<std::array<double, 3>>& lever_arm, double wavelength_um) {
+                       const std::optional<std::array<double, 3>>& lever_arm,
+                       double wavelength_um) {
   // The CLI's ranges, in its words after the argument's name.
   check_flag(arl, 2, 1e15, "arl", false);
   check_flag(k, 0, 100, "k", false);
@@ -804,8 +807,9 @@ PYBIND11_MODULE(_tcal, m) {
       .def("feed", &PyMonitor::feed, py::arg("sightings"),
            "Feeds sightings (a path or a dict of columns, in order); returns their events\n"
            "(alarm, estimate; also 'sighting' with residuals=True) as dicts.")
-      .def("summary", [](const PyMonitor& p) { return json_to_python(p.monitor.summary()); },
-           "The summary line of `tcal monitor` as a dict.")
+      .def(
+          "summary", [](const PyMonitor& p) { return json_to_python(p.monitor.summary()); },
+          "The summary line of `tcal monitor` as a dict.")
       .def_property_readonly("threshold", [](const PyMonitor& p) { return p.monitor.threshold(); })
       .def_property_readonly("statistic", [](const PyMonitor& p) { return p.monitor.statistic(); })
       .def_property_readonly("alarms", [](const PyMonitor& p) { return p.monitor.alarms(); })

@@ -448,8 +448,8 @@ StoredUncertainty stored_uncertainty(const Calibration& cal, const std::string& 
 
 namespace check_detail {
 
-CheckModel check_model(const Calibration& cal, const StoredUncertainty& su,
-                       const CheckOptions& opt, std::vector<std::string>& notes) {
+CheckModel check_model(const Calibration& cal, const StoredUncertainty& su, const CheckOptions& opt,
+                       std::vector<std::string>& notes) {
   CheckModel m;
   // The null's parameters (the stored covariance) and the correction's
   // (those and the extra terms, each with its tolerance prior).
@@ -471,11 +471,11 @@ CheckModel check_model(const Calibration& cal, const StoredUncertainty& su,
   const int u = static_cast<int>(fp.size());
   Eigen::MatrixXd& C0 = m.C0;
   C0 = su.names.empty() ? Eigen::MatrixXd::Zero(u, u)
-                       : internal_covariance(su.names, su.covariance, ext);
+                        : internal_covariance(su.names, su.covariance, ext);
   m.p = params_of(cal);
   fine_detail::NoiseScale& scale = m.scale;
-  scale = fine_detail::NoiseScale{{su.variance_factors[0], su.variance_factors[1]},
-                                  su.position_factor};
+  scale =
+      fine_detail::NoiseScale{{su.variance_factors[0], su.variance_factors[1]}, su.position_factor};
   // The calibration's excluded sightings counted at the threshold in its
   // factors (CheckOptions::count_excluded): ν → ν + 2m, θ → θ (ν + m c)/(ν + 2m),
   // the stored covariance (at θ) with them.

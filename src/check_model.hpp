@@ -23,8 +23,8 @@ struct CheckModel {
   fine_detail::FreeSet ext;  ///< the correction's parameters
   std::vector<fine_detail::FreeParameter> fp;
   std::vector<bool> extra_term;  ///< by MountTerm: added with its tolerance prior
-  Eigen::MatrixXd C0;  ///< stored covariance (excluded sightings counted), internal units
-  Eigen::MatrixXd Cx;  ///< the correction's prior: C0 and the extra terms' tolerance
+  Eigen::MatrixXd C0;            ///< stored covariance (excluded sightings counted), internal units
+  Eigen::MatrixXd Cx;            ///< the correction's prior: C0 and the extra terms' tolerance
   fine_detail::Params p;
   fine_detail::NoiseScale scale;
   StoredUncertainty sx;  ///< `u` with the redundancies grown for the excluded
@@ -35,8 +35,8 @@ struct CheckModel {
 /// The model of `cal` and `su` under `opt`; notes for the excluded
 /// sightings appended to `notes`. Throws tcal::InputError for an unknown
 /// extra term.
-CheckModel check_model(const Calibration& cal, const StoredUncertainty& su,
-                       const CheckOptions& opt, std::vector<std::string>& notes);
+CheckModel check_model(const Calibration& cal, const StoredUncertainty& su, const CheckOptions& opt,
+                       std::vector<std::string>& notes);
 
 /// One whitened sighting: A = W J (2 × u), e = W r, and its squared
 /// normalised residual rᵀ (Σ + J C0 Jᵀ)⁻¹ r.

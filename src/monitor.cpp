@@ -162,7 +162,8 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
       fine_detail::prepare(std::vector<Sighting>{sg}, nm, s.cal.latency_s, s.cal.lever_arm_i_m),
       nm);
   prob.whiten(s.model.p, s.model.scale);
-  const check_detail::SightingTerms t = check_detail::sighting_terms(s.model, prob.sightings()[0], s.R);
+  const check_detail::SightingTerms t =
+      check_detail::sighting_terms(s.model, prob.sightings()[0], s.R);
   // The innovation: the sighting against the stream's posterior so far,
   // P = (I + C0 F)⁻¹ C0, δ̂ = −P b (C0 may be singular), ν = e + A δ̂ with
   // covariance I + A P Aᵀ. Under the null the innovations are independent
@@ -183,8 +184,8 @@ std::vector<MonitorEvent> Monitor::feed(const Sighting& sg) {
   // independent; ν = ∞ (given noise): x = innovation² / 2.
   const double nu_n = s.nu0 + 2.0 * static_cast<double>(s.count);
   const double shat = std::isinf(nu_n) ? 1.0 : (s.nu0 + s.sum_i2) / nu_n;
-  const double x = std::isinf(nu_n) ? 0.5 * innovation2
-                                    : 0.5 * nu_n * std::log1p(innovation2 / (nu_n * shat));
+  const double x =
+      std::isinf(nu_n) ? 0.5 * innovation2 : 0.5 * nu_n * std::log1p(innovation2 / (nu_n * shat));
   s.Fs.noalias() += t.A.transpose() * t.A;
   s.bs.noalias() += t.A.transpose() * t.e;
   s.push(t);
@@ -246,18 +247,32 @@ WindowEstimate Monitor::estimate() const {
   return w;
 }
 
-double Monitor::threshold() const { return st_->h; }
-double Monitor::statistic() const { return st_->S; }
-std::size_t Monitor::count() const { return st_->count; }
-std::size_t Monitor::alarms() const { return st_->alarms; }
-std::optional<std::size_t> Monitor::first_alarm() const { return st_->first_alarm; }
-std::size_t Monitor::window_size() const { return st_->filled; }
+double Monitor::threshold() const {
+  return st_->h;
+}
+double Monitor::statistic() const {
+  return st_->S;
+}
+std::size_t Monitor::count() const {
+  return st_->count;
+}
+std::size_t Monitor::alarms() const {
+  return st_->alarms;
+}
+std::optional<std::size_t> Monitor::first_alarm() const {
+  return st_->first_alarm;
+}
+std::size_t Monitor::window_size() const {
+  return st_->filled;
+}
 std::size_t Monitor::state_bytes() const {
   const State& s = *st_;
   return s.ring.capacity() * sizeof(double) +
          static_cast<std::size_t>(s.F.size() + s.b.size()) * sizeof(double);
 }
-const MonitorOptions& Monitor::options() const { return st_->opt; }
+const MonitorOptions& Monitor::options() const {
+  return st_->opt;
+}
 
 namespace {
 
@@ -299,9 +314,15 @@ nlohmann::ordered_json Monitor::to_json(const MonitorEvent& e) const {
   using oj = nlohmann::ordered_json;
   oj j;
   switch (e.kind) {
-    case MonitorEvent::Kind::sighting: j["event"] = "sighting"; break;
-    case MonitorEvent::Kind::alarm: j["event"] = "alarm"; break;
-    case MonitorEvent::Kind::estimate: j["event"] = "estimate"; break;
+    case MonitorEvent::Kind::sighting:
+      j["event"] = "sighting";
+      break;
+    case MonitorEvent::Kind::alarm:
+      j["event"] = "alarm";
+      break;
+    case MonitorEvent::Kind::estimate:
+      j["event"] = "estimate";
+      break;
   }
   j["index"] = e.index;
   j["id"] = e.id;
@@ -328,8 +349,8 @@ nlohmann::ordered_json Monitor::summary() const {
   j["exit_status"] = s.alarms ? 3 : 0;
   j["sightings"] = s.count;
   j["alarms"] = s.alarms;
-  j["first_alarm"] = s.first_alarm ? oj{{"index", *s.first_alarm}, {"id", s.first_alarm_id}}
-                                   : oj(nullptr);
+  j["first_alarm"] =
+      s.first_alarm ? oj{{"index", *s.first_alarm}, {"id", s.first_alarm_id}} : oj(nullptr);
   j["detector"] = {{"kind", "cusum"},
                    {"increment", "score - 1 - k"},
                    {"noise_dof", std::isinf(s.nu0) ? oj(nullptr) : oj(s.nu0)},
@@ -341,9 +362,8 @@ nlohmann::ordered_json Monitor::summary() const {
                    {"max_statistic", s.max_S}};
   j["mean_normalized2"] = s.count ? s.sum_d2 / static_cast<double>(s.count) : 0.0;
   j["mean_innovation2"] = s.count ? s.sum_i2 / static_cast<double>(s.count) : 0.0;
-  j["noise_scale"] = std::isinf(s.nu0) ? 1.0
-                                       : (s.nu0 + s.sum_i2) /
-                                             (s.nu0 + 2.0 * static_cast<double>(s.count));
+  j["noise_scale"] =
+      std::isinf(s.nu0) ? 1.0 : (s.nu0 + s.sum_i2) / (s.nu0 + 2.0 * static_cast<double>(s.count));
   const WindowEstimate w = estimate();
   j["estimate"] = estimate_json(w);
   j["notes"] = s.model_notes;

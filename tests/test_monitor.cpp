@@ -262,7 +262,10 @@ TEST(Monitor, StepInRotZDetectedAndRecovered) {
   // sightings (1 s; docs/in-service.md), and the window of the 600
   // sightings after it estimates the step within 3σ of the sightings alone.
   const StepRun r = step_run(
-      [](Calibration& c) { c.T_i_t = rotation_deg({0, 0, 0.05}) * c.T_i_t; }, 61);
+      [](Calibration& c) {
+        c.T_i_t = rotation_deg({0, 0, 0.05}) * c.T_i_t;
+      },
+      61);
   EXPECT_EQ(r.null_alarms, 0u);
   ASSERT_GT(r.first_alarm, r.step_at);
   EXPECT_LE(r.first_alarm - r.step_at, 20u);

@@ -10,8 +10,8 @@
 /// while the calibration holds), which, unlike d², is independent from
 /// sighting to sighting under the null. A one-sided CUSUM on
 /// innovation²/2 − 1 − k raises an alarm when it passes the threshold h
-/// chosen for an in-control average run length ARL₀; a sliding window of the last N sightings carries the information
-/// sum of check()'s correction fit (added and removed one sighting at a
+/// chosen for an in-control average run length ARL₀; a sliding window of the last N sightings
+/// carries the information sum of check()'s correction fit (added and removed one sighting at a
 /// time), so that the correction (rotation and terms) is re-estimated at
 /// every alarm and every M sightings. Memory is constant: nothing of a
 /// sighting is kept beyond the window.
@@ -78,9 +78,9 @@ struct MonitorEvent {
   /// Exp(1) under the null, ŝ the noise scale ratio the calibration's ν0
   /// dof and the stream so far give (innovation² / 2 for given noise).
   double score = 0.0;
-  double noise_scale = 1.0;  ///< ŝ before this sighting
-  double statistic = 0.0;    ///< the CUSUM after it
-  std::size_t alarm = 0;     ///< alarms so far (an alarm event: its number)
+  double noise_scale = 1.0;                ///< ŝ before this sighting
+  double statistic = 0.0;                  ///< the CUSUM after it
+  std::size_t alarm = 0;                   ///< alarms so far (an alarm event: its number)
   std::optional<WindowEstimate> estimate;  ///< alarm and estimate events
 };
 
