@@ -16,7 +16,7 @@ namespace tcal::cli {
 void register_report(CLI::App& app, Action& action) {
   struct Opts {
     std::string calibration, output;
-    std::optional<std::string> residuals, sightings, verify;
+    std::optional<std::string> residuals, sightings, verify, in_service;
     double fov = 1.0;
   };
   auto o = std::make_shared<Opts>();
@@ -32,6 +32,9 @@ void register_report(CLI::App& app, Action& action) {
   cmd->add_option("--fov", o->fov, "field of view of the tracker, deg (the boxes of the plots)")
       ->check(positive_up_to(180))
       ->capture_default_str();
+  cmd->add_option("--in-service", o->in_service,
+                  "a check's JSON (tcal check --json) or a monitor's lines (tcal monitor "
+                  "--residuals)");
   cmd->add_option("-o,--output", o->output, "the HTML file ('-' for standard output)")->required();
   cmd->callback([o, &action] {
     action = [o] {
@@ -50,6 +53,11 @@ void register_report(CLI::App& app, Action& action) {
           auto s = open_input(*o->sightings);
           join_encoder_readings(*in.residuals, *s, *o->sightings);
         }
+      }
+      if (o->in_service) {
+        auto f = open_input(*o->in_service);
+        in.in_service = read_in_service(*f, *o->in_service);
+        in.in_service_source = *o->in_service;
       }
       if (o->verify) {
         auto f = open_input(*o->verify);

@@ -14,11 +14,11 @@
 #include "tcal/angle.hpp"
 #include "tcal/csv.hpp"
 #include "tcal/error.hpp"
-#include "tcal/utc_time.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/mount_model.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/rotation.hpp"
+#include "tcal/utc_time.hpp"
 #include "tcal/version.hpp"
 
 namespace tcal {
@@ -111,6 +111,8 @@ PlotGeometry plot_geometry(const ScatterPlot& plot) {
     g.x_domain = g.y_domain = nice_domain(-m, m, true);
   } else {
     g.x_domain = plot.x_domain ? *plot.x_domain : nice_domain(xlo, xhi, plot.symmetric_x);
+    if (plot.threshold_y)
+      ylo = std::min(ylo, *plot.threshold_y), yhi = std::max(yhi, *plot.threshold_y);
     g.y_domain = nice_domain(ylo, yhi, plot.symmetric_y);
   }
   double bottom = plot.height - kPlotMarginBottom;
@@ -182,6 +184,11 @@ std::string render_svg(const ScatterPlot& plot) {
         px(g.x.pixel(-h)), px(g.y.pixel(h)), px(g.x.pixel(h) - g.x.pixel(-h)),
         px(g.y.pixel(-h) - g.y.pixel(h)));
   }
+  if (plot.threshold_y)
+    s += fmt::format(
+        "<line class=\"threshold\" x1=\"{0}\" y1=\"{1}\" x2=\"{2}\" y2=\"{1}\" "
+        "stroke=\"#d62728\" stroke-width=\"2\" stroke-dasharray=\"6 4\"/>\n",
+        px(x0), px(g.y.pixel(*plot.threshold_y)), px(x1));
   for (std::size_t i = 0; i < plot.x.size(); ++i) {
     const double cx = g.x.pixel(plot.x[i]), cy = g.y.pixel(plot.y[i]);
     const std::string tip =
@@ -491,6 +498,129 @@ tr.fail td{background:#fde8e8}
 
 }  // namespace
 
+nlohmann::json read_in_service(std::istream& in, const std::string& source) {
+  std::stringstream all;
+  all << in.rdbuf();
+  const std::string text = all.str();
+  // One object: a check's --json (indented over many lines).
+  const nlohmann::json whole = nlohmann::json::parse(text, nullptr, false);
+  if (!whole.is_discarded()) {
+    if (!whole.is_object()) throw InputError(source, 1, 1, "expected a check's JSON object");
+    return whole;
+  }
+  nlohmann::json events = nlohmann::json::array();
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t n = 0;
+  while (std::getline(lines, line)) {
+    ++n;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const nlohmann::json e = nlohmann::json::parse(line, nullptr, false);
+    if (e.is_discarded() || !e.is_object() || !e.contains("event"))
+      throw InputError(source, n, 1,
+                       "expected a JSON object with an 'event' (tcal monitor's lines)");
+    events.push_back(e);
+  }
+  if (events.empty()) throw InputError(source, 0, 0, "no check result and no monitor events");
+  return events;
+}
+
+namespace {
+
+/// The report's "In service" section of a check or a monitor run.
+std::string in_service_section(const nlohmann::json& j, const std::string& source,
+                               std::vector<std::string>& warnings) {
+  auto num = [](const nlohmann::json& o, const char* k) {
+    return o.contains(k) && o[k].is_number() ? o[k].get<double>() : std::nan("");
+  };
+  auto moved = [&](const nlohmann::json& m) -> std::string {
+    if (!m.is_object()) return "no parameter moved";
+    return fmt::format("moved most: {} by {:+.6f} ± {:.6f} {} (z = {:+.2f})",
+                       html_escape(m.value("name", "?")), num(m, "moved"), num(m, "sigma"),
+                       html_escape(m.value("unit", "")), num(m, "z"));
+  };
+  std::string body = "<h2 id=\"in-service\">In service</h2>\n";
+  if (j.is_object()) {  // tcal check
+    const nlohmann::json t = j.value("test", nlohmann::json::object());
+    const bool holds = j.value("verdict", "") == "holds";
+    body += fmt::format(
+        "<p class=\"verdict\">Check ({}): <span class=\"{}\">{}</span>; {} = {:.4g} against the "
+        "threshold {:.4g} at {:g} % (p = {:.4g}); {}.</p>\n",
+        html_escape(source), holds ? "pass" : "fail", holds ? "HOLDS" : "RECALIBRATE",
+        html_escape(t.value("statistic", "chi2")), num(t, "value"), num(t, "threshold"),
+        100 * num(t, "level"), num(t, "p_value"), moved(j.value("moved_most", nlohmann::json())));
+    if (!holds) warnings.push_back("the check rejects the calibration: recalibrate");
+    ScatterPlot p;
+    p.title = "check: squared normalised residual per sighting";
+    p.x_label = "sighting (in order)";
+    p.y_label = "d² (χ²₂ when the calibration holds)";
+    for (const auto& r : j.value("residuals", nlohmann::json::array())) {
+      p.x.push_back(static_cast<double>(p.x.size() + 1));
+      p.y.push_back(num(r, "normalized2"));
+      p.labels.push_back(r.value("id", ""));
+    }
+    if (!p.x.empty()) body += "<div class=\"plots\">\n" + render_svg(p) + "</div>\n";
+    return body;
+  }
+  // tcal monitor: its events.
+  const nlohmann::json* summary = nullptr;
+  ScatterPlot score, stat;
+  score.title = "monitor: score per sighting";
+  score.x_label = stat.x_label = "sighting (in order)";
+  score.y_label = "score (Exp(1) in control)";
+  stat.title = "monitor: CUSUM and its threshold";
+  stat.y_label = "CUSUM statistic";
+  std::size_t alarms = 0;
+  for (const auto& e : j) {
+    const std::string ev = e.value("event", "");
+    if (ev == "summary") summary = &e;
+    if (ev == "alarm") ++alarms;
+    if (ev == "sighting" || ev == "alarm") {
+      const double x = num(e, "index");
+      if (ev == "sighting") {
+        score.x.push_back(x);
+        score.y.push_back(num(e, "score"));
+        score.labels.push_back(e.value("id", ""));
+      }
+      stat.x.push_back(x);
+      stat.y.push_back(num(e, "statistic"));
+      stat.labels.push_back(e.value("id", ""));
+      stat.flagged.push_back(ev == "alarm");
+      if (e.contains("threshold")) stat.threshold_y = num(e, "threshold");
+    }
+  }
+  if (summary) {
+    const nlohmann::json d = summary->value("detector", nlohmann::json::object());
+    const nlohmann::json est = summary->value("estimate", nlohmann::json::object());
+    const bool ok = summary->value("alarms", 0) == 0;
+    body += fmt::format(
+        "<p class=\"verdict\">Monitor ({}): <span class=\"{}\">{}</span> over {} sightings; "
+        "CUSUM threshold {:.3f} (ARL₀ {:g}, k {:g}); last window of {}: {}.</p>\n",
+        html_escape(source), ok ? "pass" : "fail",
+        ok ? "NO ALARM" : fmt::format("{} ALARM(S)", summary->value("alarms", 0)),
+        summary->value("sightings", 0), num(d, "threshold"), num(d, "arl0"), num(d, "k"),
+        est.value("window", 0), moved(est.value("moved_most", nlohmann::json())));
+    if (!ok) warnings.push_back("the monitor raised an alarm: the calibration moved");
+    if (!stat.threshold_y && d.contains("threshold")) stat.threshold_y = num(d, "threshold");
+  } else {
+    body +=
+        fmt::format("<p>Monitor ({}): {} alarm(s); no summary line (the run did not end).</p>\n",
+                    html_escape(source), alarms);
+  }
+  if (!stat.x.empty()) {
+    body += "<div class=\"plots\">\n";
+    if (!score.x.empty()) body += render_svg(score);
+    body += render_svg(stat) + "</div>\n";
+    if (score.x.empty())
+      body +=
+          "<p class=\"note\">Per-sighting plots need the run's sighting events "
+          "(<code>tcal monitor --residuals</code>); the alarms alone are shown.</p>\n";
+  }
+  return body;
+}
+
+}  // namespace
+
 std::string render_report(const ReportInput& in, const std::string& calibration_text) {
   const Calibration& cal = in.calibration;
   const json& x = cal.extra;
@@ -658,8 +788,7 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     body += "<h2 id=\"fit\">Fit</h2>\n";
     std::vector<std::pair<std::string, std::string>> rows;
     for (const char* k : {"method", "robust", "sightings", "used", "excluded_count",
-                          "rms_residual_deg", "held_out_rms_deg", "chi2", "dof",
-                          "reduced_chi2"})
+                          "rms_residual_deg", "held_out_rms_deg", "chi2", "dof", "reduced_chi2"})
       if (fit->contains(k)) {
         if ((*fit)[k].is_structured()) b.fail(k, "expected a number, string or boolean");
         rows.emplace_back(k, scalar_text((*fit)[k]));
@@ -681,9 +810,9 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     if (const json* mr = b.object(*fit, "model_review")) {
       std::vector<std::pair<std::string, std::string>> mrows;
       flatten(*mr, "", mrows);
-      body += "<details><summary>model review: " +
-              html_escape(mr->value("chosen", std::string("?"))) + "</summary>\n" +
-              key_value_table(mrows, "model-review") + "</details>\n";
+      body +=
+          "<details><summary>model review: " + html_escape(mr->value("chosen", std::string("?"))) +
+          "</summary>\n" + key_value_table(mrows, "model-review") + "</details>\n";
     }
     const auto log = b.strings(*fit, "term_selection");
     if (!log.empty()) {
@@ -861,6 +990,8 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
         rows + "</table>\n";
   }
 
+  if (in.in_service) body += in_service_section(*in.in_service, in.in_service_source, warnings);
+
   // --- provenance
   body += "<h2 id=\"provenance\">Provenance</h2>\n";
   {
@@ -869,6 +1000,7 @@ std::string render_report(const ReportInput& in, const std::string& calibration_
     rows.emplace_back("calibration file", in.calibration_source);
     if (in.residuals) rows.emplace_back("residuals file", in.residuals_source);
     if (in.verify) rows.emplace_back("verification table", in.verify_source);
+    if (in.in_service) rows.emplace_back("in-service run", in.in_service_source);
     rows.emplace_back("report", std::string("tcal ") + kVersion + ", " +
                                     (in.time_utc.empty() ? utc_now_iso8601() : in.time_utc));
     body += key_value_table(rows, "provenance");

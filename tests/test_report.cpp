@@ -290,3 +290,74 @@ TEST(Report, MalformedBlockNamesItsKey) {
 
 }  // namespace
 }  // namespace tcal
+
+namespace tcal {
+namespace {
+
+TEST(Report, InServiceShowsAMonitorRunWithItsThreshold) {
+  // Three sighting events, an alarm at the third, a summary: the score and
+  // CUSUM plots, the threshold as a dashed line at its place, the alarm a
+  // cross, the moved parameter and a warning.
+  std::istringstream lines(
+      "{\"event\":\"sighting\",\"index\":1,\"id\":\"a\",\"score\":0.5,\"statistic\":0.0,"
+      "\"threshold\":4.0}\n"
+      "{\"event\":\"sighting\",\"index\":2,\"id\":\"b\",\"score\":3.0,\"statistic\":1.0,"
+      "\"threshold\":4.0}\n"
+      "{\"event\":\"sighting\",\"index\":3,\"id\":\"c\",\"score\":7.0,\"statistic\":6.0,"
+      "\"threshold\":4.0}\n"
+      "{\"event\":\"alarm\",\"index\":3,\"id\":\"c\",\"score\":7.0,\"statistic\":6.0,"
+      "\"threshold\":4.0}\n"
+      "{\"event\":\"summary\",\"alarms\":1,\"sightings\":3,\"detector\":{\"threshold\":4.0,"
+      "\"arl0\":1e7,\"k\":1.0},\"estimate\":{\"window\":3,\"moved_most\":{\"name\":\"rot_z\","
+      "\"unit\":\"deg\",\"moved\":0.05,\"sigma\":0.001,\"z\":7.5}}}\n");
+  ReportInput in = example_input();
+  in.in_service = read_in_service(lines, "mon.jsonl");
+  in.in_service_source = "mon.jsonl";
+  const std::string html = render_report(in);
+  EXPECT_NE(html.find("<h2 id=\"in-service\">In service</h2>"), std::string::npos);
+  EXPECT_NE(html.find("1 ALARM(S)</span> over 3 sightings"), std::string::npos);
+  EXPECT_NE(html.find("moved most: rot_z by +0.050000 ± 0.001000 deg"), std::string::npos);
+  EXPECT_NE(html.find("the monitor raised an alarm"), std::string::npos);
+  EXPECT_NE(html.find("monitor: CUSUM and its threshold"), std::string::npos);
+  // The threshold line sits where the y map puts 4.0.
+  ScatterPlot stat;
+  stat.x = {1, 2, 3, 3};
+  stat.y = {0, 1, 6, 6};
+  stat.threshold_y = 4.0;
+  const std::string svg = render_svg(stat);
+  const PlotGeometry g = plot_geometry(stat);
+  const auto at = svg.find("<line class=\"threshold\"");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_NEAR(std::stod(svg.substr(svg.find("y1=\"", at) + 4)), g.y.pixel(4.0), 0.01);
+  // A threshold above the data widens the domain to show it.
+  stat.threshold_y = 20.0;
+  EXPECT_GE(plot_geometry(stat).y_domain.hi, 20.0);
+}
+
+TEST(Report, InServiceShowsACheckAndRefusesOtherJson) {
+  std::istringstream check(
+      "{\n \"verdict\": \"recalibrate\",\n \"test\": {\"statistic\": \"F\", \"value\": 9.5, "
+      "\"threshold\": 2.1, \"level\": 0.05, \"p_value\": 1e-6},\n \"moved_most\": {\"name\": "
+      "\"IE\", \"unit\": \"deg\", \"moved\": 0.05, \"sigma\": 0.002, \"z\": 9.0},\n "
+      "\"residuals\": [{\"id\": \"v1\", \"normalized2\": 30.0}, {\"id\": \"v2\", "
+      "\"normalized2\": 25.0}]\n}\n");
+  ReportInput in = example_input();
+  in.in_service = read_in_service(check, "check.json");
+  in.in_service_source = "check.json";
+  const std::string html = render_report(in);
+  EXPECT_NE(html.find("<span class=\"fail\">RECALIBRATE</span>; F = 9.5"), std::string::npos);
+  EXPECT_NE(html.find("moved most: IE by +0.050000"), std::string::npos);
+  EXPECT_NE(html.find("check: squared normalised residual per sighting"), std::string::npos);
+  std::istringstream bad("{\"event\":\"sighting\"}\nnot json\n");
+  try {
+    read_in_service(bad, "bad.jsonl");
+    FAIL() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.jsonl:2:1:"), std::string::npos) << e.what();
+  }
+  std::istringstream empty("");
+  EXPECT_THROW(read_in_service(empty, "empty.jsonl"), InputError);
+}
+
+}  // namespace
+}  // namespace tcal

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <iosfwd>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -70,6 +71,9 @@ struct ScatterPlot {
   /// Widen the domain to show the whole box; otherwise the domain follows
   /// the data and the box is drawn only when it fits in it.
   bool domain_includes_box = true;
+  /// A dashed horizontal line at this y (a detector's threshold), the y
+  /// domain widened to show it.
+  std::optional<double> threshold_y;
   double width = 520, height = 300;
 };
 
@@ -129,6 +133,11 @@ struct VerifyRow {
 /// bad cell, and for a table without rows.
 std::vector<VerifyRow> read_verify_table(std::istream& in, const std::string& source);
 
+/// Reads a check's JSON (one object) or a monitor's JSON lines (an array of
+/// its events, each line one object). Throws InputError at the file and
+/// line of a line that is not a JSON object, or of an empty input.
+nlohmann::json read_in_service(std::istream& in, const std::string& source);
+
 /// What the report shows.
 struct ReportInput {
   Calibration calibration;
@@ -137,6 +146,11 @@ struct ReportInput {
   std::string residuals_source;
   std::optional<std::vector<VerifyRow>> verify;
   std::string verify_source;
+  /// A run of `tcal check --json` (an object) or of `tcal monitor` (its JSON
+  /// lines, as an array of events, `--residuals` for the per-sighting
+  /// plots): the report's "In service" section.
+  std::optional<nlohmann::json> in_service;
+  std::string in_service_source;
   /// The tracker's field of view (deg) for the boxes of the field-of-view plots.
   double fov_deg = 1.0;
   /// Time shown as the report's creation (ISO 8601); the current time when empty.

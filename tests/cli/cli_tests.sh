@@ -1894,5 +1894,30 @@ P
   expect_err "empty.csv"
 }
 
+case_report_in_service() {
+  monitor_campaign a -1.088 5 300
+  monitor_campaign b -0.788 6 100
+  expect_exit 0 "$TCAL" fine a/sightings.csv -o cal.json
+  { cat a/verify.csv; tail -n +2 b/verify.csv; } > step.csv
+  set +e; "$TCAL" monitor -c cal.json step.csv --residuals --window 100 > mon.jsonl; local rc=$?; set -e
+  [ "$rc" -eq 3 ] || fail "monitor exit $rc, expected 3"
+  expect_exit 0 "$TCAL" report cal.json --in-service mon.jsonl -o mon.html
+  grep -q '<h2 id="in-service">In service</h2>' mon.html || fail "in-service section"
+  grep -q '1 ALARM(S)</span> over 400 sightings' mon.html || fail "monitor verdict"
+  grep -q 'moved most: rot_z' mon.html || fail "moved parameter"
+  grep -q '<line class="threshold"' mon.html || fail "threshold line"
+  grep -q 'the monitor raised an alarm' mon.html || fail "warning"
+  # A check of 6 sightings of the turned system (as case_check_holds_and_recalibrate).
+  check_campaign c -0.788 6
+  set +e; "$TCAL" check -c cal.json c/verify.csv --json > chk.json; set -e
+  expect_exit 0 "$TCAL" report cal.json --in-service chk.json -o chk.html
+  grep -q 'RECALIBRATE' chk.html || fail "check verdict"
+  grep -q 'check: squared normalised residual per sighting' chk.html || fail "check plot"
+  printf '{"event":"sighting"}\njunk\n' > bad.jsonl
+  expect_exit 2 "$TCAL" report cal.json --in-service bad.jsonl -o bad.html
+  expect_err "bad.jsonl:2:1:"
+  [ ! -e bad.html ] || fail "nothing written on bad input"
+}
+
 "case_$case_name"
 echo "ok: $case_name"
