@@ -13,6 +13,7 @@
 #include "cli_common.hpp"
 #include "tcal/atomic_file.hpp"
 #include "tcal/error.hpp"
+#include "tcal/input_file.hpp"
 #include "tcal/json_file.hpp"
 #include "tcal/sightings.hpp"
 

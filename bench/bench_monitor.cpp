@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "tcal/angle.hpp"
+#include "tcal/calibration_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/check.hpp"

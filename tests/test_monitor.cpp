@@ -16,6 +16,7 @@
 #include <string>
 
 #include "tcal/angle.hpp"
+#include "tcal/calibration_file.hpp"
 #include "tcal/calibration_json.hpp"
 #include "tcal/campaign.hpp"
 #include "tcal/check.hpp"
