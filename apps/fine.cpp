@@ -16,6 +16,9 @@
 #include "tcal/error.hpp"
 #include "tcal/fine.hpp"
 #include "tcal/fine_request.hpp"
+#include "tcal/noise_model.hpp"
+#include "tcal/geodesy.hpp"
+#include "tcal/celestial.hpp"
 #include "tcal/pointing.hpp"
 #include "tcal/sha256.hpp"
 #include "tcal/tpoint.hpp"
@@ -85,9 +88,13 @@ struct Opts {
   FineRequest req;  // checked by fine_setup(), as Python's are
 };
 
-/// A number in the one syntax (number.hpp); its range is fine_setup()'s.
-CLI::Validator a_number() {
-  return finite_in(-std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
+/// A number in the one syntax (number.hpp); its range `shown` in the help
+/// is checked by fine_setup(), as Python's keywords are.
+CLI::Validator a_number(const NumberRange& shown) {
+  CLI::Validator v =
+      finite_in(-std::numeric_limits<double>::max(), std::numeric_limits<double>::max());
+  v.description("NUMBER in " + shown.text());
+  return v;
 }
 
 void add_fine_options(CLI::App* cmd, Opts* o) {
@@ -98,12 +105,14 @@ void add_fine_options(CLI::App* cmd, Opts* o) {
   cmd->add_option("--format", r.format,
                   "input format: csv (SPEC section 3) or tpoint (a TPOINT alt-az data file, "
                   "read as sightings of a fixed mount)")
+      ->type_name("csv|tpoint")
       ->capture_default_str();
   cmd->add_option("--residuals", o->residuals,
                   "per-sighting residuals CSV (id, line, residuals, normalised, outlier flag)");
   cmd->add_option("--method", r.method,
                   "ml: maximum likelihood, the most accurate (default); svd: weighted SVD; "
                   "paper: exactly eq. 11 on three sightings")
+      ->type_name("ml|svd|paper")
       ->capture_default_str();
   cmd->add_flag("--no-robust", o->no_robust, "keep every sighting (no outlier exclusion)");
   cmd->add_flag("--given-noise", r.given_noise,
@@ -121,31 +130,32 @@ void add_fine_options(CLI::App* cmd, Opts* o) {
   cmd->add_option("--coarse", r.coarse_file,
                   "coarse calibration whose elevation zero seeds the IE term");
   for (auto [flag, value, help] :
-       {std::tuple{"--sigma-heading", &r.sigma_heading, "INS heading 1σ, deg (0 to 90)"},
-        std::tuple{"--sigma-pitch", &r.sigma_pitch, "INS pitch 1σ, deg (0 to 90)"},
-        std::tuple{"--sigma-roll", &r.sigma_roll, "INS roll 1σ, deg (0 to 90)"},
-        std::tuple{"--sigma-tracking", &r.sigma_tracking, "LOS centring 1σ per axis, deg (0 to 90)"},
-        std::tuple{"--sigma-encoder", &r.sigma_encoder, "encoder 1σ, deg (0 to 90)"},
-        std::tuple{"--sigma-target", &r.sigma_target, "target angle 1σ per axis, deg (0 to 90)"},
-        std::tuple{"--sigma-position", &r.sigma_position, "position 1σ per axis, m (0 to 1e5)"}})
-    cmd->add_option(flag, *value, help)->check(a_number());
+       {std::tuple{"--sigma-heading", &r.sigma_heading, "INS heading 1σ, deg"},
+        std::tuple{"--sigma-pitch", &r.sigma_pitch, "INS pitch 1σ, deg"},
+        std::tuple{"--sigma-roll", &r.sigma_roll, "INS roll 1σ, deg"},
+        std::tuple{"--sigma-tracking", &r.sigma_tracking, "LOS centring 1σ per axis, deg"},
+        std::tuple{"--sigma-encoder", &r.sigma_encoder, "encoder 1σ, deg"},
+        std::tuple{"--sigma-target", &r.sigma_target, "target angle 1σ per axis, deg"},
+        std::tuple{"--sigma-position", &r.sigma_position, "position 1σ per axis, m"}})
+    cmd->add_option(flag, *value, help)
+        ->check(a_number(noise_figure_range(value == &r.sigma_position ? "position_m" : "heading_deg")));
   cmd->add_option("--refraction-k", r.refraction_k,
                   "terrestrial refraction coefficient for targets given by positions "
                   "(0 = off, ~0.13 by day)")
-      ->check(a_number());
+      ->check(a_number({-kMaxRefractionK, kMaxRefractionK}));
   add_lever_arm_option(*cmd, *&o->lever_arm,
                        "none: the sightings' positions are the turntable centre's");
   cmd->add_flag("--estimate-lever-arm", r.estimate_lever_arm,
                 "estimate the lever arm (from --lever-arm or 0) from targets at a finite range "
                 "(target positions); --method ml");
   cmd->add_option("--latency", r.latency,
-                  "INS time minus turntable time, s, fixed, -10 to 10 (default: estimated when "
+                  "INS time minus turntable time, s, fixed (default: estimated when "
                   "the sightings have INS rate columns, else 0)")
-      ->check(a_number());
+      ->check(a_number(kLatencyRangeS));
   cmd->add_option("--wavelength-um", r.wavelength_um,
                   "wavelength for the refraction of stars and bodies, micrometres (a "
                   "wavelength_um cell wins; >= 100 selects ERFA's radio model)")
-      ->check(a_number())
+      ->check(a_number({kMinWavelengthUm, kMaxWavelengthUm}))
       ->capture_default_str();
 }
 

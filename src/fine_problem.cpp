@@ -98,6 +98,7 @@ void set_covariances_of(Obs& o, const Mat3& R, const Terms& terms, const NoiseMo
 void FineProblem::set_directions(const Params& p) {
   const DirectionKey key{p.latency_s, p.lever_i_m};
   if (directions_ == key) return;
+  directions_.reset();
   const Vec3 L(p.lever_i_m[0], p.lever_i_m[1], p.lever_i_m[2]);
   for (auto& o : obs_)
     if (o.src) move_direction(o, p.latency_s, L);
@@ -107,6 +108,10 @@ void FineProblem::set_directions(const Params& p) {
 void FineProblem::whiten(const Params& p, const NoiseScale& scale) {
   const CovarianceKey key = covariance_key(p);
   if (covariances_ == key) return rescale(scale);
+  // Unknown until the pass is through: a sighting that cannot be whitened
+  // throws half-way, and the keys must not then claim the old state.
+  covariances_.reset();
+  whitening_.reset();
   const Mat3 R = p.R();
   for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
@@ -121,6 +126,7 @@ void FineProblem::whiten(const Params& p, const NoiseScale& scale) {
 void FineProblem::set_covariances(const Params& p) {
   const CovarianceKey key = covariance_key(p);
   if (covariances_ == key) return;
+  covariances_.reset();
   const Mat3 R = p.R();
   for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) set_covariances_of(obs_[k], R, p.terms, nm_);
@@ -132,6 +138,7 @@ void FineProblem::rescale(const NoiseScale& scale) {
   // Without covariances there is nothing to whiten: whiten_one() refuses
   // the zero variance, as it should.
   if (covariances_ && whitening_ == WhiteningKey{*covariances_, scale}) return;
+  whitening_.reset();
   for_each_chunk(obs_.size(), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) whiten_one(obs_[k], scale);
   });

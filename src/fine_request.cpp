@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <tuple>
+#include <utility>
 
 #include "tcal/calibration_json.hpp"
 #include "tcal/celestial.hpp"
@@ -28,8 +29,6 @@ FineSetup fine_setup(const FineRequest& r, OptionFace face) {
                                  name("method")));
   if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
   apply_term_priors(r.term_prior, fo, name("term_prior"));
-  if (r.noise_file) fo.noise = read_noise_profile(*r.noise_file, fo.noise);
-  if (r.noise) fo.noise = noise_model_from_json(*r.noise, r.noise_source, fo.noise);
   for (const auto& [value, member, key, field] :
        {std::tuple{r.sigma_heading, &NoiseModel::heading_deg, "sigma_heading", "heading_deg"},
         std::tuple{r.sigma_pitch, &NoiseModel::pitch_deg, "sigma_pitch", "pitch_deg"},
@@ -39,9 +38,7 @@ FineSetup fine_setup(const FineRequest& r, OptionFace face) {
         std::tuple{r.sigma_target, &NoiseModel::target_angle_deg, "sigma_target",
                    "target_angle_deg"},
         std::tuple{r.sigma_position, &NoiseModel::position_m, "sigma_position", "position_m"}})
-    if (value) fo.noise.*member = checked_in(*value, noise_figure_range(field), name(key));
-  if (r.coarse_file) fo.mount_seed[MountTerm::IE] = read_calibration(*r.coarse_file).mount[MountTerm::IE];
-  if (r.coarse) fo.mount_seed[MountTerm::IE] = r.coarse->mount[MountTerm::IE];
+    if (value) checked_in(*value, noise_figure_range(field), name(key));
   if (r.format != "csv" && r.format != "tpoint")
     throw InputError(fmt::format("{}: expected csv or tpoint, got '{}'", name("format"), r.format));
   out.tpoint = r.format == "tpoint";
@@ -58,6 +55,20 @@ FineSetup fine_setup(const FineRequest& r, OptionFace face) {
   fo.lever_arm_i_m = req.lever_arm_i_m;
   fo.estimate_lever_arm = r.estimate_lever_arm;
   if (r.latency) fo.latency_s = checked_in(*r.latency, kLatencyRangeS, name("latency"));
+  // The files last, once every value is known good: a FIFO or <(...) is
+  // read once, and a bad flag should not cost it.
+  if (r.noise_file) fo.noise = read_noise_profile(*r.noise_file, fo.noise);
+  if (r.noise) fo.noise = noise_model_from_json(*r.noise, r.noise_source, fo.noise);
+  for (const auto& [value, member] : {std::pair{r.sigma_heading, &NoiseModel::heading_deg},
+                                      std::pair{r.sigma_pitch, &NoiseModel::pitch_deg},
+                                      std::pair{r.sigma_roll, &NoiseModel::roll_deg},
+                                      std::pair{r.sigma_tracking, &NoiseModel::tracking_deg},
+                                      std::pair{r.sigma_encoder, &NoiseModel::encoder_deg},
+                                      std::pair{r.sigma_target, &NoiseModel::target_angle_deg},
+                                      std::pair{r.sigma_position, &NoiseModel::position_m}})
+    if (value) fo.noise.*member = *value;  // over the profile's
+  if (r.coarse_file) fo.mount_seed[MountTerm::IE] = read_calibration(*r.coarse_file).mount[MountTerm::IE];
+  if (r.coarse) fo.mount_seed[MountTerm::IE] = r.coarse->mount[MountTerm::IE];
   return out;
 }
 

@@ -284,3 +284,21 @@ TEST(FineNoise, ThePositionsFactorSolvesTheRemlEquations) {
     }
   }
 }
+
+// estimate_noise() takes the group covariances at the fit's parameters
+// whatever the problem held before: its caller need not set them.
+TEST(FineNoise, TheEstimateIsAtTheFitsParametersWhateverTheProblemHeld) {
+  std::mt19937_64 rng(test::kSeed + 93);
+  const auto s = campaign(400, NoiseModel{}.scaled(0.5, 2.0), rng);
+  FineProblem prob(prepare(s, NoiseModel{}), NoiseModel{});
+  const Estimated x = estimate(prob, FreeSet{});
+  // The same fit estimated on a problem left at other parameters (a
+  // rotation 5° away, the last whitening at unit factors).
+  FineProblem moved(prepare(s, NoiseModel{}), NoiseModel{});
+  Params away = x.fit.p;
+  away.set_R(euler_to_matrix(EulerRad{0.08, -0.05, 0.09}) * x.fit.p.R());
+  moved.whiten(away, NoiseScale{});
+  const NoiseEstimate e = estimate_noise(moved, x.fit);
+  EXPECT_EQ(e.scale.theta, x.e.scale.theta);
+  EXPECT_EQ(e.method, x.e.method);
+}

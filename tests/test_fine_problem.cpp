@@ -6,6 +6,7 @@
 // each part once, at the keys the sequence left it at.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -52,24 +53,34 @@ TEST(FineProblem, ItsStateIsWhatItsKeysSay) {
   NoiseModel nm;
   nm.position_m = 2.0;
   const Movable moves{true, true};
-  // Parameters that differ in one part each: rotation, terms, latency, lever.
-  std::vector<Params> P(5);
-  P[1].set_R(euler_to_matrix(test::random_euler(rng, 3.0)));
-  P[2].terms[static_cast<int>(MountTerm::NPAE)] = deg_to_rad(0.3);
-  P[3].latency_s = 0.2;
-  P[4].lever_i_m = {1.5, -0.5, 0.7};
+  // Parameters that differ from P[0] in one scalar each: a quaternion
+  // component (kept unit: x with w), a term of each role, the latency, one
+  // lever component (a key that read only some of them would keep stale
+  // numbers for the others).
+  std::vector<Params> P(11);
+  P[1].q = {0.02, 0, 0, std::sqrt(1 - 0.02 * 0.02)};
+  P[2].q = {0, 0.02, 0, std::sqrt(1 - 0.02 * 0.02)};
+  P[3].q = {0, 0, 0.02, std::sqrt(1 - 0.02 * 0.02)};
+  P[4].terms[static_cast<int>(MountTerm::NPAE)] = deg_to_rad(0.3);
+  P[5].terms[static_cast<int>(MountTerm::IE)] = deg_to_rad(0.3);
+  P[6].terms[static_cast<int>(MountTerm::HASA)] = deg_to_rad(0.3);
+  P[7].latency_s = 0.2;
+  P[8].lever_i_m = {1.5, 0, 0};
+  P[9].lever_i_m = {0, -1.5, 0};
+  P[10].lever_i_m = {0, 0, 1.5};
   std::vector<NoiseScale> S(3);
   S[1].theta = {0.5, 3.0};
   S[2] = S[1];
   S[2].position = 7.0;
 
-  for (int trial = 0; trial < 30; ++trial) {
+  for (int trial = 0; trial < 60; ++trial) {
     FineProblem prob(prepare(s, nm, 0.0, Vec3::Zero(), moves), nm);
     State st;
     prob.whiten(P[0], S[0]);
     st.cov_at = st.w_cov_at = &P[0];
     st.w_scale = &S[0];
-    std::uniform_int_distribution<int> op(0, 3), pick(0, 4), scale(0, 2);
+    std::uniform_int_distribution<int> op(0, 3), pick(0, static_cast<int>(P.size()) - 1),
+        scale(0, 2);
     for (int step = 0; step < 12; ++step) {
       const Params& p = P[pick(rng)];
       const NoiseScale& sc = S[scale(rng)];

@@ -97,7 +97,7 @@ PlotGeometry plot_geometry(const ScatterPlot& plot);
 std::string render_svg(const ScatterPlot& plot);
 
 /// One row of the residuals CSV of `tcal fine --residuals`
-/// (write_residuals_csv in calibration_json.hpp).
+/// (write_residuals_csv in calibration_file.hpp).
 struct ResidualRow {
   std::string id;
   std::size_t line = 0;  ///< the sighting's line in the fine calibration's input
