@@ -308,3 +308,29 @@ TEST(Check, VarianceComponentsGiveSatterthwaitesNoiseDof) {
   EXPECT_NEAR(r.threshold_chi2, r.threshold * r.dof, 1e-9);
   EXPECT_NEAR(r.p_value, f_upper_tail(r.chi2 / r.dof, r.dof, r.noise_dof), 1e-12);
 }
+
+// The calibration's excluded sightings, each counted at the exclusion
+// threshold c in its noise scale (docs/in-service.md): the variance factors
+// and the stored covariance scale by s = (ν + m c)/(ν + 2m), so χ² divides
+// by s exactly, and the noise's degrees of freedom grow by (ν + 2m)/ν.
+TEST(Check, ExcludedSightingsScaleTheNoiseAsDocumented) {
+  const CampaignConfig cfg = config(12, 8);
+  const Campaign c = simulate_campaign(cfg, 31);
+  Stored st = calibrate(c.calibration.sightings, cfg);
+  ASSERT_EQ(st.u.noise_source, "noise_estimation");
+  st.u.excluded = 2;
+  const bool common = st.u.noise_method.rfind("common factor", 0) == 0;
+  const double nu = common ? st.u.redundancy[1]
+                           : st.u.redundancy[0] + st.u.redundancy[1] + st.u.position_redundancy;
+  ASSERT_GT(nu, 0.0) << st.u.noise_method;
+  const double cut = FineOptions{}.outlier_chi2, m = 2;
+  const double s = (nu + m * cut) / (nu + 2 * m);
+  CheckOptions plain;
+  plain.count_excluded = false;
+  const CheckResult counted = check_calibration(st.cal, st.u, c.verification.sightings);
+  const CheckResult as_is = check_calibration(st.cal, st.u, c.verification.sightings, plain);
+  EXPECT_NEAR(counted.excluded_scale, s, 1e-12);
+  EXPECT_EQ(as_is.excluded_scale, 1.0);
+  EXPECT_NEAR(as_is.chi2 / counted.chi2, s, 1e-9 * s);
+  EXPECT_NEAR(counted.noise_dof / as_is.noise_dof, (nu + 2 * m) / nu, 1e-9);
+}
