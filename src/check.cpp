@@ -881,6 +881,22 @@ CompareResult compare_calibrations(const Calibration& a, const StoredUncertainty
   return out;
 }
 
+nlohmann::ordered_json check_detail::parameter_json(const CheckParameter& p) {
+  using oj = nlohmann::ordered_json;
+  return {{"name", p.name},
+          {"unit", p.unit},
+          {"moved", p.moved},
+          {"sigma", p.sigma},
+          {"z", p.z},
+          {"step", p.step ? oj(*p.step) : oj(nullptr)},
+          {"step_sigma", p.step_sigma ? oj(*p.step_sigma) : oj(nullptr)}};
+}
+
+nlohmann::ordered_json check_detail::moved_most_json(const std::vector<CheckParameter>& correction,
+                                                     const std::optional<std::size_t>& moved_most) {
+  return moved_most ? parameter_json(correction[*moved_most]) : nlohmann::ordered_json(nullptr);
+}
+
 nlohmann::ordered_json to_json(const CheckResult& r) {
   using oj = nlohmann::ordered_json;
   oj j;
@@ -911,18 +927,7 @@ nlohmann::ordered_json to_json(const CheckResult& r) {
                     {"step_sigma", p.step_sigma ? oj(*p.step_sigma) : oj(nullptr)},
                     {"step_data_sigma", p.step_data_sigma ? oj(*p.step_data_sigma) : oj(nullptr)}});
   j["correction"] = corr;
-  if (r.moved_most) {
-    const CheckParameter& p = r.correction[*r.moved_most];
-    j["moved_most"] = {{"name", p.name},
-                       {"unit", p.unit},
-                       {"moved", p.moved},
-                       {"sigma", p.sigma},
-                       {"z", p.z},
-                       {"step", p.step ? oj(*p.step) : oj(nullptr)},
-                       {"step_sigma", p.step_sigma ? oj(*p.step_sigma) : oj(nullptr)}};
-  } else {
-    j["moved_most"] = nullptr;
-  }
+  j["moved_most"] = check_detail::moved_most_json(r.correction, r.moved_most);
   j["pointing"] = {{"stored_sigma_deg", r.pointing_stored_sigma_deg},
                    {"shift_rms_deg", r.pointing_shift_rms_deg},
                    {"shift_max_deg", r.pointing_shift_max_deg},

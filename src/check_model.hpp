@@ -9,6 +9,7 @@
 // Ceres' quaternion manifold, fine_parameters.hpp); CheckParameter in the
 // file's units (deg, s, m).
 #include <Eigen/Dense>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -60,5 +61,12 @@ std::vector<CheckParameter> correction_of(const CheckModel& m, const Eigen::Matr
                                           std::vector<std::string>& notes,
                                           Eigen::MatrixXd* P_out = nullptr,
                                           Eigen::VectorXd* delta_out = nullptr);
+
+/// A parameter of a correction as the event and result JSON give it in
+/// short: name, unit, moved, sigma, z, step, step_sigma.
+nlohmann::ordered_json parameter_json(const CheckParameter& p);
+/// parameter_json() of `correction[*moved_most]`, or null.
+nlohmann::ordered_json moved_most_json(const std::vector<CheckParameter>& correction,
+                                       const std::optional<std::size_t>& moved_most);
 
 }  // namespace tcal::check_detail

@@ -279,31 +279,13 @@ namespace {
 nlohmann::ordered_json estimate_json(const WindowEstimate& w) {
   using oj = nlohmann::ordered_json;
   oj corr = oj::array();
-  for (const CheckParameter& p : w.correction)
-    corr.push_back({{"name", p.name},
-                    {"unit", p.unit},
-                    {"moved", p.moved},
-                    {"sigma", p.sigma},
-                    {"z", p.z},
-                    {"step", p.step ? oj(*p.step) : oj(nullptr)},
-                    {"step_sigma", p.step_sigma ? oj(*p.step_sigma) : oj(nullptr)}});
+  for (const CheckParameter& p : w.correction) corr.push_back(check_detail::parameter_json(p));
   oj j;
   j["window"] = w.sightings;
   j["chi2"] = w.chi2;
   j["dof"] = w.dof;
   j["correction"] = corr;
-  if (w.moved_most) {
-    const CheckParameter& p = w.correction[*w.moved_most];
-    j["moved_most"] = {{"name", p.name},
-                       {"unit", p.unit},
-                       {"moved", p.moved},
-                       {"sigma", p.sigma},
-                       {"z", p.z},
-                       {"step", p.step ? oj(*p.step) : oj(nullptr)},
-                       {"step_sigma", p.step_sigma ? oj(*p.step_sigma) : oj(nullptr)}};
-  } else {
-    j["moved_most"] = nullptr;
-  }
+  j["moved_most"] = check_detail::moved_most_json(w.correction, w.moved_most);
   j["notes"] = w.notes;
   return j;
 }
