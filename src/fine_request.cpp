@@ -29,15 +29,17 @@ FineSetup fine_setup(const FineRequest& r, OptionFace face) {
                                  name("method")));
   if (fo.method != FineMethod::ml) fo.terms = TermSelection::none;
   apply_term_priors(r.term_prior, fo, name("term_prior"));
-  for (const auto& [value, member, key, field] :
-       {std::tuple{r.sigma_heading, &NoiseModel::heading_deg, "sigma_heading", "heading_deg"},
-        std::tuple{r.sigma_pitch, &NoiseModel::pitch_deg, "sigma_pitch", "pitch_deg"},
-        std::tuple{r.sigma_roll, &NoiseModel::roll_deg, "sigma_roll", "roll_deg"},
-        std::tuple{r.sigma_tracking, &NoiseModel::tracking_deg, "sigma_tracking", "tracking_deg"},
-        std::tuple{r.sigma_encoder, &NoiseModel::encoder_deg, "sigma_encoder", "encoder_deg"},
-        std::tuple{r.sigma_target, &NoiseModel::target_angle_deg, "sigma_target",
-                   "target_angle_deg"},
-        std::tuple{r.sigma_position, &NoiseModel::position_m, "sigma_position", "position_m"}})
+  // Each figure flag: its value, its place in the model, its key, its field.
+  const std::tuple<const std::optional<double>&, double NoiseModel::*, const char*, const char*>
+      figures[] = {{r.sigma_heading, &NoiseModel::heading_deg, "sigma_heading", "heading_deg"},
+                   {r.sigma_pitch, &NoiseModel::pitch_deg, "sigma_pitch", "pitch_deg"},
+                   {r.sigma_roll, &NoiseModel::roll_deg, "sigma_roll", "roll_deg"},
+                   {r.sigma_tracking, &NoiseModel::tracking_deg, "sigma_tracking", "tracking_deg"},
+                   {r.sigma_encoder, &NoiseModel::encoder_deg, "sigma_encoder", "encoder_deg"},
+                   {r.sigma_target, &NoiseModel::target_angle_deg, "sigma_target",
+                    "target_angle_deg"},
+                   {r.sigma_position, &NoiseModel::position_m, "sigma_position", "position_m"}};
+  for (const auto& [value, member, key, field] : figures)
     if (value) checked_in(*value, noise_figure_range(field), name(key));
   if (r.format != "csv" && r.format != "tpoint")
     throw InputError(fmt::format("{}: expected csv or tpoint, got '{}'", name("format"), r.format));
@@ -59,13 +61,7 @@ FineSetup fine_setup(const FineRequest& r, OptionFace face) {
   // read once, and a bad flag should not cost it.
   if (r.noise_file) fo.noise = read_noise_profile(*r.noise_file, fo.noise);
   if (r.noise) fo.noise = noise_model_from_json(*r.noise, r.noise_source, fo.noise);
-  for (const auto& [value, member] : {std::pair{r.sigma_heading, &NoiseModel::heading_deg},
-                                      std::pair{r.sigma_pitch, &NoiseModel::pitch_deg},
-                                      std::pair{r.sigma_roll, &NoiseModel::roll_deg},
-                                      std::pair{r.sigma_tracking, &NoiseModel::tracking_deg},
-                                      std::pair{r.sigma_encoder, &NoiseModel::encoder_deg},
-                                      std::pair{r.sigma_target, &NoiseModel::target_angle_deg},
-                                      std::pair{r.sigma_position, &NoiseModel::position_m}})
+  for (const auto& [value, member, key, field] : figures)
     if (value) fo.noise.*member = *value;  // over the profile's
   if (r.coarse_file) fo.mount_seed[MountTerm::IE] = read_calibration(*r.coarse_file).mount[MountTerm::IE];
   if (r.coarse) fo.mount_seed[MountTerm::IE] = r.coarse->mount[MountTerm::IE];
